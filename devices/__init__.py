@@ -1,0 +1,1 @@
+"""Built-in input device plugins and the device daemon."""

@@ -1,0 +1,1 @@
+"""Built-in motion generators, registered as trackcore plugins."""

@@ -1,0 +1,1 @@
+"""One module per `track` verb (see trackcore.cli)."""

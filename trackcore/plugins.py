@@ -1,0 +1,83 @@
+"""The plugin manager: loads every entry point of the group ``trackcore`` through pluggy.
+
+A plugin that fails to import is recorded in :func:`failures` with its error and
+never stops the host.
+"""
+
+import functools
+import importlib
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+
+import pluggy
+
+from trackcore import hookspecs
+
+PROJECT = "trackcore"
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@dataclass(frozen=True)
+class Failure:
+    """An entry point that could not be loaded."""
+
+    name: str
+    module: str
+    error: str
+
+
+@functools.cache
+def _manager():
+    manager = pluggy.PluginManager(PROJECT)
+    manager.add_hookspecs(hookspecs)
+    failed = []
+    for point in sorted(entry_points(group=PROJECT), key=lambda p: p.name):
+        try:
+            module = importlib.import_module(point.value)
+            manager.register(module, name=point.name)
+        except Exception as error:  # a broken plugin is reported, never fatal
+            failed.append(Failure(point.name, point.value, f"{type(error).__name__}: {error}"))
+    return manager, tuple(failed)
+
+
+def manager():
+    """The process-wide plugin manager, loaded on first use."""
+    return _manager()[0]
+
+
+def failures():
+    """Entry points that failed to load, with their errors."""
+    return _manager()[1]
+
+
+def reload():
+    """Forget the loaded plugins (tests that install a package call this)."""
+    _manager.cache_clear()
+
+
+def _by_name(hook_results):
+    found = {}
+    for classes in hook_results:
+        for cls in classes or ():
+            found.setdefault(cls.name, cls)
+    return found
+
+
+def generators():
+    """Registered generator classes by name."""
+    return _by_name(manager().hook.trackcore_generators())
+
+
+def devices():
+    """Registered device classes by name."""
+    return _by_name(manager().hook.trackcore_devices())
+
+
+def formats():
+    """Registered file format classes by name."""
+    return _by_name(manager().hook.trackcore_formats())
+
+
+def plugin_of(cls):
+    """The name of the module a registered class comes from."""
+    return cls.__module__
