@@ -1,0 +1,108 @@
+"""Support for the bus tests: free loopback ports, `track` processes that are always cleaned up."""
+
+import json
+import os
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_BVH = ROOT.parent / "shared" / "data" / "bvh"
+
+
+def free_endpoint():
+    """A TCP endpoint on 127.0.0.1 whose port was free a moment ago."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return f"tcp://127.0.0.1:{probe.getsockname()[1]}"
+
+
+class Processes:
+    """`track` subprocesses started by one test; every one is killed at the end of the test."""
+
+    def __init__(self, env):
+        self.env = env
+        self.started = []
+
+    def start(self, *args, env=None):
+        """Start ``track ARGS``; its stdout lines go to ``process.lines``, stderr to ``process.errors``."""
+        process = subprocess.Popen(
+            [sys.executable, "-m", "trackcore.cli", *map(str, args)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
+            env={**self.env, **(env or {})}, cwd=ROOT)
+        process.lines, process.errors = queue.Queue(), []
+        threading.Thread(target=_pump, args=(process.stdout, process.lines.put), daemon=True).start()
+        threading.Thread(target=_pump, args=(process.stderr, process.errors.append), daemon=True).start()
+        self.started.append(process)
+        return process
+
+    def stop(self, process, sig=signal.SIGTERM, timeout=10):
+        """Send ``sig`` and wait; return the exit code (the test fails if it does not exit)."""
+        process.send_signal(sig)
+        return process.wait(timeout)
+
+    def cleanup(self):
+        for process in self.started:
+            if process.poll() is None:
+                process.kill()
+            process.wait(5)
+
+
+def _pump(stream, put):
+    for line in stream:
+        put(line.decode())
+    stream.close()
+
+
+def json_line(process, timeout=10):
+    """The next JSON line the process prints on stdout, within ``timeout`` seconds."""
+    try:
+        return json.loads(process.lines.get(timeout=timeout))
+    except queue.Empty:
+        raise AssertionError(
+            f"no output from {process.args} within {timeout}s; stderr: {''.join(process.errors)}"
+        ) from None
+
+
+def wait_until(predicate, timeout, step=0.02):
+    """Poll ``predicate`` until it is true (returns True) or ``timeout`` seconds pass (False)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(step)
+    return predicate()
+
+
+@pytest.fixture
+def bus_config(monkeypatch):
+    """Fresh loopback endpoints for this test, exported as TRACK_BUS_PUB / TRACK_BUS_SUB."""
+    from trackcore.bus import config
+
+    pub, sub = free_endpoint(), free_endpoint()
+    monkeypatch.setenv("TRACK_BUS_PUB", pub)
+    monkeypatch.setenv("TRACK_BUS_SUB", sub)
+    return config.load()
+
+
+@pytest.fixture
+def processes(bus_config):
+    """Start `track` verbs as processes on this test's bus; all are killed afterwards."""
+    running = Processes({**os.environ, "PYTHONUNBUFFERED": "1"})
+    yield running
+    running.cleanup()
+
+
+@pytest.fixture
+def broker(processes):
+    """A running `track bus` process on this test's endpoints."""
+    process = processes.start("bus", "--json")
+    assert json_line(process)["event"] == "ready"
+    return process

@@ -1,0 +1,128 @@
+"""The broker: libzmq's steerable XSUB/XPUB proxy, plus replay of the last definitions.
+
+The proxy moves every message in C, in its own thread. Beside it, on inproc
+endpoints of the same two sockets, two small sockets keep the newest ``skeleton/*``
+and ``meshdef/*`` message of each topic (a SUB on the XPUB side) and replay them
+whenever a subscription covering them arrives (an XPUB on the XSUB side, which the
+proxy forwards every subscription to because the public XPUB is verbose). Replays
+also reach earlier subscribers, who ignore a skeleton whose layout they have.
+"""
+
+import os
+import threading
+import time
+import uuid
+
+import zmq
+
+from trackcore.bus import messages, security, wire
+from trackcore.bus.errors import BusError
+
+RETAINED = ("skeleton/", "meshdef/")
+NODE = "bus"
+
+
+class Broker:
+    """A running broker; :meth:`run` serves until :meth:`stop` (safe from a signal handler)."""
+
+    def __init__(self, config):
+        self.config = config
+        self.cached = {}
+        self.dropped = 0
+        self._stopping = threading.Event()
+        self._context = zmq.Context()
+        inner = uuid.uuid4().hex
+        self._inproc_in, self._inproc_out = f"inproc://in-{inner}", f"inproc://out-{inner}"
+        self._frontend = self._context.socket(zmq.XSUB)
+        self._backend = self._context.socket(zmq.XPUB)
+        self._backend.setsockopt(zmq.XPUB_VERBOSE, 1)
+        self._backend.setsockopt(zmq.SNDHWM, config.broker_hwm)
+        self._frontend.setsockopt(zmq.RCVHWM, config.broker_hwm)
+        self._frontend.setsockopt(zmq.MAXMSGSIZE, wire.MAX_MESSAGE)
+        for socket in (self._frontend, self._backend):
+            socket.setsockopt(zmq.LINGER, 0)
+        try:
+            self._authenticator = security.server(
+                self._context, (self._frontend, self._backend), (config.pub, config.sub), config.keys)
+            self._frontend.bind(config.pub)
+            self._backend.bind(config.sub)
+        except zmq.ZMQError as error:
+            self._close()
+            raise BusError(f"cannot bind the bus ({config.pub}, {config.sub}): {error}") from None
+        except BaseException:
+            self._close()
+            raise
+        self._frontend.bind(self._inproc_in)
+        self._backend.bind(self._inproc_out)
+
+    def run(self):
+        """Serve until stopped; return 0."""
+        control = self._context.socket(zmq.PAIR)
+        control.bind(f"inproc://control-{id(self)}")
+        steer = self._context.socket(zmq.PAIR)
+        steer.connect(f"inproc://control-{id(self)}")
+        proxy = threading.Thread(target=self._proxy, args=(steer,), name="bus-proxy", daemon=True)
+        proxy.start()
+        cache = self._context.socket(zmq.SUB)
+        replay = self._context.socket(zmq.XPUB)
+        for socket in (cache, replay, control):
+            socket.setsockopt(zmq.LINGER, 0)
+        replay.setsockopt(zmq.XPUB_VERBOSE, 1)
+        replay.connect(self._inproc_in)
+        for head in RETAINED:
+            cache.setsockopt(zmq.SUBSCRIBE, head.encode())
+        cache.connect(self._inproc_out)
+        poller = zmq.Poller()
+        poller.register(cache, zmq.POLLIN)
+        poller.register(replay, zmq.POLLIN)
+        started, next_beat, seq = time.monotonic(), 0.0, 0
+        try:
+            while not self._stopping.is_set():
+                for socket, _ in poller.poll(100):
+                    if socket is cache:
+                        self._keep(cache.recv())
+                    else:
+                        self._replay(replay, replay.recv())
+                if time.monotonic() >= next_beat:
+                    next_beat = time.monotonic() + 1.0
+                    beat = messages.heartbeat(NODE, os.getpid(), time.monotonic() - started, "running",
+                                              {"cached": len(self.cached), "dropped": self.dropped})
+                    replay.send(wire.encode(f"heartbeat/{NODE}", {
+                        "v": wire.VERSION, "src": NODE, "seq": seq, "stamp": time.time_ns(), **beat}))
+                    seq += 1
+        finally:
+            control.send(b"TERMINATE")
+            proxy.join(5)
+            for socket in (cache, replay, control, steer):
+                socket.close()
+            self._close()
+        return 0
+
+    def stop(self):
+        self._stopping.set()
+
+    def _proxy(self, steer):
+        zmq.proxy_steerable(self._frontend, self._backend, None, steer)
+
+    def _keep(self, frame):
+        try:
+            message = wire.decode(frame)
+        except wire.WireError:
+            self.dropped += 1
+            return
+        self.cached[message.topic] = frame
+
+    def _replay(self, replay, subscription):
+        if subscription[:1] != b"\x01":
+            return
+        wanted = subscription[1:]
+        for frame in self.cached.values():
+            if frame.startswith(wanted):
+                replay.send(frame)
+
+    def _close(self):
+        if getattr(self, "_authenticator", None):
+            self._authenticator.stop()
+        for socket in (self._frontend, self._backend):
+            socket.close()
+        self._context.term()

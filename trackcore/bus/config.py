@@ -1,0 +1,87 @@
+"""Bus settings: flags over environment (``TRACK_BUS_*``) over ``configs/bus.toml`` over built-ins.
+
+``TRACK_BUS_CONFIG`` names another settings file. Every setting has a variable:
+``TRACK_BUS_PUB``, ``TRACK_BUS_SUB`` for the endpoints, ``TRACK_BUS_SERVER_SECRET``,
+``TRACK_BUS_AUTHORIZED``, ``TRACK_BUS_SERVER_PUBLIC``, ``TRACK_BUS_CLIENT_SECRET`` for keys.
+"""
+
+import ipaddress
+import os
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from trackcore.errors import ParameterError
+
+DEFAULT_FILE = Path(__file__).resolve().parents[2] / "configs" / "bus.toml"
+_BUILTIN = {
+    "endpoints": {"pub": "tcp://127.0.0.1:7410", "sub": "tcp://127.0.0.1:7411"},
+    "queues": {"broker_hwm": 10000, "publisher_hwm": 10000, "deep_hwm": 100000},
+    "security": {"server_secret": "", "authorized": "", "server_public": "", "client_secret": ""},
+}
+
+
+@dataclass(frozen=True)
+class Keys:
+    """CURVE key files (made by `track keys`); empty strings where none is set."""
+
+    server_secret: str = ""
+    authorized: str = ""
+    server_public: str = ""
+    client_secret: str = ""
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """Where the broker's two sockets are, queue depths, and keys."""
+
+    pub: str
+    sub: str
+    broker_hwm: int
+    publisher_hwm: int
+    deep_hwm: int
+    keys: Keys
+
+
+def load(pub=None, sub=None, path=None):
+    """The bus settings in force, with ``pub``/``sub`` flags (None: not given) on top."""
+    path = Path(path or os.environ.get("TRACK_BUS_CONFIG") or DEFAULT_FILE)
+    table = {section: dict(values) for section, values in _BUILTIN.items()}
+    if path.exists():
+        try:
+            read = tomllib.loads(path.read_text())
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+            raise ParameterError(f"{path}: {error}") from None
+        for section, values in read.items():
+            if section not in table or not isinstance(values, dict):
+                raise ParameterError(f"{path}: unknown section [{section}]")
+            for key, value in values.items():
+                if key not in table[section] or type(value) is not type(table[section][key]):
+                    raise ParameterError(f"{path}: bad setting {section}.{key} = {value!r}")
+                table[section][key] = value
+    for section in ("endpoints", "security"):
+        for key in table[section]:
+            table[section][key] = os.environ.get(f"TRACK_BUS_{key.upper()}", table[section][key])
+    keys = {k: _resolve(v, path.parent) for k, v in table["security"].items()}
+    config = BusConfig(**table["endpoints"], **table["queues"], keys=Keys(**keys))
+    return replace(config, pub=pub or config.pub, sub=sub or config.sub)
+
+
+def _resolve(value, base):
+    return str(base / value) if value and not os.path.isabs(value) else value
+
+
+def is_local(endpoint):
+    """True for ``ipc://``, ``inproc://`` and TCP on a loopback address; False for anything else."""
+    scheme, _, rest = endpoint.partition("://")
+    if scheme in ("ipc", "inproc"):
+        return True
+    if scheme != "tcp":
+        return False
+    host = rest.rpartition(":")[0].strip("[]")
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False

@@ -1,0 +1,145 @@
+"""The wire format: one ZeroMQ frame = topic (UTF-8) + NUL + msgpack map (docs/wire-format.md).
+
+Decoding applies hard size limits before and while unpacking, and checks every
+field a message type requires, so a hostile or broken peer can only produce a
+:class:`WireError`, which subscribers count by its ``reason`` and drop.
+"""
+
+from dataclasses import dataclass
+
+import msgpack
+
+from trackcore.errors import FormatError
+
+VERSION = 1
+KINDS = ("skeleton", "frame", "input", "meshdef", "mesh", "control", "heartbeat")
+MAX_MESSAGE = 16 * 1024 * 1024
+MAX_TOPIC = 255
+LIMITS = dict(
+    max_str_len=64 * 1024,
+    max_bin_len=MAX_MESSAGE,
+    max_array_len=64 * 1024,
+    max_map_len=4096,
+    max_ext_len=0,
+)
+
+_NUMBER = (int, float)
+_COMMON = {"v": int, "src": str, "seq": int, "stamp": int}
+_FIELDS = {
+    "skeleton": {"figure": str, "dofs": list, "layout": str, "hierarchy": dict, "rate": _NUMBER},
+    "frame": {"figure": str, "layout": str, "n": int, "t": _NUMBER, "values": bytes},
+    "input": {"device": str, "kind": str, "axes": list, "raw": list,
+              "buttons": int, "pressed": int, "released": int},
+    "meshdef": {"figure": str, "layout": str, "vertices": bytes, "faces": bytes},
+    "mesh": {"figure": str, "n": int, "t": _NUMBER, "vertices": bytes},
+    "control": {"set": dict},
+    "heartbeat": {"node": str, "pid": int, "uptime": _NUMBER, "state": str},
+}
+_OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict}}
+
+
+class WireError(FormatError):
+    """A message that cannot be used; ``reason`` is a short counter name."""
+
+    def __init__(self, reason, detail=""):
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class Message:
+    """A decoded message: ``topic`` is ``kind/name``, ``fields`` the msgpack map."""
+
+    topic: str
+    kind: str
+    name: str
+    fields: dict
+    raw: bytes
+
+    def __getitem__(self, key):
+        return self.fields[key]
+
+    def get(self, key, default=None):
+        return self.fields.get(key, default)
+
+
+def topic_of(kind, name):
+    """The topic string ``kind/name``, checked."""
+    topic = f"{kind}/{name}"
+    _check_topic(topic)
+    return topic
+
+
+def prefix(topic):
+    """The subscription bytes matching exactly ``topic`` (its name is not a prefix of another's)."""
+    return topic.encode() + b"\0"
+
+
+def encode(topic, fields):
+    """One frame for ``topic`` and the map ``fields`` (common fields included by the caller)."""
+    _check_topic(topic)
+    frame = topic.encode() + b"\0" + msgpack.packb(fields, use_bin_type=True)
+    if len(frame) > MAX_MESSAGE:
+        raise WireError("oversized", f"{len(frame)} bytes > {MAX_MESSAGE}")
+    return frame
+
+
+def split(frame):
+    """The topic of a raw frame and the offset of its body, without unpacking the body."""
+    if len(frame) > MAX_MESSAGE:
+        raise WireError("oversized", f"{len(frame)} bytes > {MAX_MESSAGE}")
+    end = frame.find(b"\0", 0, MAX_TOPIC + 1)
+    if end < 0:
+        raise WireError("no_topic", "no NUL within the first 256 bytes")
+    try:
+        topic = bytes(frame[:end]).decode()
+    except UnicodeDecodeError as error:
+        raise WireError("bad_topic", str(error)) from None
+    return topic, end + 1
+
+
+def decode(frame):
+    """A :class:`Message` from one raw frame (bytes or memoryview), or :class:`WireError`."""
+    frame = bytes(frame)
+    topic, start = split(frame)
+    kind, _, name = topic.partition("/")
+    if kind not in KINDS:
+        raise WireError("foreign", f"unknown topic {topic!r}")
+    if not name:
+        raise WireError("bad_topic", f"topic {topic!r} has no name")
+    try:
+        fields = msgpack.unpackb(frame[start:], raw=False, strict_map_key=True, **LIMITS)
+    except (ValueError, TypeError, msgpack.UnpackException) as error:
+        raise WireError("bad_msgpack", f"{type(error).__name__}: {error}") from None
+    if not isinstance(fields, dict):
+        raise WireError("not_map", type(fields).__name__)
+    if fields.get("v") != VERSION:
+        raise WireError("version", f"v={fields.get('v')!r}")
+    _check_fields(kind, fields)
+    return Message(topic, kind, name, fields, frame)
+
+
+def _check_topic(topic):
+    data = topic.encode()
+    if not 0 < len(data) <= MAX_TOPIC or b"\0" in data:
+        raise WireError("bad_topic", repr(topic))
+
+
+def _check_fields(kind, fields):
+    for table, required in ((_COMMON, True), (_FIELDS[kind], True), (_OPTIONAL.get(kind, {}), False)):
+        for key, kinds in table.items():
+            if key not in fields:
+                if required:
+                    raise WireError("missing_field", f"{kind} message without {key!r}")
+                continue
+            value = fields[key]
+            if not isinstance(value, kinds) or isinstance(value, bool):
+                raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
+    if fields["seq"] < 0:
+        raise WireError("bad_field", "seq < 0")
+    if kind == "frame":
+        count = len(fields["values"])
+        if count % 8 or ("velocities" in fields and len(fields["velocities"]) != count):
+            raise WireError("bad_length", "values/velocities not float64 of one length")
+    if kind == "mesh" and len(fields["vertices"]) % 12:
+        raise WireError("bad_length", "vertices not float32 triples")
