@@ -1,0 +1,90 @@
+"""What every device plugin shares: its errors, its identity, and how decoded values become events."""
+
+import time
+from dataclasses import dataclass
+
+from trackcore.errors import FormatError, TrackError
+from trackcore.input import InputEvent, button_numbers
+
+
+class ProtocolError(FormatError):
+    """Bytes that break a device protocol; names what was wrong and where in the stream."""
+
+    def __init__(self, message, source=None, offset=None):
+        self.offset = offset
+        where = f"byte {offset}" if offset is not None else None
+        text = f"{where}: {message}" if where else message
+        super().__init__(text, path=source)
+
+
+class DeviceError(TrackError):
+    """A device that cannot be opened, does not answer, or fails while read."""
+
+
+class DeviceGone(DeviceError):
+    """A device that vanished (unplugged, port closed, read error)."""
+
+
+@dataclass
+class Identity:
+    """What a device is: shown by ``track devices --list`` and answered to spacenavd clients."""
+
+    device_id: str
+    path: str
+    name: str
+    buttons: int = 0
+    devtype: int = 0
+    usbid: tuple = (0, 0)
+
+
+class Device:
+    """Base of the device plugins: keeps the last axes and buttons and makes events of them.
+
+    Subclasses decode their protocol into ``_motion(raw, axes)`` and ``_buttons(mask)``;
+    ``full_scale`` gives the device units that map to 1.0 on each axis.
+    """
+
+    name = ""
+    full_scale = (1.0,) * 6
+
+    def __init__(self, identity):
+        self.identity = identity
+        self.buttons = 0
+        self.raw = (0,) * 6
+
+    @property
+    def device_id(self):
+        return self.identity.device_id
+
+    def _motion(self, raw, frame_axes):
+        """An event for new motion: ``frame_axes`` are in device units, in the Spaceball frame."""
+        self.raw = tuple(raw)
+        axes = tuple(
+            max(-1.0, min(1.0, value / scale)) for value, scale in zip(frame_axes, self.full_scale)
+        )
+        return InputEvent(
+            device=self.device_id,
+            kind="motion",
+            axes=axes,
+            raw=self.raw,
+            buttons=self.buttons,
+            stamp=time.time_ns(),
+            motion=tuple(float(v) for v in frame_axes),
+        )
+
+    def _buttons(self, mask):
+        """An event for a change of buttons, or None when nothing changed."""
+        if mask == self.buttons:
+            return None
+        pressed = button_numbers(mask & ~self.buttons)
+        released = button_numbers(self.buttons & ~mask)
+        self.buttons = mask
+        return InputEvent(
+            device=self.device_id,
+            kind="button",
+            raw=self.raw,
+            buttons=mask,
+            pressed=pressed,
+            released=released,
+            stamp=time.time_ns(),
+        )

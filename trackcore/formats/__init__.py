@@ -1,0 +1,31 @@
+"""File formats: BVH, the native .trk, CSV export; chosen by extension (see :func:`read`, :func:`write`)."""
+
+from pathlib import Path
+
+from trackcore.errors import FormatError
+
+
+def _format_for(path):
+    from trackcore import plugins
+    suffix = Path(path).suffix.lower()
+    for fmt in plugins.formats().values():
+        if suffix in fmt.extensions:
+            return fmt
+    known = sorted({e for f in plugins.formats().values() for e in f.extensions})
+    raise FormatError(f"unknown file type {suffix or '(none)'!r} (known: {', '.join(known)})", path)
+
+
+def read(path, **options):
+    """Read a motion file of any registered format, by extension."""
+    fmt = _format_for(path)
+    if not hasattr(fmt, "read"):
+        raise FormatError(f"{fmt.name} files can be written, not read", path)
+    return fmt.read(path, **options)
+
+
+def write(path, motion, **options):
+    """Write a motion file of any registered format, by extension."""
+    fmt = _format_for(path)
+    if not hasattr(fmt, "write"):
+        raise FormatError(f"{fmt.name} files can be read, not written", path)
+    return fmt.write(path, motion, **options)

@@ -1,0 +1,29 @@
+"""Write a file so that a crash never leaves it half written: a temporary file, then a rename."""
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+from trackcore.errors import FormatError
+
+
+@contextlib.contextmanager
+def atomic_writer(path, mode="wb"):
+    """Open a temporary file beside ``path``; on success fsync it and rename it over ``path``."""
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    try:
+        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as error:
+        raise FormatError(f"cannot write here: {error.strerror or error}", path) from None
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise

@@ -1,0 +1,362 @@
+"""BVH files, read and written as ``../shared/specs/bvh.md`` lays down.
+
+Every channel is one JOINT (one DOF, one track) named ``<joint>.<channel>`` exactly as
+the file spells it; a BVH joint becomes a NEUTRAL node carrying its OFFSET (position
+channels replace the OFFSET axis by axis) followed by its channels' JOINTs, translations
+first, then rotations in the order listed (intrinsic). Angles are radians inside.
+An End Site becomes a NEUTRAL node ``<joint>.end``.
+"""
+
+import math
+import re
+import warnings
+from bisect import bisect_right
+
+import numpy as np
+
+from trackcore.errors import FormatError, HierarchyError
+from trackcore.formats.atomic import atomic_writer
+from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
+from trackcore.sequence import Motion, Sequence
+
+CHANNELS = {"xposition": (0, TRANSLATIONAL), "yposition": (1, TRANSLATIONAL), "zposition": (2, TRANSLATIONAL),
+            "xrotation": (0, ROTATIONAL), "yrotation": (1, ROTATIONAL), "zrotation": (2, ROTATIONAL)}
+_UNIT_AXES = np.eye(3)
+
+
+class _Lines:
+    """Line numbers of offsets in the text."""
+
+    def __init__(self, text):
+        self.starts = [0] + [m.end() for m in re.finditer("\n", text)]
+
+    def at(self, offset):
+        return bisect_right(self.starts, offset)
+
+
+def _decode(data, path):
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
+
+
+def read(path, scale=1.0):
+    """Read a BVH file into a Motion; raises FormatError naming the file and line."""
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except OSError as error:
+        raise FormatError(error.strerror or str(error), path) from None
+    return parse(_decode(data, path), path=str(path), scale=scale)
+
+
+def parse(text, path="<bvh>", scale=1.0):
+    """Parse BVH text into a Motion."""
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    lines = _Lines(text)
+    motion = re.search(r"^\s*MOTION\b", text, re.M | re.I)
+    if motion is None:
+        raise FormatError("no MOTION section", path, len(lines.starts))
+    joints = _parse_hierarchy(text[:motion.start()], path)
+    hierarchy = _build_hierarchy(joints, path, scale)
+    times, values = _parse_motion(text, motion.end(), lines, path, hierarchy, joints, scale)
+    frame_time = hierarchy.meta["frame_time"]
+    sequence = Sequence.from_frames(times, hierarchy.dofs, values, rate=1.0 / frame_time)
+    return Motion(hierarchy, sequence, source=path, meta={"format": "bvh", "frame_time": frame_time})
+
+
+def _parse_hierarchy(text, path):
+    """Joints as dicts (name, parent, offset, channels, line, ends) in file order."""
+    tokens = [(m.group(), text.count("\n", 0, m.start()) + 1) for m in re.finditer(r"\S+", text)]
+    joints, stack = [], []
+    pending = None  # a joint or end site whose '{' is expected next
+    if not tokens or tokens[0][0].upper() != "HIERARCHY":
+        raise FormatError("expected HIERARCHY", path, tokens[0][1] if tokens else 1)
+    i = 1
+    while i < len(tokens):
+        word, line = tokens[i]
+        upper = word.upper()
+        if upper in ("ROOT", "JOINT"):
+            if upper == "ROOT" and (stack or joints):
+                raise FormatError("a second ROOT", path, line)
+            if upper == "JOINT" and not stack:
+                raise FormatError("JOINT outside any ROOT", path, line)
+            names = []
+            i += 1
+            while i < len(tokens) and tokens[i][1] == line and tokens[i][0] != "{":
+                names.append(tokens[i][0])
+                i += 1
+            if not names:
+                raise FormatError(f"{upper} without a name", path, line)
+            pending = {"name": " ".join(names), "parent": stack[-1]["name"] if stack else None,
+                       "offset": None, "channels": [], "line": line, "ends": [], "end": False}
+        elif upper == "END":
+            if not stack or i + 1 >= len(tokens) or tokens[i + 1][0].upper() != "SITE":
+                raise FormatError("expected 'End Site' inside a joint", path, line)
+            pending = {"end": True, "offset": None, "line": line, "owner": stack[-1]}
+            i += 2
+        elif word == "{":
+            if pending is None:
+                raise FormatError("'{' without a joint", path, line)
+            if not pending["end"]:
+                joints.append(pending)
+            stack.append(pending)
+            pending = None
+            i += 1
+        elif word == "}":
+            if not stack:
+                raise FormatError("unbalanced '}'", path, line)
+            node = stack.pop()
+            if node["offset"] is None:
+                raise FormatError("joint without OFFSET", path, node["line"])
+            if node["end"]:
+                node["owner"]["ends"].append(node["offset"])
+            i += 1
+        elif pending is not None:
+            what = "End Site" if pending["end"] else repr(pending["name"])
+            raise FormatError(f"expected '{{' after {what}, found {word!r}", path, line)
+        elif not stack:
+            raise FormatError(f"unexpected {word!r} outside any joint", path, line)
+        elif upper == "OFFSET":
+            if i + 3 >= len(tokens):
+                raise FormatError("file ends inside OFFSET", path, line)
+            stack[-1]["offset"] = tuple(_number(tokens[i + k], path) for k in (1, 2, 3))
+            i += 4
+        elif upper == "CHANNELS":
+            stack[-1]["channels"] = _channel_list(tokens, i, stack[-1], path)
+            i += 2 + len(stack[-1]["channels"])
+        else:
+            raise FormatError(f"unexpected {word!r} in the hierarchy", path, line)
+    if stack or pending is not None:
+        opened = (stack[-1] if stack else pending)["line"]
+        raise FormatError("unbalanced braces: the '{' of the joint declared here is never closed", path, opened)
+    if not joints:
+        raise FormatError("no ROOT joint", path, 1)
+    return joints
+
+
+def _channel_list(tokens, i, joint, path):
+    line = tokens[i][1]
+    if joint["end"]:
+        raise FormatError("an End Site has no channels", path, line)
+    count_text = tokens[i + 1][0] if i + 1 < len(tokens) else ""
+    if not count_text.isdigit():
+        raise FormatError(f"channel count {count_text!r} is not a whole number", path, line)
+    count = int(count_text)
+    names = tokens[i + 2:i + 2 + count]
+    for k, (name, where) in enumerate(names):
+        if name.lower() not in CHANNELS:
+            if where != line:
+                raise FormatError(f"CHANNELS declares {count} channels but lists {k}", path, line)
+            raise FormatError(f"unknown channel {name!r}", path, where)
+    if len(names) < count:
+        raise FormatError(f"CHANNELS declares {count} channels but lists {len(names)}", path, line)
+    return [name for name, _ in names]
+
+
+def _number(token, path):
+    text, line = token
+    try:
+        value = float(text)
+    except ValueError:
+        raise FormatError(f"expected a number, found {text!r}", path, line) from None
+    if not math.isfinite(value):
+        raise FormatError(f"{text!r} is not a finite number", path, line)
+    return value
+
+
+def _build_hierarchy(joints, path, scale):
+    nodes, groups, dofs = [], [], []
+    frame_of = {}
+    seen = set()
+    for joint in joints:
+        name = joint["name"]
+        if name in seen:
+            raise FormatError(f"duplicate joint name {name!r}", path, joint["line"])
+        seen.add(name)
+        offset = np.array(joint["offset"], dtype=float) * scale
+        placed = offset.copy()
+        translations, rotations = [], []
+        for channel in joint["channels"]:
+            axis, kind = CHANNELS[channel.lower()]
+            if kind == TRANSLATIONAL:
+                placed[axis] = 0.0
+                translations.append((channel, axis))
+            else:
+                rotations.append((channel, axis))
+        if len(set(c.lower() for c in joint["channels"])) != len(joint["channels"]):
+            raise FormatError(f"joint {name!r} repeats a channel", path, joint["line"])
+        parent = frame_of.get(joint["parent"])
+        first = len(nodes)
+        nodes.append(Node(name, NodeType.NEUTRAL, None if parent is None else nodes[parent].name,
+                          tuple(placed)))
+        for channel, axis in translations + rotations:
+            kind = TRANSLATIONAL if channel.lower().endswith("position") else ROTATIONAL
+            nodes.append(Node(f"{name}.{channel}", NodeType.JOINT, nodes[-1].name,
+                              axis=tuple(_UNIT_AXES[axis]), kind=kind))
+        dofs.extend(f"{name}.{channel}" for channel in joint["channels"])
+        frame_of[name] = len(nodes) - 1
+        groups.append(Group(name, list(range(first, len(nodes))), len(nodes) - 1,
+                            {"offset": [float(x) for x in offset], "channels": list(joint["channels"])}))
+        for k, end in enumerate(joint["ends"]):
+            suffix = ".end" if k == 0 else f".end{k + 1}"
+            nodes.append(Node(f"{name}{suffix}", NodeType.NEUTRAL, nodes[frame_of[name]].name,
+                              tuple(np.array(end) * scale)))
+    try:
+        return Hierarchy(nodes, groups, dofs=dofs, name=joints[0]["name"], units="",
+                         meta={"format": "bvh", "scale": scale})
+    except HierarchyError as error:
+        raise FormatError(str(error), path) from None
+
+
+_HEADER = re.compile(r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)", re.I)
+
+
+def _parse_motion(text, start, lines, path, hierarchy, joints, scale):
+    header = _HEADER.match(text, start)
+    if header is None:
+        raise FormatError("expected 'Frames:' and 'Frame Time:' after MOTION", path, lines.at(start))
+    frames_text, dt_text = header.group(1), header.group(2)
+    if not re.fullmatch(r"\d+", frames_text):
+        raise FormatError(f"Frames: {frames_text!r} is not a whole number", path, lines.at(header.start(1)))
+    try:
+        frame_time = float(dt_text)
+    except ValueError:
+        raise FormatError(f"Frame Time: {dt_text!r} is not a number", path, lines.at(header.start(2))) from None
+    if not frame_time > 0 or not math.isfinite(frame_time):
+        raise FormatError(f"Frame Time must be positive, not {dt_text}", path, lines.at(header.start(2)))
+    hierarchy.meta["frame_time"] = frame_time
+    frames = int(frames_text)
+    channels = len(hierarchy.dofs)
+    body = text[header.end():]
+    numbers = _numbers(body)
+    if numbers is None or not np.all(np.isfinite(numbers)):
+        _raise_bad_number(body, lines.at(header.end()) - 1, path)
+    if numbers.size != frames * channels:
+        rows = sum(1 for row in body.split("\n") if row.strip())
+        raise FormatError(f"Frames: {frames} x {channels} channels = {frames * channels} values declared, "
+                          f"but {numbers.size} follow (in {rows} rows)", path, lines.at(header.start(1)))
+    values = numbers.reshape(frames, channels)
+    rotational = np.array([not d.lower().endswith("position") for d in hierarchy.dofs])
+    if frames:
+        values[:, rotational] = np.radians(values[:, rotational])
+        if scale != 1.0:
+            values[:, ~rotational] *= scale
+    times = np.arange(frames) / (1.0 / frame_time)
+    return times, values
+
+
+def _numbers(body):
+    """All numbers of the motion block, or None when a token is not a number."""
+    if not body.strip():
+        return np.zeros(0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        try:
+            return np.fromstring(body, dtype=float, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+
+
+def _raise_bad_number(body, first_line, path):
+    for k, row in enumerate(body.split("\n")):
+        for token in row.split():
+            try:
+                value = float(token)
+            except ValueError:
+                raise FormatError(f"expected a number, found {token!r}", path, first_line + k) from None
+            if not math.isfinite(value):
+                raise FormatError(f"{token!r} is not a finite number", path, first_line + k)
+    raise FormatError("unreadable motion data", path, first_line)
+
+
+# -- writing ----------------------------------------------------------------------------
+
+def _group_channels(hierarchy, group):
+    """(channel names, dof names, signs) of a group, from its file or from its JOINT axes."""
+    dof_nodes = [i for i in group.nodes if hierarchy.type[i] == NodeType.JOINT]
+    if "channels" in group.meta:
+        channels = list(group.meta["channels"])
+        dofs = [f"{group.name}.{c}" for c in channels]
+        return channels, dofs, [1.0] * len(channels)
+    channels, dofs, signs = [], [], []
+    for i in sorted(dof_nodes, key=lambda i: not hierarchy.translational[i]):
+        axis = hierarchy.axis[i]
+        k = int(np.argmax(np.abs(axis)))
+        if not np.isclose(abs(axis[k]), 1.0):
+            raise FormatError(f"joint {hierarchy.nodes[i].name!r}: BVH needs an X, Y or Z axis")
+        channels.append("XYZ"[k] + ("position" if hierarchy.translational[i] else "rotation"))
+        dofs.append(hierarchy.nodes[i].name)
+        signs.append(float(np.sign(axis[k])))
+    return channels, dofs, signs
+
+
+def _group_offset(hierarchy, group):
+    if "offset" in group.meta:
+        return np.array(group.meta["offset"], dtype=float)
+    offset = np.zeros(3)
+    for i in group.nodes:
+        if hierarchy.type[i] != NodeType.JOINT:
+            offset += hierarchy.offset[i]
+        elif np.any(hierarchy.offset[i]):
+            raise FormatError(f"joint {hierarchy.nodes[i].name!r}: BVH cannot hold an offset between DOFs")
+    return offset
+
+
+def write(path, motion, rate=None, precision=6):
+    """Write a Motion as BVH at ``rate`` (default: the sequence's nominal rate), atomically."""
+    hierarchy, sequence = motion.hierarchy, motion.sequence
+    rate = rate or sequence.rate or 30.0
+    frame_time = motion.meta.get("frame_time") if rate == sequence.rate else None
+    frame_time = frame_time or 1.0 / rate
+    group_of_frame = {g.frame: g for g in hierarchy.groups}
+    group_of_first = {g.nodes[0]: g for g in hierarchy.groups}
+    in_group = {i for g in hierarchy.groups for i in g.nodes}
+    columns, signs, rotational = [], [], []
+    out = ["HIERARCHY"]
+
+    def emit(group, depth):
+        pad = "\t" * depth
+        keyword = "ROOT" if depth == 0 else "JOINT"
+        channels, dofs, group_signs = _group_channels(hierarchy, group)
+        offset = _group_offset(hierarchy, group)
+        out.append(f"{pad}{keyword} {group.name}")
+        out.append(f"{pad}{{")
+        out.append(f"{pad}\tOFFSET {_fmt(offset, precision)}")
+        out.append(f"{pad}\tCHANNELS {len(channels)} {' '.join(channels)}")
+        columns.extend(dofs)
+        signs.extend(group_signs)
+        rotational.extend(c.lower().endswith("rotation") for c in channels)
+        for child in hierarchy.children[group.frame]:
+            if child in group_of_first:
+                emit(group_of_first[child], depth + 1)
+            elif hierarchy.type[child] == NodeType.NEUTRAL and child not in in_group:
+                end = hierarchy.offset[child]
+                out.extend([f"{pad}\tEnd Site", f"{pad}\t{{", f"{pad}\t\tOFFSET {_fmt(end, precision)}",
+                            f"{pad}\t}}"])
+        out.append(f"{pad}}}")
+
+    roots = [g for g in hierarchy.groups if hierarchy.parent[g.nodes[0]] < 0
+             or hierarchy.parent[g.nodes[0]] not in group_of_frame]
+    if len(roots) != 1:
+        raise FormatError(f"BVH holds one root joint; this figure has {len(roots)}", path)
+    emit(roots[0], 0)
+    times = sequence.start + np.arange(int(np.floor(sequence.duration * rate + 1e-6)) + 1) / rate \
+        if sequence.times.size else np.zeros(0)
+    values = np.zeros((times.size, len(columns)))
+    present = [j for j, d in enumerate(columns) if d in sequence.channels]
+    if present and times.size:
+        values[:, present] = sequence.sample(times, [columns[j] for j in present])
+    values *= np.array(signs)
+    rot = np.array(rotational, dtype=bool)
+    values[:, rot] = np.degrees(values[:, rot])
+    out += ["MOTION", f"Frames: {times.size}", f"Frame Time: {frame_time:.7g}"]
+    with atomic_writer(path, "w") as handle:
+        handle.write("\n".join(out) + "\n")
+        if times.size:
+            np.savetxt(handle, values, fmt=f"%.{precision}f", delimiter=" ")
+
+
+def _fmt(vector, precision):
+    return " ".join(f"{x:.{precision}f}" for x in vector)

@@ -1,0 +1,105 @@
+"""The native .trk format: msgpack, a versioned header, the hierarchy and its sequences, exactly.
+
+Layout (one msgpack map): ``format`` = "trackcore", ``version`` = 1, ``hierarchy`` (see
+Hierarchy.to_dict), ``sequences``: a list of maps with ``times`` (float64 bytes,
+little-endian), ``rate``, ``meta``, and ``tracks`` by name, each with ``index`` (int64
+bytes), ``values`` and ``slopes`` (float64 bytes), ``modes`` (int8 bytes), ``tension``.
+The first sequence is the motion; ``meta`` holds the motion's metadata.
+"""
+
+import msgpack
+import numpy as np
+
+from trackcore.errors import FormatError, TrackError
+from trackcore.formats.atomic import atomic_writer
+from trackcore.hierarchy import Hierarchy
+from trackcore.sequence import Channel, Motion, Sequence
+
+MAGIC = "trackcore"
+VERSION = 1
+_LIMIT = 1 << 30
+
+
+def _pack_array(array, dtype):
+    return np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tobytes()
+
+
+def _unpack_array(data, dtype, what, path):
+    if not isinstance(data, bytes) or len(data) % np.dtype(dtype).itemsize:
+        raise FormatError(f"{what}: not an array of {np.dtype(dtype).name}", path)
+    return np.frombuffer(data, dtype=np.dtype(dtype).newbyteorder("<")).astype(dtype)
+
+
+def sequence_to_dict(sequence):
+    return {"times": _pack_array(sequence.times, "f8"), "rate": sequence.rate, "meta": sequence.meta,
+            "tracks": {name: {"index": _pack_array(ch.index, "i8"), "values": _pack_array(ch.values, "f8"),
+                              "slopes": _pack_array(ch.slopes, "f8"), "modes": _pack_array(ch.modes, "i1"),
+                              "tension": float(ch.tension)}
+                       for name, ch in sequence.channels.items()}}
+
+
+def sequence_from_dict(data, path):
+    times = _unpack_array(data["times"], "f8", "times", path)
+    channels = {}
+    for name, item in data["tracks"].items():
+        where = f"track {name!r}"
+        index = _unpack_array(item["index"], "i8", where, path)
+        values = _unpack_array(item["values"], "f8", where, path)
+        slopes = _unpack_array(item["slopes"], "f8", where, path)
+        modes = _unpack_array(item["modes"], "i1", where, path)
+        if not index.size == values.size == slopes.size == modes.size:
+            raise FormatError(f"{where}: key arrays of different lengths", path)
+        channels[name] = Channel(index, values, slopes, modes, float(item.get("tension", 0.0)))
+    return Sequence(times, channels, rate=data.get("rate"), meta=data.get("meta") or {})
+
+
+def write(path, motion, extra_sequences=()):
+    """Write a Motion (and any further sequences) as .trk, atomically."""
+    payload = {"format": MAGIC, "version": VERSION, "hierarchy": motion.hierarchy.to_dict(),
+               "meta": dict(motion.meta),
+               "sequences": [sequence_to_dict(s) for s in (motion.sequence, *extra_sequences)]}
+    with atomic_writer(path) as handle:
+        handle.write(msgpack.packb(payload, use_bin_type=True, default=_plain))
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot store {type(value).__name__}")
+
+
+def read(path):
+    """Read a .trk file; refuses newer versions and truncated or foreign files clearly."""
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except OSError as error:
+        raise FormatError(error.strerror or str(error), path) from None
+    try:
+        payload = msgpack.unpackb(data, raw=False, strict_map_key=False, max_bin_len=_LIMIT,
+                                  max_str_len=_LIMIT, max_array_len=_LIMIT, max_map_len=_LIMIT)
+    except msgpack.ExtraData:
+        raise FormatError("trailing bytes after the data (not a .trk file?)", path) from None
+    except (ValueError, msgpack.UnpackException) as error:
+        reason = "truncated file" if "insufficient" in str(error).lower() or not data else f"not a .trk file ({error})"
+        raise FormatError(reason, path) from None
+    if not isinstance(payload, dict) or payload.get("format") != MAGIC:
+        raise FormatError("not a .trk file (no trackcore header)", path)
+    version = payload.get("version")
+    if not isinstance(version, int) or version > VERSION:
+        raise FormatError(f"written by a newer trackcore (format version {version}; this one reads "
+                          f"up to {VERSION})", path)
+    try:
+        hierarchy = Hierarchy.from_dict(payload["hierarchy"])
+        sequences = [sequence_from_dict(s, path) for s in payload["sequences"]]
+    except FormatError:
+        raise
+    except (KeyError, TypeError, AttributeError, TrackError) as error:
+        raise FormatError(f"ill-formed .trk content: {error}", path) from None
+    if not sequences:
+        raise FormatError("no sequence in the file", path)
+    motion = Motion(hierarchy, sequences[0], source=str(path), meta=dict(payload.get("meta") or {}))
+    motion.meta["extra_sequences"] = sequences[1:]
+    return motion

@@ -1,0 +1,282 @@
+"""The node_3D tree of a figure, compiled to flat arrays in topological order.
+
+Node types follow the TRACK paper: NEUTRAL (a fixed offset), JOINT (one degree of
+freedom, rotational about or translational along a unit axis of its own frame),
+FREE (an arbitrary rigid transform), FIGURE (a triangle mesh bound to its parent) and
+CAMERA (a projection). Every JOINT is one DOF, named like the track that drives it.
+
+A *group* gathers the nodes of one multi-DOF joint (a BVH joint, an anatomical joint):
+a NEUTRAL carrying the offset followed by its chain of JOINTs. Its ``frame`` node (the
+chain's last node) gives the joint's position and orientation to its children.
+"""
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from trackcore.errors import HierarchyError
+
+
+class NodeType(IntEnum):
+    NEUTRAL = 0
+    JOINT = 1
+    FREE = 2
+    FIGURE = 3
+    CAMERA = 4
+
+
+ROTATIONAL = "rotational"
+TRANSLATIONAL = "translational"
+
+
+@dataclass
+class Node:
+    """One node_3D; ``parent`` is a node name (None for a top-level node)."""
+
+    name: str
+    type: NodeType = NodeType.NEUTRAL
+    parent: str | None = None
+    offset: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 0.0, 0.0)
+    kind: str | None = None  # JOINT: ROTATIONAL or TRANSLATIONAL
+    limits: tuple | None = None  # JOINT: (low, high) in radians or length units
+    transform: np.ndarray | None = None  # FREE: rest transform (4x4) after the offset
+    mesh: dict | None = None  # FIGURE: {"vertices": (V,3), "faces": (T,3), "weights": optional}
+    camera: dict | None = None  # CAMERA: {"projection": "perspective"|"parallel", ...}
+
+
+@dataclass
+class Group:
+    """The nodes of one joint as a person names it; ``frame`` is the index of its last node."""
+
+    name: str
+    nodes: list
+    frame: int
+    meta: dict = field(default_factory=dict)
+
+
+def _unit(axis, name):
+    axis = np.asarray(axis, dtype=float)
+    norm = np.linalg.norm(axis)
+    if axis.shape != (3,) or not np.isfinite(norm) or norm == 0:
+        raise HierarchyError(f"joint {name!r}: axis {axis.tolist()} is not a non-zero 3-vector")
+    return axis / norm
+
+
+class Hierarchy:
+    """A figure's node tree, with its arrays (``parent``, ``type``, ``axis``, ``offset``...).
+
+    Nodes are kept in topological order (a parent before its children). ``dofs`` lists
+    the JOINT names in value order: the column order of every values array.
+    """
+
+    def __init__(self, nodes, groups=(), dofs=None, name="figure", units="", meta=None):
+        self.name = name
+        self.units = units
+        self.meta = dict(meta or {})
+        self.nodes = list(nodes)
+        self._index = {}
+        for i, node in enumerate(self.nodes):
+            if node.name in self._index:
+                raise HierarchyError(f"duplicate node name {node.name!r}")
+            if node.parent is not None and node.parent not in self._index:
+                raise HierarchyError(
+                    f"node {node.name!r}: parent {node.parent!r} is not an earlier node")
+            self._index[node.name] = i
+        joints = [n.name for n in self.nodes if n.type == NodeType.JOINT]
+        self.dofs = list(dofs) if dofs is not None else joints
+        if sorted(self.dofs) != sorted(joints):
+            raise HierarchyError("dofs must name every JOINT node exactly once")
+        self.groups = list(groups)
+        self._group_index = {g.name: g for g in self.groups}
+        self._compile()
+        self.motion_root = None
+        self.pose = np.zeros(len(self.dofs))
+
+    def _compile(self):
+        n = len(self.nodes)
+        self.parent = np.array([-1 if nd.parent is None else self._index[nd.parent]
+                                for nd in self.nodes], dtype=np.int64)
+        self.type = np.array([int(nd.type) for nd in self.nodes], dtype=np.int8)
+        self.offset = np.array([nd.offset for nd in self.nodes], dtype=float).reshape(n, 3)
+        self.axis = np.zeros((n, 3))
+        self.translational = np.zeros(n, dtype=bool)
+        self.dof_of_node = np.full(n, -1, dtype=np.int64)
+        self.rest = np.tile(np.eye(4), (n, 1, 1))
+        self.rest[:, :3, 3] = self.offset
+        dof_position = {name: i for i, name in enumerate(self.dofs)}
+        self.limits = np.tile([-np.inf, np.inf], (len(self.dofs), 1))
+        for i, nd in enumerate(self.nodes):
+            if nd.type == NodeType.JOINT:
+                if nd.kind not in (ROTATIONAL, TRANSLATIONAL):
+                    raise HierarchyError(f"joint {nd.name!r}: kind must be rotational or translational")
+                self.axis[i] = _unit(nd.axis, nd.name)
+                self.translational[i] = nd.kind == TRANSLATIONAL
+                self.dof_of_node[i] = dof_position[nd.name]
+                if nd.limits is not None:
+                    low, high = nd.limits
+                    if not low <= high:
+                        raise HierarchyError(f"joint {nd.name!r}: limits {nd.limits} are reversed")
+                    self.limits[dof_position[nd.name]] = (low, high)
+            elif nd.type == NodeType.FREE and nd.transform is not None:
+                self.rest[i] = self.rest[i] @ np.asarray(nd.transform, dtype=float)
+        self.node_of_dof = np.empty(len(self.dofs), dtype=np.int64)
+        self.node_of_dof[self.dof_of_node[self.dof_of_node >= 0]] = np.nonzero(self.dof_of_node >= 0)[0]
+        self.depth = np.zeros(n, dtype=np.int64)
+        for i in range(n):
+            if self.parent[i] >= 0:
+                self.depth[i] = self.depth[self.parent[i]] + 1
+        self.children = [[] for _ in range(n)]
+        for i, p in enumerate(self.parent):
+            if p >= 0:
+                self.children[p].append(i)
+
+    # -- lookup -------------------------------------------------------------------
+    def __len__(self):
+        return len(self.nodes)
+
+    def index(self, name):
+        """The array index of a node, by name or index."""
+        if isinstance(name, (int, np.integer)):
+            if not 0 <= name < len(self.nodes):
+                raise HierarchyError(f"no node at index {name}")
+            return int(name)
+        try:
+            return self._index[name]
+        except KeyError:
+            raise HierarchyError(f"{self.name}: no node named {name!r}") from None
+
+    def node(self, name):
+        return self.nodes[self.index(name)]
+
+    def dof_index(self, names):
+        """Column indices of DOF names."""
+        position = {name: i for i, name in enumerate(self.dofs)}
+        missing = [n for n in names if n not in position]
+        if missing:
+            raise HierarchyError(f"{self.name}: unknown DOF(s) {', '.join(missing)}")
+        return np.array([position[n] for n in names], dtype=np.int64)
+
+    def group(self, name):
+        try:
+            return self._group_index[name]
+        except KeyError:
+            raise HierarchyError(f"{self.name}: no joint named {name!r}") from None
+
+    @property
+    def joint_names(self):
+        """Names of the groups (joints as a person names them), in order."""
+        return [g.name for g in self.groups]
+
+    @property
+    def joint_frames(self):
+        """Node index giving each group's position, in group order."""
+        return np.array([g.frame for g in self.groups], dtype=np.int64)
+
+    def chain(self, root, end):
+        """Node indices from ``root`` down to ``end`` (both included); raises if not an ancestor."""
+        root, end = self.index(root), self.index(end)
+        path = [end]
+        while path[-1] != root:
+            parent = self.parent[path[-1]]
+            if parent < 0:
+                raise HierarchyError(f"{self.nodes[root].name!r} is not an ancestor of {self.nodes[end].name!r}")
+            path.append(int(parent))
+        return path[::-1]
+
+    def chain_dofs(self, root, end):
+        """Columns of the DOFs on the chain from ``root`` to ``end``."""
+        return np.array([self.dof_of_node[i] for i in self.chain(root, end) if self.dof_of_node[i] >= 0],
+                        dtype=np.int64)
+
+    # -- the node_3D object view -----------------------------------------------------
+    def local(self, name, values=None):
+        """Local direct matrix (to the parent) of a node at a pose (default: ``self.pose``)."""
+        from_pose = self.pose if values is None else values
+        from trackcore.kinematics import local_matrices
+        return local_matrices(self, np.asarray(from_pose)[None])[0, self.index(name)]
+
+    def local_inverse(self, name, values=None):
+        return rigid_inverse(self.local(name, values))
+
+    def world(self, name, values=None):
+        """Global direct matrix (to the world) of a node, honouring the motion root."""
+        from trackcore.kinematics import forward
+        pose = self.pose if values is None else values
+        return forward(self, np.asarray(pose)[None], root=self.motion_root)[0, self.index(name)]
+
+    def world_inverse(self, name, values=None):
+        return rigid_inverse(self.world(name, values))
+
+    def set_motion_root(self, name, values=None):
+        """Hold ``name``'s current world transform fixed and propagate the figure from it."""
+        from trackcore.kinematics import MotionRoot
+        world = self.world(name, values)
+        self.motion_root = None if name is None else MotionRoot(self.index(name), world)
+        return self.motion_root
+
+    # -- serialization ----------------------------------------------------------------
+    def to_dict(self):
+        """Plain data (lists, floats, strings) for files and bus messages."""
+        nodes = []
+        for nd in self.nodes:
+            item = {"name": nd.name, "type": nd.type.name, "parent": nd.parent,
+                    "offset": [float(x) for x in nd.offset]}
+            if nd.type == NodeType.JOINT:
+                item.update(axis=[float(x) for x in nd.axis], kind=nd.kind,
+                            limits=None if nd.limits is None else [float(x) for x in nd.limits])
+            if nd.transform is not None:
+                item["transform"] = np.asarray(nd.transform, float).tolist()
+            if nd.mesh is not None:
+                item["mesh"] = {k: np.asarray(v).tolist() for k, v in nd.mesh.items()}
+            if nd.camera is not None:
+                item["camera"] = dict(nd.camera)
+            nodes.append(item)
+        return {"name": self.name, "units": self.units, "dofs": list(self.dofs), "nodes": nodes,
+                "groups": [{"name": g.name, "nodes": list(map(int, g.nodes)), "frame": int(g.frame),
+                            "meta": g.meta} for g in self.groups],
+                "meta": self.meta}
+
+    @classmethod
+    def from_dict(cls, data):
+        """Inverse of :meth:`to_dict`; raises HierarchyError on ill-formed data."""
+        try:
+            nodes = []
+            for item in data["nodes"]:
+                mesh = item.get("mesh")
+                nodes.append(Node(
+                    name=str(item["name"]), type=NodeType[item["type"]], parent=item.get("parent"),
+                    offset=tuple(float(x) for x in item.get("offset", (0, 0, 0))),
+                    axis=tuple(float(x) for x in item.get("axis", (0, 0, 0))),
+                    kind=item.get("kind"),
+                    limits=None if item.get("limits") is None else tuple(item["limits"]),
+                    transform=None if item.get("transform") is None else np.array(item["transform"], float),
+                    mesh=None if mesh is None else {k: np.asarray(v) for k, v in mesh.items()},
+                    camera=item.get("camera")))
+            groups = [Group(str(g["name"]), list(g["nodes"]), int(g["frame"]), dict(g.get("meta") or {}))
+                      for g in data.get("groups", ())]
+            return cls(nodes, groups, dofs=data.get("dofs"), name=data.get("name", "figure"),
+                       units=data.get("units", ""), meta=data.get("meta"))
+        except HierarchyError:
+            raise
+        except (KeyError, TypeError, ValueError) as error:
+            raise HierarchyError(f"ill-formed hierarchy data: {type(error).__name__}: {error}") from None
+
+    def layout(self):
+        """A short stable hash of the DOFs and the hierarchy (the bus's ``layout`` field)."""
+        import hashlib
+        import json
+        text = json.dumps({"dofs": self.dofs, "nodes": self.to_dict()["nodes"]}, sort_keys=True)
+        return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def rigid_inverse(matrix):
+    """Inverse of rigid transforms (..., 4, 4): transpose the rotation, rotate back the translation."""
+    matrix = np.asarray(matrix)
+    inverse = np.zeros_like(matrix)
+    rotation_t = np.swapaxes(matrix[..., :3, :3], -1, -2)
+    inverse[..., :3, :3] = rotation_t
+    inverse[..., :3, 3] = -np.einsum("...ij,...j->...i", rotation_t, matrix[..., :3, 3])
+    inverse[..., 3, 3] = 1.0
+    return inverse

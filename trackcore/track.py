@@ -1,0 +1,230 @@
+"""Tracks of keys (time, value, slope) interpolated by cubic Hermite segments.
+
+Slope modes, per key:
+- CARDINAL (default): (1 - tension) times the chord from the previous to the next key,
+  (v[i+1] - v[i-1]) / (t[i+1] - t[i-1]); end keys use the one-sided chord.
+- CLAMPED: the cardinal slope, zero at a local extremum and limited to three times the
+  smaller neighbouring chord, so the curve never overshoots its keys (Fritsch-Carlson).
+- FLAT: zero slope.
+- LINEAR: the segment after the key is a straight line (the key's slope is its chord).
+- FREE: the slope stored with the key (set by a user, or a recorded velocity).
+- STEPPED: the value holds until the next key.
+
+Evaluation is vectorized over any array of times, exact at key times, and constant
+outside the keyed range (derivative zero there).
+"""
+
+from enum import IntEnum
+
+import numpy as np
+
+from trackcore.errors import EditError
+
+
+class SlopeMode(IntEnum):
+    CARDINAL = 0
+    CLAMPED = 1
+    FLAT = 2
+    LINEAR = 3
+    FREE = 4
+    STEPPED = 5
+
+
+def parse_mode(mode):
+    """A SlopeMode from a SlopeMode, an int or a name (case-insensitive)."""
+    if isinstance(mode, SlopeMode):
+        return mode
+    if isinstance(mode, str):
+        try:
+            return SlopeMode[mode.upper()]
+        except KeyError:
+            names = ", ".join(m.name.lower() for m in SlopeMode)
+            raise EditError(f"unknown slope mode {mode!r} (one of {names})") from None
+    return SlopeMode(int(mode))
+
+
+def chords(times, values):
+    """Chord slopes of consecutive keys: (n - 1,) or (n - 1, k) for column values."""
+    dt = np.diff(times)
+    return np.diff(values, axis=0) / (dt if values.ndim == 1 else dt[:, None])
+
+
+def resolve_slopes(times, values, modes, slopes=None, tension=0.0):
+    """The slope of every key from its mode; ``values`` may hold columns (n, k)."""
+    times = np.asarray(times, dtype=float)
+    values = np.asarray(values, dtype=float)
+    modes = np.broadcast_to(np.asarray(modes, dtype=np.int8), values.shape)
+    n = times.size
+    out = np.zeros(values.shape)
+    if n < 2:
+        if slopes is not None:
+            out = np.where(modes == SlopeMode.FREE, slopes, out)
+        return out
+    d = chords(times, values)
+    cardinal = np.empty(values.shape)
+    cardinal[0], cardinal[-1] = d[0], d[-1]
+    if n > 2:
+        span = times[2:] - times[:-2]
+        cardinal[1:-1] = (values[2:] - values[:-2]) / (span if values.ndim == 1 else span[:, None])
+    cardinal *= 1.0 - tension
+    out = np.where(modes == SlopeMode.CARDINAL, cardinal, out)
+    if np.any(modes == SlopeMode.CLAMPED):
+        clamped = cardinal.copy()
+        left, right = d[:-1], d[1:]
+        limit = 3.0 * np.minimum(np.abs(left), np.abs(right))
+        inner = np.where(left * right <= 0, 0.0, np.sign(cardinal[1:-1]) * np.minimum(np.abs(cardinal[1:-1]), limit))
+        clamped[1:-1] = inner
+        clamped[0], clamped[-1] = d[0], d[-1]
+        out = np.where(modes == SlopeMode.CLAMPED, clamped, out)
+    if np.any(modes == SlopeMode.LINEAR):
+        outgoing = np.concatenate([d, d[-1:]], axis=0)
+        out = np.where(modes == SlopeMode.LINEAR, outgoing, out)
+    if np.any(modes == SlopeMode.FREE):
+        if slopes is None:
+            raise EditError("a FREE key needs a slope")
+        slopes = np.broadcast_to(np.asarray(slopes, dtype=float), values.shape)
+        free = modes == SlopeMode.FREE
+        if not np.all(np.isfinite(slopes[free])):
+            raise EditError("a FREE key's slope must be a finite number")
+        out = np.where(free, slopes, out)
+    return out
+
+
+def segment_table(times, values, slopes, modes):
+    """Per-segment Hermite data: start time, width, end values and end tangents (scaled by width).
+
+    A LINEAR key makes its outgoing segment a line, a STEPPED key a constant.
+    Returns (t0, width, p0, p1, m0, m1), the last four shaped (n - 1,) or (n - 1, k).
+    """
+    t0 = times[:-1]
+    width = np.diff(times)
+    w = width if values.ndim == 1 else width[:, None]
+    p0, p1 = values[:-1], values[1:].copy()
+    m0, m1 = slopes[:-1] * w, slopes[1:] * w
+    lead = np.broadcast_to(np.asarray(modes, dtype=np.int8), values.shape)[:-1]
+    linear = lead == SlopeMode.LINEAR
+    if linear.any():
+        chord = p1 - p0
+        m0, m1 = np.where(linear, chord, m0), np.where(linear, chord, m1)
+    stepped = lead == SlopeMode.STEPPED
+    if stepped.any():
+        p1 = np.where(stepped, p0, p1)
+        m0, m1 = np.where(stepped, 0.0, m0), np.where(stepped, 0.0, m1)
+    return t0, width, p0, p1, m0, m1
+
+
+def evaluate_table(times, table, last_values, query, derivative=False):
+    """Evaluate segments of :func:`segment_table` at ``query`` times (any shape)."""
+    query = np.asarray(query, dtype=float)
+    flat = query.reshape(-1)
+    t0, width, p0, p1, m0, m1 = table
+    seg = np.searchsorted(times, flat, side="right") - 1
+    np.clip(seg, 0, t0.size - 1, out=seg)
+    u = (flat - t0[seg]) / width[seg]
+    np.clip(u, 0.0, 1.0, out=u)
+    column = (slice(None),) if p0.ndim == 1 else (slice(None), None)
+    u = u[column]
+    u2 = u * u
+    if not derivative:
+        u3 = u2 * u
+        h01 = 3.0 * u2 - 2.0 * u3
+        out = p0[seg] * (1.0 - h01) + p1[seg] * h01 + m0[seg] * (u3 - 2.0 * u2 + u) + m1[seg] * (u3 - u2)
+        after = flat >= times[-1]
+        if after.any():
+            out[after] = last_values
+    else:
+        d01 = 6.0 * (u - u2)
+        out = ((p1[seg] - p0[seg]) * d01 + m0[seg] * (3.0 * u2 - 4.0 * u + 1.0)
+               + m1[seg] * (3.0 * u2 - 2.0 * u)) / width[seg][column]
+        outside = (flat < times[0]) | (flat > times[-1])
+        if outside.any():
+            out[outside] = 0.0
+    return out.reshape(query.shape + p0.shape[1:])
+
+
+def _validated_times(times):
+    times = np.asarray(times, dtype=float).reshape(-1)
+    if times.size == 0:
+        raise EditError("a track needs at least one key")
+    if not np.all(np.isfinite(times)):
+        raise EditError("key times must be finite")
+    if np.any(np.diff(times) <= 0):
+        bad = int(np.nonzero(np.diff(times) <= 0)[0][0])
+        raise EditError(f"key times must increase strictly (key {bad + 1} at {times[bad + 1]!r} "
+                        f"follows {times[bad]!r})")
+    return times
+
+
+class Track:
+    """A Hermite track; build with ``Track(times, values, slopes=None, modes=None, tension=0)``.
+
+    Without ``modes``, a key with a given slope is FREE and one without is CARDINAL.
+    The arrays are read-only: edits make a new Track.
+    """
+
+    def __init__(self, times, values, slopes=None, modes=None, tension=0.0):
+        times = _validated_times(times)
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if values.shape != times.shape:
+            raise EditError(f"{times.size} key times but {values.size} values")
+        if not np.all(np.isfinite(values)):
+            raise EditError("key values must be finite")
+        if slopes is not None:
+            slopes = np.broadcast_to(np.asarray(slopes, dtype=float), times.shape)
+        if modes is None:
+            modes = np.full(times.size, SlopeMode.CARDINAL if slopes is None else SlopeMode.FREE, np.int8)
+            if slopes is not None:
+                modes[np.isnan(slopes)] = SlopeMode.CARDINAL
+        elif isinstance(modes, (str, SlopeMode, int)):
+            modes = np.full(times.size, parse_mode(modes), np.int8)
+        else:
+            modes = np.array([parse_mode(m) for m in modes], dtype=np.int8)
+            if modes.shape != times.shape:
+                raise EditError(f"{times.size} keys but {modes.size} slope modes")
+        if not -1.0 <= tension <= 1.0:
+            raise EditError(f"tension {tension} outside [-1, 1]")
+        resolved = resolve_slopes(times, values, modes, slopes, tension)
+        for array in (times, values, resolved, modes):
+            array.flags.writeable = False
+        self.times, self.values, self.slopes, self.modes, self.tension = times, values, resolved, modes, tension
+        self._table = None
+
+    def __len__(self):
+        return self.times.size
+
+    def __repr__(self):
+        return f"Track({self.times.size} keys, {self.times[0]:g}..{self.times[-1]:g} s)"
+
+    @property
+    def start(self):
+        return float(self.times[0])
+
+    @property
+    def end(self):
+        return float(self.times[-1])
+
+    def _segments(self):
+        if self._table is None:
+            self._table = segment_table(self.times, self.values, self.slopes, self.modes)
+        return self._table
+
+    def __call__(self, t):
+        """Values at times ``t`` (any shape)."""
+        if self.times.size == 1:
+            return np.full(np.shape(t), self.values[0])
+        return evaluate_table(self.times, self._segments(), self.values[-1], t)
+
+    def derivative(self, t):
+        """Derivatives (units per second) at times ``t``."""
+        if self.times.size == 1:
+            return np.zeros(np.shape(t))
+        return evaluate_table(self.times, self._segments(), self.values[-1], t, derivative=True)
+
+    def replace(self, times=None, values=None, slopes=None, modes=None, tension=None):
+        """A new Track with some key arrays replaced; FREE slopes are kept unless given."""
+        free = self.slopes if slopes is None else slopes
+        return Track(self.times if times is None else times,
+                     self.values if values is None else values,
+                     free,
+                     self.modes if modes is None else modes,
+                     self.tension if tension is None else tension)
