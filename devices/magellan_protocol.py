@@ -12,7 +12,6 @@ from devices.base import ProtocolError
 
 CR = 0x0D
 MAX_LINE = 128
-NIBBLES = b"0AB3D5GH9:K<MN?"  # placeholder, replaced below
 NIBBLES = bytes(0x30 | v if bin(v).count("1") % 2 == 0 else 0x40 | v for v in range(16))
 NOISE = frozenset((0x00, 0x0A, 0x11, 0x13))
 ECHOES = frozenset(b"mcnqpzb")

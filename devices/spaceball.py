@@ -45,6 +45,7 @@ class Spaceball(Device):
     @classmethod
     def open(cls, spec, *, startup_delay=1.0, reply_timeout=2.0, link=None):
         """Open ``spec`` (a port path), run the reset handshake, or raise DeviceError."""
+        owned = link is None
         link = link or SerialLink(spec, stopbits=1, xonxoff=True)
         parser = proto.SpaceballParser(source=spec)
         lines = []
@@ -62,7 +63,7 @@ class Spaceball(Device):
                 raise DeviceError(f"{spec}: no Spaceball answered @RESET within {reply_timeout:g} s")
             link.write(proto.START)
         except DeviceError:
-            if link is not None:
+            if owned:
                 link.close()
             raise
         name, buttons, devtype = proto.model_from_firmware("\n".join(lines))

@@ -106,3 +106,39 @@ def broker(processes):
     process = processes.start("bus", "--json")
     assert json_line(process)["event"] == "ready"
     return process
+
+
+def synthetic_skeleton(figure, dofs):
+    """Skeleton fields for a figure of ``dofs`` translational DOFs under one root (no core needed)."""
+    from trackcore.bus import messages
+
+    names = [f"j{i}.t" for i in range(dofs)]
+    nodes = [{"name": "root", "type": "NEUTRAL", "parent": -1}]
+    return messages.skeleton(figure, names, {"nodes": nodes}, 100.0)
+
+
+def publish_frames(figure, count, rate, dofs, node="synthetic"):
+    """Publish a skeleton and ``count`` frames (value j of frame n = n + j/1000) at ``rate`` Hz."""
+    import numpy as np
+
+    from trackcore.bus import Publisher, messages
+
+    skeleton = synthetic_skeleton(figure, dofs)
+    with Publisher(node, linger=5) as publisher:
+        publisher.send(f"skeleton/{figure}", skeleton, retain=True)
+        publisher.wait_for_subscriber(f"frame/{figure}", 10)
+        start = time.monotonic()
+        offsets = np.arange(dofs) / 1000
+        for n in range(count):
+            delay = start + n / rate - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            publisher.beat()
+            publisher.send(f"frame/{figure}",
+                           messages.frame(figure, skeleton["layout"], n, n / rate, n + offsets))
+        return {"sent": publisher.sent, "dropped": publisher.dropped}
+
+
+if __name__ == "__main__":
+    figure, count, rate, dofs = sys.argv[1], *map(int, sys.argv[2:5])
+    print(json.dumps(publish_frames(figure, count, rate, dofs)), flush=True)

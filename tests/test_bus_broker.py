@@ -1,0 +1,197 @@
+"""The broker as a real process on loopback: replay to late joiners, restarts, bad peers, slow peers, CURVE."""
+
+import signal
+import subprocess
+import sys
+import threading
+
+import msgpack
+import numpy as np
+import zmq
+
+from bus_helpers import (ROOT, broker, bus_config, free_endpoint, json_line, processes,  # noqa: F401
+                         synthetic_skeleton, wait_until)
+from trackcore.bus import Publisher, Subscriber, messages, wire
+
+
+def first(subscriber, kind, timeout=5):
+    for message in subscriber.messages(timeout):
+        if message.kind == kind:
+            return message
+    raise AssertionError(f"no {kind} message within {timeout}s; dropped {dict(subscriber.dropped)}")
+
+
+def test_a_late_subscriber_gets_the_skeleton_and_an_early_one_sees_it_once(broker, bus_config):
+    skeleton = synthetic_skeleton("walker", 3)
+    with Publisher("pub", bus_config) as publisher, Subscriber(["frame/walker"], bus_config) as early:
+        assert publisher.wait_for_subscriber("skeleton/walker", 5)
+        publisher.send("skeleton/walker", skeleton, retain=True)
+        assert first(early, "skeleton")["layout"] == skeleton["layout"]
+        with Subscriber(["frame/walker"], bus_config) as late:
+            got = first(late, "skeleton")
+            assert got["dofs"] == skeleton["dofs"] and got["hierarchy"] == skeleton["hierarchy"]
+            assert late.skeletons["walker"]["layout"] == skeleton["layout"]
+            publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], 7, 0.07, [1, 2, 3]))
+            for subscriber in (early, late):
+                frame = first(subscriber, "frame")
+                assert frame["n"] == 7 and messages.values_of(frame).tolist() == [1, 2, 3]
+            assert sum(1 for m in early.messages(0.3) if m.kind == "skeleton") == 0
+
+
+def test_a_new_skeleton_layout_replaces_the_cached_one(broker, bus_config):
+    old, new = synthetic_skeleton("walker", 2), synthetic_skeleton("walker", 5)
+    with Publisher("pub", bus_config) as publisher:
+        assert publisher.wait_for_subscriber("skeleton/walker", 5)
+        publisher.send("skeleton/walker", old, retain=True)
+        publisher.send("skeleton/walker", new, retain=True)
+        with Subscriber(["skeleton/"], bus_config) as late:
+            assert first(late, "skeleton")["layout"] == new["layout"]
+            assert [m for m in late.messages(0.3) if m.kind == "skeleton"] == []
+
+
+def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_dropped(broker, bus_config):
+    context = zmq.Context.instance()
+    raw = context.socket(zmq.PUB)
+    raw.setsockopt(zmq.LINGER, 0)
+    raw.connect(bus_config.pub)
+    skeleton = synthetic_skeleton("walker", 2)
+    good = {"v": 1, "src": "raw", "seq": 0, "stamp": 0}
+    frame = {**good, **messages.frame("walker", skeleton["layout"], 1, 0.0, [4.0, 5.0])}
+    with Subscriber([""], bus_config) as subscriber:
+        assert wait_until(lambda: subscriber.recv(0.05) is not None, 5)  # the broker's heartbeat
+        bad = [
+            b"\x00\x01\x02 not a message",
+            b"frame/walker\0" + msgpack.packb(frame)[:-5],
+            b"frame/walker\0" + msgpack.packb({**frame, "values": b"1234567"}),
+            b"frame/nobody\0" + msgpack.packb({**frame, "layout": "unknown"}),
+            b"weather/today\0" + msgpack.packb(frame),
+            b"frame/walker\0" + b"\xdd\xff\xff\xff\xff",
+            b"frame/walker\0" + bytes(wire.MAX_MESSAGE + 1),
+        ]
+        raw.send(wire.encode("skeleton/walker", {**good, **skeleton}))
+        for message in bad:
+            raw.send(message)
+        raw.send(wire.encode("frame/walker", {**frame, "seq": 1}))
+        got = first(subscriber, "frame")
+        assert messages.values_of(got).tolist() == [4.0, 5.0]
+        assert subscriber.dropped == {"no_topic": 1, "bad_msgpack": 2, "bad_length": 1, "no_skeleton": 1,
+                                      "foreign": 1, "oversized": 1}
+        beat = first(subscriber, "heartbeat", timeout=3)
+        assert beat.name == "bus" and broker.poll() is None
+    raw.close()
+
+
+def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(processes, bus_config):
+    bus = processes.start("bus", "--json")
+    json_line(bus)
+    skeleton = synthetic_skeleton("walker", 4)
+    stop = threading.Event()
+
+    def publish():
+        with Publisher("pub", bus_config) as publisher:
+            publisher.send("skeleton/walker", skeleton, retain=True)
+            n = 0
+            while not stop.wait(0.005):
+                publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, 0, [n] * 4))
+                n += 1
+
+    thread = threading.Thread(target=publish)
+    thread.start()
+    try:
+        with Subscriber(["frame/walker"], bus_config) as subscriber:
+            before = first(subscriber, "frame")["n"]
+            bus.send_signal(signal.SIGKILL)
+            bus.wait(5)
+            list(subscriber.messages(0.3))
+            assert subscriber.recv(0.5) is None
+            restarted = processes.start("bus", "--json")
+            json_line(restarted)
+            after = first(subscriber, "frame", timeout=10)["n"]
+            assert after > before
+            assert subscriber.lost["frame/walker"] > 0
+            with Subscriber(["frame/walker"], bus_config) as newcomer:
+                assert first(newcomer, "skeleton", timeout=5)["layout"] == skeleton["layout"]
+    finally:
+        stop.set()
+        thread.join(5)
+
+
+def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, processes, bus_config):
+    settings = tmp_path / "bus.toml"
+    settings.write_text(f'[endpoints]\npub = "{bus_config.pub}"\nsub = "{bus_config.sub}"\n'
+                        "[queues]\nbroker_hwm = 50\n")
+    bus = processes.start("bus", "--json", env={"TRACK_BUS_CONFIG": str(settings)})
+    json_line(bus)
+    context = zmq.Context.instance()
+    slow = context.socket(zmq.SUB)
+    slow.setsockopt(zmq.RCVHWM, 10)
+    slow.setsockopt(zmq.RCVBUF, 4096)
+    slow.setsockopt(zmq.LINGER, 0)
+    slow.setsockopt(zmq.SUBSCRIBE, b"frame/")
+    slow.connect(bus_config.sub)
+    count, dofs = 3000, 180
+    fast = [Subscriber(["frame/walker"], bus_config) for _ in range(2)]
+    publisher = subprocess.Popen([sys.executable, str(ROOT / "tests" / "bus_helpers.py"), "walker",
+                                  str(count), "1000", str(dofs)], stdout=subprocess.PIPE, cwd=ROOT)
+    try:
+        numbers = [[], []]
+        deadline_done = threading.Event()
+        while not deadline_done.is_set() and min(map(len, numbers)) < count:
+            for got, subscriber in zip(numbers, fast):
+                message = subscriber.recv(0.001)
+                if message is not None and message.kind == "frame":
+                    got.append(message["n"])
+            if publisher.poll() is not None and all(s.recv(0.5) is None for s in fast):
+                deadline_done.set()
+        summary = msgpack.unpackb(msgpack.packb(__import__("json").loads(publisher.stdout.read())))
+        assert summary == {"sent": summary["sent"], "dropped": 0} and summary["sent"] >= count + 1
+        for got, subscriber in zip(numbers, fast):
+            assert got == list(range(count)) and subscriber.lost["frame/walker"] == 0
+        received = []
+        while slow.poll(200):
+            received.append(wire.decode(slow.recv())["n"])
+        assert len(received) < count / 2
+        assert np.all(np.diff(received) > 0)
+    finally:
+        publisher.kill()
+        publisher.wait(5)
+        publisher.stdout.close()
+        for subscriber in fast:
+            subscriber.close()
+        slow.close()
+
+
+def test_curve_admits_only_clients_with_authorized_keys(tmp_path, processes, bus_config):
+    keys = tmp_path / "keys"
+    for name in ("server", "viewer", "stranger"):
+        assert processes.start("keys", keys, "--name", name).wait(10) == 0
+    authorized = tmp_path / "authorized"
+    authorized.mkdir()
+    (authorized / "viewer.key").write_bytes((keys / "viewer.key").read_bytes())
+    bus = processes.start("bus", "--json", "--secret", keys / "server.key_secret", "--authorized", authorized)
+    assert json_line(bus)["curve"] is True
+
+    def heartbeat_as(client):
+        env = {"TRACK_BUS_SERVER_PUBLIC": str(keys / "server.key")}
+        if client:
+            env["TRACK_BUS_CLIENT_SECRET"] = str(keys / f"{client}.key_secret")
+        from trackcore.bus import config
+
+        with __import__("pytest").MonkeyPatch.context() as patch:
+            for name, value in env.items():
+                patch.setenv(name, value)
+            loaded = config.load()
+        with Subscriber(["heartbeat/"], loaded) as subscriber:
+            return subscriber.recv(2.5)
+
+    assert heartbeat_as("viewer")["node"] == "bus"
+    assert heartbeat_as("stranger") is None
+    assert heartbeat_as(None) is None
+
+
+def test_binding_off_loopback_without_keys_is_refused_in_one_line(processes):
+    bus = processes.start("bus", "--pub", "tcp://0.0.0.0:0", "--sub", free_endpoint())
+    assert bus.wait(10) == 2
+    errors = "".join(bus.errors) if wait_until(lambda: bus.errors, 2) else ""
+    assert errors.startswith("track: error: refusing to bind tcp://0.0.0.0:0 without CURVE keys")
+    assert errors.count("\n") == 1 and "Traceback" not in errors
