@@ -40,10 +40,11 @@ def test_a_late_subscriber_gets_the_skeleton_and_an_early_one_sees_it_once(broke
 
 def test_a_new_skeleton_layout_replaces_the_cached_one(broker, bus_config):
     old, new = synthetic_skeleton("walker", 2), synthetic_skeleton("walker", 5)
-    with Publisher("pub", bus_config) as publisher:
+    with Publisher("pub", bus_config) as publisher, Subscriber(["skeleton/"], bus_config) as early:
         assert publisher.wait_for_subscriber("skeleton/walker", 5)
         publisher.send("skeleton/walker", old, retain=True)
         publisher.send("skeleton/walker", new, retain=True)
+        assert [first(early, "skeleton")["layout"] for _ in "ab"] == [old["layout"], new["layout"]]
         with Subscriber(["skeleton/"], bus_config) as late:
             assert first(late, "skeleton")["layout"] == new["layout"]
             assert [m for m in late.messages(0.3) if m.kind == "skeleton"] == []

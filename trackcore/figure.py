@@ -88,5 +88,19 @@ def _build(spec, height):
         for prefix, mirrored in _sided(entry):
             offset = np.array(entry.get("offset", (0, 0, 0)), float) * height * (_MIRROR if mirrored else 1)
             nodes.append(Node(prefix + entry["name"], NodeType.NEUTRAL, parent_of(entry, prefix), tuple(offset)))
-    return Hierarchy(nodes, groups, name=spec.get("name", "figure"), units=spec.get("units", ""),
-                     meta={"height": height})
+    return Hierarchy(nodes, _depth_first(groups, nodes), name=spec.get("name", "figure"),
+                     units=spec.get("units", ""), meta={"height": height})
+
+
+def _depth_first(groups, nodes):
+    """Groups in depth-first order, as a BVH file lists its joints."""
+    children = {}
+    for i, node in enumerate(nodes):
+        children.setdefault(node.parent, []).append(node.name)
+    order, stack = {}, [None]
+    while stack:
+        name = stack.pop()
+        if name is not None:
+            order[name] = len(order)
+        stack.extend(reversed(children.get(name, [])))
+    return sorted(groups, key=lambda g: order[nodes[g.nodes[0]].name])

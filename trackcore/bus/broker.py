@@ -78,11 +78,11 @@ class Broker:
         started, next_beat, seq = time.monotonic(), 0.0, 0
         try:
             while not self._stopping.is_set():
-                for socket, _ in poller.poll(100):
-                    if socket is cache:
-                        self._keep(cache.recv())
-                    else:
-                        self._replay(replay, replay.recv())
+                poller.poll(100)
+                while cache.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+                    self._keep(cache.recv())
+                while replay.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+                    self._replay(replay, replay.recv())
                 if time.monotonic() >= next_beat:
                     next_beat = time.monotonic() + 1.0
                     beat = messages.heartbeat(NODE, os.getpid(), time.monotonic() - started, "running",

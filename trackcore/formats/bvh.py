@@ -11,6 +11,7 @@ import math
 import re
 import warnings
 from bisect import bisect_right
+from pathlib import Path
 
 import numpy as np
 
@@ -204,7 +205,7 @@ def _build_hierarchy(joints, path, scale):
             nodes.append(Node(f"{name}{suffix}", NodeType.NEUTRAL, nodes[frame_of[name]].name,
                               tuple(np.array(end) * scale)))
     try:
-        return Hierarchy(nodes, groups, dofs=dofs, name=joints[0]["name"], units="",
+        return Hierarchy(nodes, groups, dofs=dofs, name=Path(path).stem, units="",
                          meta={"format": "bvh", "scale": scale})
     except HierarchyError as error:
         raise FormatError(str(error), path) from None
@@ -274,13 +275,29 @@ def _raise_bad_number(body, first_line, path):
 # -- writing ----------------------------------------------------------------------------
 
 def _group_channels(hierarchy, group):
-    """(channel names, dof names, signs) of a group, from its file or from its JOINT axes."""
+    """(channel names, dof names, signs, bases) of a group, from its file or its JOINT axes.
+
+    A position channel holds the translation itself: its DOF value plus the offset of
+    the group's fixed nodes along that axis (its base).
+    """
+    fixed = sum((hierarchy.offset[i] for i in group.nodes if hierarchy.type[i] != NodeType.JOINT), np.zeros(3))
     dof_nodes = [i for i in group.nodes if hierarchy.type[i] == NodeType.JOINT]
     if "channels" in group.meta:
         channels = list(group.meta["channels"])
         dofs = [f"{group.name}.{c}" for c in channels]
-        return channels, dofs, [1.0] * len(channels)
-    channels, dofs, signs = [], [], []
+    else:
+        channels, dofs = _derived_channels(hierarchy, dof_nodes)
+    signs, bases = [], []
+    for channel, dof in zip(channels, dofs):
+        node = hierarchy.index(dof)
+        axis, kind = CHANNELS[channel.lower()]
+        signs.append(float(np.sign(hierarchy.axis[node][axis])))
+        bases.append(float(fixed[axis]) if kind == TRANSLATIONAL else 0.0)
+    return channels, dofs, signs, bases
+
+
+def _derived_channels(hierarchy, dof_nodes):
+    channels, dofs = [], []
     for i in sorted(dof_nodes, key=lambda i: not hierarchy.translational[i]):
         axis = hierarchy.axis[i]
         k = int(np.argmax(np.abs(axis)))
@@ -288,8 +305,7 @@ def _group_channels(hierarchy, group):
             raise FormatError(f"joint {hierarchy.nodes[i].name!r}: BVH needs an X, Y or Z axis")
         channels.append("XYZ"[k] + ("position" if hierarchy.translational[i] else "rotation"))
         dofs.append(hierarchy.nodes[i].name)
-        signs.append(float(np.sign(axis[k])))
-    return channels, dofs, signs
+    return channels, dofs
 
 
 def _group_offset(hierarchy, group):
@@ -313,13 +329,13 @@ def write(path, motion, rate=None, precision=6):
     group_of_frame = {g.frame: g for g in hierarchy.groups}
     group_of_first = {g.nodes[0]: g for g in hierarchy.groups}
     in_group = {i for g in hierarchy.groups for i in g.nodes}
-    columns, signs, rotational = [], [], []
+    columns, signs, bases, rotational = [], [], [], []
     out = ["HIERARCHY"]
 
     def emit(group, depth):
         pad = "\t" * depth
         keyword = "ROOT" if depth == 0 else "JOINT"
-        channels, dofs, group_signs = _group_channels(hierarchy, group)
+        channels, dofs, group_signs, group_bases = _group_channels(hierarchy, group)
         offset = _group_offset(hierarchy, group)
         out.append(f"{pad}{keyword} {group.name}")
         out.append(f"{pad}{{")
@@ -327,6 +343,7 @@ def write(path, motion, rate=None, precision=6):
         out.append(f"{pad}\tCHANNELS {len(channels)} {' '.join(channels)}")
         columns.extend(dofs)
         signs.extend(group_signs)
+        bases.extend(group_bases)
         rotational.extend(c.lower().endswith("rotation") for c in channels)
         for child in hierarchy.children[group.frame]:
             if child in group_of_first:
@@ -348,7 +365,7 @@ def write(path, motion, rate=None, precision=6):
     present = [j for j, d in enumerate(columns) if d in sequence.channels]
     if present and times.size:
         values[:, present] = sequence.sample(times, [columns[j] for j in present])
-    values *= np.array(signs)
+    values = values * np.array(signs) + np.array(bases)
     rot = np.array(rotational, dtype=bool)
     values[:, rot] = np.degrees(values[:, rot])
     out += ["MOTION", f"Frames: {times.size}", f"Frame Time: {frame_time:.7g}"]

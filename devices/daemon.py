@@ -1,0 +1,245 @@
+"""The device daemon: finds devices, opens them as they appear, runs each through its pipeline
+and hands every event to the sinks (the bus publisher, a printer, the spacenavd server).
+
+Hotplug is by polling every ``scan_interval`` seconds (HID enumeration, serial port
+paths), so a device that appears is opened within a scan plus its handshake; one that
+vanishes is closed, reported, and opened again when it comes back. Nothing a device
+does (a read error, garbage, a plugin bug) stops the daemon.
+"""
+
+import dataclasses
+import logging
+import os
+import select
+import signal
+import threading
+import time
+
+from devices.config import Config, ConfigError, load
+from devices.pipeline import Pipeline
+from devices.serial_probe import SerialTiming, open_serial, parse_serial_spec
+from devices.spacemouse import SpaceMouse
+from devices.spnav_server import SpnavServer
+from devices.workers import Mailbox, Worker
+from trackcore.input import InputEvent
+
+log = logging.getLogger("devices")
+
+MAX_RETRY = 8.0
+
+
+class Daemon:
+    """Runs the devices; ``sinks`` are callables taking each processed :class:`InputEvent`."""
+
+    def __init__(self, config=None, *, serial=(), sinks=(), hid_transport=None, config_path=None,
+                 spnav_socket=None, timing=None):
+        self.config = config or Config()
+        self.config_path = config_path
+        self.extra_serial = tuple(serial)
+        self.sinks = list(sinks)
+        self.transport = hid_transport
+        self.timing = timing or SerialTiming(startup_delay=self.config.daemon.startup_delay)
+        self.mailbox = Mailbox()
+        self.workers = {}
+        self.devices = {}
+        self.pipelines = {}
+        self.retry = {}
+        self.repeat_due = {}
+        self.next_scan = 0.0
+        self.stopping = threading.Event()
+        self.reload_requested = False
+        socket_path = spnav_socket if spnav_socket is not None else self.config.daemon.spnav_socket
+        self.spnav = SpnavServer(socket_path, self.identities) if socket_path else None
+        self.serial_specs = self._serial_specs()
+
+    def _serial_specs(self):
+        return [parse_serial_spec(text) for text in (*self.config.daemon.serial, *self.extra_serial)]
+
+    def identities(self):
+        """The identities of the open devices, in the order they were opened."""
+        return [device.identity for device in self.devices.values()]
+
+    # -- the loop ---------------------------------------------------------------------------
+
+    def run(self):
+        """Serve until ``stop()`` (or SIGTERM/SIGINT); SIGHUP reloads the configuration."""
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGHUP, lambda *_: self.request_reload())
+            signal.signal(signal.SIGTERM, lambda *_: self.stop())
+        try:
+            while not self.stopping.is_set():
+                self.step(0.5)
+        finally:
+            self.close()
+
+    def stop(self):
+        self.stopping.set()
+        self.mailbox.wake()
+
+    def request_reload(self):
+        self.reload_requested = True
+        self.mailbox.wake()
+
+    def step(self, timeout):
+        """One turn: scan if due, wait for input at most ``timeout`` s, dispatch what arrived."""
+        now = time.monotonic()
+        if now >= self.next_scan:
+            self.scan()
+            self.next_scan = now + self.config.daemon.scan_interval
+        deadline = min([now + timeout, self.next_scan, *self.repeat_due.values()])
+        sockets = self.spnav.sockets() if self.spnav else []
+        readable, _, _ = select.select([self.mailbox.read_fd, *sockets], [], [], max(0.0, deadline - now))
+        for sock in readable:
+            if sock is not self.mailbox.read_fd:
+                self.spnav.readable(sock)
+        for message in self.mailbox.drain():
+            self._handle(*message)
+        self._repeat(time.monotonic())
+        if self.reload_requested:
+            self.reload_requested = False
+            self.reload()
+
+    # -- devices coming and going -----------------------------------------------------------
+
+    def scan(self):
+        """Start a worker for every device present and not yet open (respecting retry backoff)."""
+        now = time.monotonic()
+        wanted = {}
+        if self.config.daemon.hid:
+            try:
+                infos = SpaceMouse.probe(self.transport, self.config.daemon.hid_ids)
+            except Exception as error:  # enumeration failing must not stop the daemon
+                log.warning("HID enumeration failed: %s", error)
+                infos = []
+            for info in infos:
+                wanted[("hid", info["path"])] = self._hid_opener(info)
+        for port, protocol in self.serial_specs:
+            if os.path.exists(port):
+                wanted[("serial", port)] = self._serial_opener(port, protocol)
+        for key in [k for k in self.devices if k[0] == "hid" and k not in wanted]:
+            self._lost(key, "no longer connected")
+        for key, opener in wanted.items():
+            if key in self.workers or self.retry.get(key, (0.0, 0))[0] > now:
+                continue
+            worker = Worker(key, opener, self.mailbox)
+            self.workers[key] = worker
+            worker.start()
+
+    def _hid_opener(self, info):
+        led = self.config.daemon.led
+        return lambda: SpaceMouse.open(info, self.transport, led=led, extra_ids=self.config.daemon.hid_ids)
+
+    def _serial_opener(self, port, protocol):
+        return lambda: open_serial(port, protocol, self.timing)
+
+    def _handle(self, what, key, *rest):
+        if what == "opened":
+            self._opened(key, rest[0])
+        elif what == "events" and self.devices.get(key) is rest[0]:
+            for event in rest[1]:
+                self._dispatch(rest[0], event)
+        elif what == "failed":
+            self.workers.pop(key, None)
+            self._back_off(key, rest[0])
+        elif what == "gone" and self.devices.get(key) is rest[0]:
+            self._lost(key, str(rest[1]))
+
+    def _opened(self, key, device):
+        self.devices[key] = device
+        self.retry.pop(key, None)
+        identity = device.identity
+        settings = self.config.settings_for(identity.device_id, device.name)
+        self.pipelines[identity.device_id] = Pipeline(settings, device.full_scale)
+        log.info("opened %s: %s on %s", identity.device_id, identity.name, identity.path)
+        self._emit(self._notice("added", device, ""), identity)
+
+    def _lost(self, key, reason):
+        device = self.devices.pop(key)
+        worker = self.workers.pop(key, None)
+        if worker:
+            worker.stop()
+        self.pipelines.pop(device.device_id, None)
+        self.repeat_due.pop(device.device_id, None)
+        log.warning("closed %s: %s", device.device_id, reason)
+        self._emit(self._notice("removed", device, reason), device.identity)
+
+    def _back_off(self, key, error):
+        failures = self.retry.get(key, (0.0, 0))[1] + 1
+        delay = min(MAX_RETRY, self.config.daemon.scan_interval * 2 ** (failures - 1))
+        self.retry[key] = (time.monotonic() + delay, failures)
+        if failures == 1:
+            log.warning("%s (retrying)", error)
+
+    @staticmethod
+    def _notice(kind, device, reason):
+        identity = device.identity
+        info = {"name": identity.name, "path": identity.path, "buttons": identity.buttons,
+                "devtype": identity.devtype, "usbid": list(identity.usbid), "reason": reason}
+        return InputEvent(device=identity.device_id, kind=kind, stamp=time.time_ns(), info=info)
+
+    # -- events -----------------------------------------------------------------------------
+
+    def _dispatch(self, device, event):
+        pipeline = self.pipelines[device.device_id]
+        processed = pipeline.process(event)
+        if processed is None:
+            return
+        interval = pipeline.settings.repeat_interval_ms
+        if processed.kind == "motion" and interval:
+            self.repeat_due[device.device_id] = time.monotonic() + interval / 1000.0
+        self._emit(processed, device.identity)
+
+    def _repeat(self, now):
+        for device_id, due in list(self.repeat_due.items()):
+            if due > now:
+                continue
+            pipeline = self.pipelines[device_id]
+            event = pipeline.repeated()
+            if event is None:
+                del self.repeat_due[device_id]
+                continue
+            self.repeat_due[device_id] = now + pipeline.settings.repeat_interval_ms / 1000.0
+            identity = next(d.identity for d in self.devices.values() if d.device_id == device_id)
+            self._emit(event, identity)
+
+    def _emit(self, event, identity):
+        for sink in self.sinks:
+            try:
+                sink(event)
+            except Exception as error:  # a failing sink is reported, never fatal
+                log.warning("event sink %r failed: %s", sink, error)
+        if self.spnav:
+            self.spnav.publish(event, identity)
+
+    # -- configuration ----------------------------------------------------------------------
+
+    def reload(self):
+        """Read the configuration file again; an invalid file keeps the current configuration."""
+        if not self.config_path:
+            return
+        try:
+            config = load(self.config_path)
+        except ConfigError as error:
+            log.error("configuration not reloaded, keeping the previous one: %s", error)
+            return
+        self.config = config
+        self.timing = dataclasses.replace(self.timing, startup_delay=config.daemon.startup_delay)
+        self.serial_specs = self._serial_specs()
+        for key, device in list(self.devices.items()):
+            settings = config.settings_for(device.device_id, device.name)
+            self.pipelines[device.device_id].reconfigure(settings)
+        log.info("configuration reloaded from %s", self.config_path)
+
+    def close(self):
+        """Stop every worker (each closes its device) and the spacenavd server."""
+        for worker in self.workers.values():
+            worker.stop()
+        for worker in self.workers.values():
+            worker.join(timeout=2.0)
+        if not any(worker.is_alive() for worker in self.workers.values()):
+            self.mailbox.close()
+        self.workers.clear()
+        self.devices.clear()
+        if self.spnav:
+            self.spnav.close()
+            self.spnav = None

@@ -1,0 +1,93 @@
+"""One thread per device: open it (handshakes may take seconds), then read it until it fails.
+
+Workers never touch the daemon's state: they put messages on a queue and wake the
+daemon's select through a pipe, so a slow handshake or a blocking HID read never
+delays another device.
+"""
+
+import logging
+import os
+import threading
+
+from devices.base import DeviceError
+
+log = logging.getLogger(__name__)
+
+READ_SLICE = 0.2
+
+
+class Mailbox:
+    """A queue of worker messages plus a pipe whose read end wakes the daemon's select."""
+
+    def __init__(self):
+        import queue
+
+        self.queue = queue.SimpleQueue()
+        self.read_fd, self.write_fd = os.pipe()
+        os.set_blocking(self.read_fd, False)
+        os.set_blocking(self.write_fd, False)
+
+    def put(self, *message):
+        self.queue.put(message)
+        self.wake()
+
+    def wake(self):
+        try:
+            os.write(self.write_fd, b"!")
+        except BlockingIOError:
+            pass
+
+    def drain(self):
+        try:
+            while os.read(self.read_fd, 4096):
+                pass
+        except BlockingIOError:
+            pass
+        messages = []
+        while not self.queue.empty():
+            messages.append(self.queue.get_nowait())
+        return messages
+
+    def close(self):
+        os.close(self.read_fd)
+        os.close(self.write_fd)
+
+
+class Worker(threading.Thread):
+    """Opens a device with ``opener()`` and forwards its events as ("events", key, device, list).
+
+    Other messages: ("opened", key, device), ("failed", key, error) when it could not be
+    opened, ("gone", key, device, error) when it vanished or failed while read.
+    """
+
+    def __init__(self, key, opener, mailbox):
+        super().__init__(name=f"device {key}", daemon=True)
+        self.key = key
+        self.opener = opener
+        self.mailbox = mailbox
+        self.stopping = threading.Event()
+
+    def run(self):
+        try:
+            device = self.opener()
+        except DeviceError as error:
+            self.mailbox.put("failed", self.key, error)
+            return
+        except Exception as error:  # a device plugin's bug must not stop the daemon
+            self.mailbox.put("failed", self.key, DeviceError(f"{self.key}: {type(error).__name__}: {error}"))
+            return
+        self.mailbox.put("opened", self.key, device)
+        try:
+            while not self.stopping.is_set():
+                events = device.read(READ_SLICE)
+                if events:
+                    self.mailbox.put("events", self.key, device, events)
+        except DeviceError as error:
+            self.mailbox.put("gone", self.key, device, error)
+        except Exception as error:  # a read error never stops the daemon
+            self.mailbox.put("gone", self.key, device, DeviceError(f"{type(error).__name__}: {error}"))
+        finally:
+            device.close()
+
+    def stop(self):
+        self.stopping.set()

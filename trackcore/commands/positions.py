@@ -1,0 +1,49 @@
+"""`track positions`: world positions of every joint, frame by frame."""
+
+import sys
+
+import numpy as np
+
+from trackcore import kinematics
+from trackcore.commands._common import add_scale, frame_range, positive, print_json, read_motion
+
+VERB = "positions"
+HELP = "print the world position of every joint at every frame (file units)"
+EXAMPLE = "track positions walk.bvh --frames 0:10 --json"
+
+
+def add_arguments(parser):
+    parser.add_argument("file", help="a .bvh or .trk file")
+    parser.add_argument("--frames", metavar="A:B", help="frames A (included) to B (excluded)")
+    parser.add_argument("--rate", type=positive, metavar="HZ", help="resample at this rate (default: nominal)")
+    output = parser.add_mutually_exclusive_group()
+    output.add_argument("--json", action="store_true", help="JSON: joints, frames, times, positions")
+    output.add_argument("--csv", action="store_true", help="CSV: one row per frame (the default)")
+    add_scale(parser)
+
+
+def joint_positions(motion, rate=None, frames=None):
+    """(frame numbers, times, positions (F, J, 3)) of every joint, sampled at ``rate``."""
+    h, seq = motion.hierarchy, motion.sequence
+    times = seq.frame_times(rate)
+    numbers = frame_range(frames, times.size)
+    times = times[numbers]
+    values = np.zeros((times.size, len(h.dofs)))
+    bound = [d for d in h.dofs if d in seq.channels]
+    if bound and times.size:
+        values[:, h.dof_index(bound)] = seq.sample(times, bound)
+    return numbers, times, kinematics.positions(h, values)
+
+
+def run(args):
+    motion = read_motion(args.file, args.scale)
+    numbers, times, positions = joint_positions(motion, args.rate, args.frames)
+    joints = motion.hierarchy.joint_names
+    if args.json:
+        print_json({"joints": joints, "frames": numbers, "times": times, "positions": positions})
+        return 0
+    header = ["frame", "time"] + [f"{j}.{axis}" for j in joints for axis in "xyz"]
+    sys.stdout.write(",".join(header) + "\n")
+    table = np.column_stack([numbers, times, positions.reshape(len(numbers), -1)])
+    np.savetxt(sys.stdout, table, fmt=["%d", "%.9g"] + ["%.9g"] * (table.shape[1] - 2), delimiter=",")
+    return 0
