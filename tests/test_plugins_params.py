@@ -82,9 +82,10 @@ def test_changes_hold_only_what_was_given():
 
 def test_values_from_toml_and_json_files(tmp_path):
     toml = tmp_path / "walk.toml"
-    toml.write_text('rv = 2\n[other]\nsteps = 9\n')
+    toml.write_text('rv = 2\n')
     assert SCHEMA.load(toml)["rv"] == 2.0
-    assert SCHEMA.load(toml, table="other")["steps"] == 9
+    toml.write_text('[walking]\nsteps = 9\n')
+    assert SCHEMA.load(toml, table="walking")["steps"] == 9
     doc = tmp_path / "walk.json"
     doc.write_text(json.dumps({"target": [1, 2, 3]}))
     assert SCHEMA.load(doc)["target"] == (1.0, 2.0, 3.0)
