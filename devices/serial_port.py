@@ -12,8 +12,8 @@ from devices.base import DeviceError, DeviceGone
 class SerialLink:
     """One open serial port: ``read(timeout)`` returns what arrived, ``DeviceGone`` when it vanished.
 
-    DTR and RTS are kept asserted (spacenavd means to but calls TIOCMGET instead of
-    TIOCMSET). Nothing is flushed on open, so a device that announced itself before the
+    pyserial asserts DTR and RTS on open, as the devices want (spacenavd means to but
+    calls TIOCMGET instead of TIOCMSET). Nothing is flushed on open, so a device that announced itself before the
     host spoke is still heard.
     """
 
@@ -26,8 +26,6 @@ class SerialLink:
             )
         except (serial.SerialException, OSError, ValueError) as error:
             raise DeviceError(f"{path}: cannot open serial port: {error}") from None
-        self.port.dtr = True
-        self.port.rts = True
         self._fd = self.port.fileno()
 
     def configure(self, *, stopbits, xonxoff, rtscts):
