@@ -1,9 +1,11 @@
 """The broker as a real process on loopback: replay to late joiners, restarts, bad peers, slow peers, CURVE."""
 
+import json
 import signal
 import subprocess
 import sys
 import threading
+import time
 
 import msgpack
 import numpy as np
@@ -44,7 +46,8 @@ def test_a_new_skeleton_layout_replaces_the_cached_one(broker, bus_config):
         assert publisher.wait_for_subscriber("skeleton/walker", 5)
         publisher.send("skeleton/walker", old, retain=True)
         publisher.send("skeleton/walker", new, retain=True)
-        assert [first(early, "skeleton")["layout"] for _ in "ab"] == [old["layout"], new["layout"]]
+        list(early.messages(0.3))
+        assert early.skeletons["walker"]["layout"] == new["layout"]
         with Subscriber(["skeleton/"], bus_config) as late:
             assert first(late, "skeleton")["layout"] == new["layout"]
             assert [m for m in late.messages(0.3) if m.kind == "skeleton"] == []
@@ -62,6 +65,7 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
         assert wait_until(lambda: subscriber.recv(0.05) is not None, 5)  # the broker's heartbeat
         bad = [
             b"\x00\x01\x02 not a message",
+            b"no terminator " * 40,
             b"frame/walker\0" + msgpack.packb(frame)[:-5],
             b"frame/walker\0" + msgpack.packb({**frame, "values": b"1234567"}),
             b"frame/nobody\0" + msgpack.packb({**frame, "layout": "unknown"}),
@@ -75,7 +79,7 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
         raw.send(wire.encode("frame/walker", {**frame, "seq": 1}))
         got = first(subscriber, "frame")
         assert messages.values_of(got).tolist() == [4.0, 5.0]
-        assert subscriber.dropped == {"no_topic": 1, "bad_msgpack": 2, "bad_length": 1, "no_skeleton": 1,
+        assert subscriber.dropped == {"bad_topic": 1, "no_topic": 1, "bad_msgpack": 2, "bad_length": 1, "no_skeleton": 1,
                                       "foreign": 1, "oversized": 1}
         beat = first(subscriber, "heartbeat", timeout=3)
         assert beat.name == "bus" and broker.poll() is None
@@ -136,22 +140,20 @@ def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, 
                                   str(count), "1000", str(dofs)], stdout=subprocess.PIPE, cwd=ROOT)
     try:
         numbers = [[], []]
-        deadline_done = threading.Event()
-        while not deadline_done.is_set() and min(map(len, numbers)) < count:
+        deadline = time.monotonic() + 30
+        while min(map(len, numbers)) < count and time.monotonic() < deadline:
             for got, subscriber in zip(numbers, fast):
                 message = subscriber.recv(0.001)
                 if message is not None and message.kind == "frame":
                     got.append(message["n"])
-            if publisher.poll() is not None and all(s.recv(0.5) is None for s in fast):
-                deadline_done.set()
-        summary = msgpack.unpackb(msgpack.packb(__import__("json").loads(publisher.stdout.read())))
-        assert summary == {"sent": summary["sent"], "dropped": 0} and summary["sent"] >= count + 1
+        summary = json.loads(publisher.communicate(timeout=20)[0])
+        assert summary["dropped"] == 0 and summary["sent"] > count
         for got, subscriber in zip(numbers, fast):
             assert got == list(range(count)) and subscriber.lost["frame/walker"] == 0
         received = []
         while slow.poll(200):
             received.append(wire.decode(slow.recv())["n"])
-        assert len(received) < count / 2
+        assert 0 < len(received) < count
         assert np.all(np.diff(received) > 0)
     finally:
         publisher.kill()

@@ -2,7 +2,8 @@
 
 The proxy moves every message in C, in its own thread. Beside it, on inproc
 endpoints of the same two sockets, two small sockets keep the newest ``skeleton/*``
-and ``meshdef/*`` message of each topic (a SUB on the XPUB side) and replay them
+and ``meshdef/*`` message of each topic (a SUB on the XPUB side, subscribed before
+any client can connect) and replay them
 whenever a subscription covering them arrives (an XPUB on the XSUB side, which the
 proxy forwards every subscription to because the public XPUB is verbose). Replays
 also reach earlier subscribers, who ignore a skeleton whose layout they have.
@@ -38,7 +39,7 @@ class Broker:
         self._backend.setsockopt(zmq.XPUB_VERBOSE, 1)
         self._backend.setsockopt(zmq.SNDHWM, config.broker_hwm)
         self._frontend.setsockopt(zmq.RCVHWM, config.broker_hwm)
-        self._frontend.setsockopt(zmq.MAXMSGSIZE, wire.MAX_MESSAGE)
+        self._frontend.setsockopt(zmq.MAXMSGSIZE, wire.TRANSPORT_LIMIT)
         for socket in (self._frontend, self._backend):
             socket.setsockopt(zmq.LINGER, 0)
         try:
@@ -54,6 +55,13 @@ class Broker:
             raise
         self._frontend.bind(self._inproc_in)
         self._backend.bind(self._inproc_out)
+        self._cache = self._context.socket(zmq.SUB)
+        self._cache.setsockopt(zmq.LINGER, 0)
+        for head in RETAINED:
+            self._cache.setsockopt(zmq.SUBSCRIBE, head.encode())
+        self._cache.connect(self._inproc_out)
+        for _ in RETAINED:
+            self._frontend.send(self._backend.recv())
 
     def run(self):
         """Serve until stopped; return 0."""
@@ -63,15 +71,12 @@ class Broker:
         steer.connect(f"inproc://control-{id(self)}")
         proxy = threading.Thread(target=self._proxy, args=(steer,), name="bus-proxy", daemon=True)
         proxy.start()
-        cache = self._context.socket(zmq.SUB)
+        cache = self._cache
         replay = self._context.socket(zmq.XPUB)
-        for socket in (cache, replay, control):
+        for socket in (replay, control):
             socket.setsockopt(zmq.LINGER, 0)
         replay.setsockopt(zmq.XPUB_VERBOSE, 1)
         replay.connect(self._inproc_in)
-        for head in RETAINED:
-            cache.setsockopt(zmq.SUBSCRIBE, head.encode())
-        cache.connect(self._inproc_out)
         poller = zmq.Poller()
         poller.register(cache, zmq.POLLIN)
         poller.register(replay, zmq.POLLIN)
@@ -93,7 +98,7 @@ class Broker:
         finally:
             control.send(b"TERMINATE")
             proxy.join(5)
-            for socket in (cache, replay, control, steer):
+            for socket in (replay, control, steer):
                 socket.close()
             self._close()
         return 0
@@ -123,6 +128,7 @@ class Broker:
     def _close(self):
         if getattr(self, "_authenticator", None):
             self._authenticator.stop()
-        for socket in (self._frontend, self._backend):
-            socket.close()
+        for socket in (self._frontend, self._backend, getattr(self, "_cache", None)):
+            if socket is not None:
+                socket.close()
         self._context.term()

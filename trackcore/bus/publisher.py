@@ -35,6 +35,7 @@ class Publisher:
         self._socket = (context or zmq.Context.instance()).socket(zmq.XPUB)
         self._socket.setsockopt(zmq.SNDHWM, config.publisher_hwm)
         self._socket.setsockopt(zmq.XPUB_NODROP, 1)
+        self._socket.setsockopt(zmq.IMMEDIATE, 1)
         self._socket.setsockopt(zmq.LINGER, int(linger * 1000))
         security.connect(self._socket, config.pub, config.keys)
 

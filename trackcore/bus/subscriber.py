@@ -68,7 +68,7 @@ class Subscriber:
     def _open(self, context, config, topics, conflate):
         socket = context.socket(zmq.SUB)
         socket.setsockopt(zmq.LINGER, 0)
-        socket.setsockopt(zmq.MAXMSGSIZE, wire.MAX_MESSAGE + wire.MAX_TOPIC + 1)
+        socket.setsockopt(zmq.MAXMSGSIZE, wire.TRANSPORT_LIMIT)
         if conflate:
             socket.setsockopt(zmq.CONFLATE, 1)
         else:

@@ -14,6 +14,8 @@ from trackcore.errors import FormatError
 VERSION = 1
 KINDS = ("skeleton", "frame", "input", "meshdef", "mesh", "control", "heartbeat")
 MAX_MESSAGE = 16 * 1024 * 1024
+# beyond this libzmq itself cuts the sender's connection (ZMQ_MAXMSGSIZE), before any Python sees it
+TRANSPORT_LIMIT = 4 * MAX_MESSAGE
 MAX_TOPIC = 255
 LIMITS = dict(
     max_str_len=64 * 1024,
@@ -89,6 +91,8 @@ def split(frame):
     if len(frame) > MAX_MESSAGE:
         raise WireError("oversized", f"{len(frame)} bytes > {MAX_MESSAGE}")
     end = frame.find(b"\0", 0, MAX_TOPIC + 1)
+    if end == 0:
+        raise WireError("bad_topic", "empty topic")
     if end < 0:
         raise WireError("no_topic", "no NUL within the first 256 bytes")
     try:
