@@ -92,7 +92,7 @@ def parse(data, path=None, text=""):
     daemon = _daemon(checker, checker.table(data, "daemon"))
     defaults = _device(checker, checker.table(data, "defaults"), "defaults")
     devices = {
-        name: _device(checker, checker.table(table, name, f"devices.{name}"), f"devices.{name}")
+        name: _device(checker, checker.table({name: table}, name, f"devices.{name}"), f"devices.{name}")
         for name, table in checker.table(data, "devices").items()
     }
     return Config(daemon, defaults, devices, None if path is None else str(path))

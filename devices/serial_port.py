@@ -9,6 +9,14 @@ import serial
 from devices.base import DeviceError, DeviceGone
 
 
+class _KeepInput(serial.Serial):
+    """pyserial's port, except that opening it keeps what the device already sent
+    (pyserial flushes input on open, as spacenavd does, and so misses an early ``@1``)."""
+
+    def _reset_input_buffer(self):
+        pass
+
+
 class SerialLink:
     """One open serial port: ``read(timeout)`` returns what arrived, ``DeviceGone`` when it vanished.
 
@@ -20,7 +28,7 @@ class SerialLink:
     def __init__(self, path, *, stopbits=1, xonxoff=False, rtscts=False):
         self.path = path
         try:
-            self.port = serial.Serial(
+            self.port = _KeepInput(
                 path, baudrate=9600, bytesize=8, parity="N", stopbits=stopbits,
                 xonxoff=xonxoff, rtscts=rtscts, timeout=0, write_timeout=1.0,
             )

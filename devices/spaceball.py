@@ -55,7 +55,6 @@ class Spaceball(Device):
             return any(t.startswith("@1") for t in lines) and any(t.startswith("@2") for t in lines)
 
         try:
-            link.read_for(0.0, listen)
             link.read_for(startup_delay, listen)
             link.write(proto.RESET)
             link.read_for(reply_timeout, listen)
