@@ -77,17 +77,19 @@ class Worker(threading.Thread):
             self.mailbox.put("failed", self.key, DeviceError(f"{self.key}: {type(error).__name__}: {error}"))
             return
         self.mailbox.put("opened", self.key, device)
+        failure = None
         try:
             while not self.stopping.is_set():
                 events = device.read(READ_SLICE)
                 if events:
                     self.mailbox.put("events", self.key, device, events)
         except DeviceError as error:
-            self.mailbox.put("gone", self.key, device, error)
+            failure = error
         except Exception as error:  # a read error never stops the daemon
-            self.mailbox.put("gone", self.key, device, DeviceError(f"{type(error).__name__}: {error}"))
-        finally:
-            device.close()
+            failure = DeviceError(f"{type(error).__name__}: {error}")
+        device.close()
+        if failure is not None:
+            self.mailbox.put("gone", self.key, device, failure)
 
     def stop(self):
         self.stopping.set()

@@ -95,7 +95,7 @@ def _build(spec, height):
 def _depth_first(groups, nodes):
     """Groups in depth-first order, as a BVH file lists its joints."""
     children = {}
-    for i, node in enumerate(nodes):
+    for node in nodes:
         children.setdefault(node.parent, []).append(node.name)
     order, stack = {}, [None]
     while stack:

@@ -128,13 +128,13 @@ class Sequence:
         if not derivative and self._keyed_everywhere(names) and np.array_equal(times, self.times):
             return np.column_stack([self.channels[n].values for n in names]) if names \
                 else np.empty((times.size, 0))
-        out = np.empty((times.size, len(names)))
         by_index = {}
         for j, name in enumerate(names):
             if name not in self.channels:
                 raise EditError(f"no track named {name!r}")
             ch = self.channels[name]
             by_index.setdefault((ch.index.size, ch.index.tobytes()), []).append(j)
+        out = np.empty((times.size, len(names)))
         for columns in by_index.values():
             chans = [self.channels[names[j]] for j in columns]
             key_times = self.times[chans[0].index]
@@ -145,7 +145,10 @@ class Sequence:
             slopes = np.column_stack([c.slopes for c in chans])
             modes = np.column_stack([c.modes for c in chans])
             table = segment_table(key_times, values, slopes, modes)
-            out[:, columns] = evaluate_table(key_times, table, values[-1], times, derivative)
+            evaluated = evaluate_table(key_times, table, values[-1], times, derivative)
+            if len(columns) == len(names):
+                return evaluated
+            out[:, columns] = evaluated
         return out
 
     def _keyed_everywhere(self, names):

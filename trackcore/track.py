@@ -17,6 +17,7 @@ outside the keyed range (derivative zero there).
 from enum import IntEnum
 
 import numpy as np
+from scipy.interpolate import PPoly
 
 from trackcore.errors import EditError
 
@@ -54,32 +55,9 @@ def resolve_slopes(times, values, modes, slopes=None, tension=0.0):
     times = np.asarray(times, dtype=float)
     values = np.asarray(values, dtype=float)
     modes = np.broadcast_to(np.asarray(modes, dtype=np.int8), values.shape)
-    n = times.size
+    present = np.bincount(modes.reshape(-1), minlength=len(SlopeMode)) > 0
     out = np.zeros(values.shape)
-    if n < 2:
-        if slopes is not None:
-            out = np.where(modes == SlopeMode.FREE, slopes, out)
-        return out
-    d = chords(times, values)
-    cardinal = np.empty(values.shape)
-    cardinal[0], cardinal[-1] = d[0], d[-1]
-    if n > 2:
-        span = times[2:] - times[:-2]
-        cardinal[1:-1] = (values[2:] - values[:-2]) / (span if values.ndim == 1 else span[:, None])
-    cardinal *= 1.0 - tension
-    out = np.where(modes == SlopeMode.CARDINAL, cardinal, out)
-    if np.any(modes == SlopeMode.CLAMPED):
-        clamped = cardinal.copy()
-        left, right = d[:-1], d[1:]
-        limit = 3.0 * np.minimum(np.abs(left), np.abs(right))
-        inner = np.where(left * right <= 0, 0.0, np.sign(cardinal[1:-1]) * np.minimum(np.abs(cardinal[1:-1]), limit))
-        clamped[1:-1] = inner
-        clamped[0], clamped[-1] = d[0], d[-1]
-        out = np.where(modes == SlopeMode.CLAMPED, clamped, out)
-    if np.any(modes == SlopeMode.LINEAR):
-        outgoing = np.concatenate([d, d[-1:]], axis=0)
-        out = np.where(modes == SlopeMode.LINEAR, outgoing, out)
-    if np.any(modes == SlopeMode.FREE):
+    if present[SlopeMode.FREE]:
         if slopes is None:
             raise EditError("a FREE key needs a slope")
         slopes = np.broadcast_to(np.asarray(slopes, dtype=float), values.shape)
@@ -87,59 +65,115 @@ def resolve_slopes(times, values, modes, slopes=None, tension=0.0):
         if not np.all(np.isfinite(slopes[free])):
             raise EditError("a FREE key's slope must be a finite number")
         out = np.where(free, slopes, out)
+    if times.size < 2 or not (present[SlopeMode.CARDINAL] or present[SlopeMode.CLAMPED]
+                              or present[SlopeMode.LINEAR]):
+        return out
+    d = chords(times, values)
+    if present[SlopeMode.LINEAR]:
+        outgoing = np.concatenate([d, d[-1:]], axis=0)
+        out = np.where(modes == SlopeMode.LINEAR, outgoing, out)
+    if not (present[SlopeMode.CARDINAL] or present[SlopeMode.CLAMPED]):
+        return out
+    cardinal = np.empty(values.shape)
+    cardinal[0], cardinal[-1] = d[0], d[-1]
+    if times.size > 2:
+        span = times[2:] - times[:-2]
+        cardinal[1:-1] = (values[2:] - values[:-2]) / (span if values.ndim == 1 else span[:, None])
+    cardinal *= 1.0 - tension
+    out = np.where(modes == SlopeMode.CARDINAL, cardinal, out)
+    if present[SlopeMode.CLAMPED]:
+        clamped = cardinal.copy()
+        left, right = d[:-1], d[1:]
+        limit = 3.0 * np.minimum(np.abs(left), np.abs(right))
+        inner = cardinal[1:-1]
+        clamped[1:-1] = np.where(left * right <= 0, 0.0, np.sign(inner) * np.minimum(np.abs(inner), limit))
+        clamped[0], clamped[-1] = d[0], d[-1]
+        out = np.where(modes == SlopeMode.CLAMPED, clamped, out)
     return out
 
 
 def segment_table(times, values, slopes, modes):
-    """Per-segment Hermite data: start time, width, end values and end tangents (scaled by width).
+    """Per-segment cubic coefficients in the time since the segment's start, d = t - t0.
 
+    Returns (S, 5) for one track or (S, 5, k) for k columns: t0 and c0..c3 with
+    value = c0 + d (c1 + d (c2 + d c3)), so c0 is the key value exactly.
     A LINEAR key makes its outgoing segment a line, a STEPPED key a constant.
-    Returns (t0, width, p0, p1, m0, m1), the last four shaped (n - 1,) or (n - 1, k).
     """
-    t0 = times[:-1]
     width = np.diff(times)
     w = width if values.ndim == 1 else width[:, None]
-    p0, p1 = values[:-1], values[1:].copy()
-    m0, m1 = slopes[:-1] * w, slopes[1:] * w
+    p0, p1 = values[:-1], values[1:]
+    m0, m1 = slopes[:-1], slopes[1:]
     lead = np.broadcast_to(np.asarray(modes, dtype=np.int8), values.shape)[:-1]
     linear = lead == SlopeMode.LINEAR
     if linear.any():
-        chord = p1 - p0
+        chord = (p1 - p0) / w
         m0, m1 = np.where(linear, chord, m0), np.where(linear, chord, m1)
     stepped = lead == SlopeMode.STEPPED
     if stepped.any():
         p1 = np.where(stepped, p0, p1)
         m0, m1 = np.where(stepped, 0.0, m0), np.where(stepped, 0.0, m1)
-    return t0, width, p0, p1, m0, m1
+    chord = (p1 - p0) / w
+    start = np.broadcast_to(times[:-1] if values.ndim == 1 else times[:-1, None], p0.shape)
+    columns = [start, p0, m0, (3.0 * chord - 2.0 * m0 - m1) / w, (m0 + m1 - 2.0 * chord) / (w * w)]
+    return np.stack(columns, axis=1)
+
+
+def _segments_of_sorted(times, query):
+    """Segment counts for increasing ``query`` times: how many fall in each segment."""
+    inner = np.searchsorted(query, times[1:-1], side="left")
+    return np.diff(inner, prepend=0, append=query.size)
+
+
+def _horner(t0, c0, c1, c2, c3, query, derivative):
+    d = query - t0
+    if derivative:
+        out = 3.0 * c3 * d
+        out += 2.0 * c2
+        out *= d
+        out += c1
+        return out
+    out = c3 * d
+    out += c2
+    out *= d
+    out += c1
+    out *= d
+    out += c0
+    return out
 
 
 def evaluate_table(times, table, last_values, query, derivative=False):
-    """Evaluate segments of :func:`segment_table` at ``query`` times (any shape)."""
+    """Evaluate a :func:`segment_table` at ``query`` times (any shape); constant outside the keys.
+
+    Increasing query times (the usual sampling) are assigned to segments by counting,
+    others by binary search.
+    """
     query = np.asarray(query, dtype=float)
     flat = query.reshape(-1)
-    t0, width, p0, p1, m0, m1 = table
-    seg = np.searchsorted(times, flat, side="right") - 1
-    np.clip(seg, 0, t0.size - 1, out=seg)
-    u = (flat - t0[seg]) / width[seg]
-    np.clip(u, 0.0, 1.0, out=u)
-    column = (slice(None),) if p0.ndim == 1 else (slice(None), None)
-    u = u[column]
-    u2 = u * u
-    if not derivative:
-        u3 = u2 * u
-        h01 = 3.0 * u2 - 2.0 * u3
-        out = p0[seg] * (1.0 - h01) + p1[seg] * h01 + m0[seg] * (u3 - 2.0 * u2 + u) + m1[seg] * (u3 - u2)
-        after = flat >= times[-1]
-        if after.any():
-            out[after] = last_values
+    if table.ndim == 2 and flat.size > 1 and np.all(flat[1:] >= flat[:-1]):
+        coefficients = np.repeat(table.T, _segments_of_sorted(times, flat), axis=1)
+        out = _horner(*coefficients, flat, derivative)
+        first, last = np.searchsorted(flat, (times[0], times[-1]), side="left")
+        if derivative:
+            out[:first] = 0.0
+            out[np.searchsorted(flat, times[-1], side="right"):] = 0.0
+        else:
+            out[:first] = table[0, 1]
+            out[last:] = last_values
+        return out.reshape(query.shape)
+    if table.ndim == 3:  # many columns on one time base: scipy's compiled piecewise polynomial
+        spline = PPoly(table[:, :0:-1].transpose(1, 0, 2), times, extrapolate=True)
+        out = spline(flat, nu=1 if derivative else 0)
     else:
-        d01 = 6.0 * (u - u2)
-        out = ((p1[seg] - p0[seg]) * d01 + m0[seg] * (3.0 * u2 - 4.0 * u + 1.0)
-               + m1[seg] * (3.0 * u2 - 2.0 * u)) / width[seg][column]
-        outside = (flat < times[0]) | (flat > times[-1])
-        if outside.any():
-            out[outside] = 0.0
-    return out.reshape(query.shape + p0.shape[1:])
+        seg = np.searchsorted(times, flat, side="right") - 1
+        np.clip(seg, 0, table.shape[0] - 1, out=seg)
+        rows = table[seg]
+        out = _horner(*(rows[:, j] for j in range(5)), flat, derivative)
+    if derivative:
+        out[(flat < times[0]) | (flat > times[-1])] = 0.0
+    else:
+        out[flat < times[0]] = table[0, 1]
+        out[flat >= times[-1]] = last_values
+    return out.reshape(query.shape + table.shape[2:])
 
 
 def _validated_times(times):

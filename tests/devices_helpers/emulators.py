@@ -103,6 +103,7 @@ class FakeHidHandle:
         self.path = path
         self.written = []
         self.reports = []
+        self.failure = None
         self.ready = threading.Condition()
 
     def read(self, size, timeout_ms=0):
@@ -111,6 +112,8 @@ class FakeHidHandle:
                 self.ready.wait(timeout_ms / 1000.0)
             if self.path not in self.hub.present:
                 raise OSError("read error")
+            if self.failure and self.reports:
+                raise self.failure
             return self.reports.pop(0)[:size] if self.reports else []
 
     def write(self, data):

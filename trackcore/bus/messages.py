@@ -37,13 +37,6 @@ def values_of(message, key="values"):
     return np.frombuffer(message[key], dtype="<f8")
 
 
-def input_event(device, kind, axes, raw=(), buttons=0, pressed=0, released=0):
-    """Fields of ``input/<device>``: 6 normalized axes, raw counts, button bitmasks."""
-    return {"device": device, "kind": kind, "axes": [float(a) for a in axes],
-            "raw": [int(r) for r in raw], "buttons": int(buttons),
-            "pressed": int(pressed), "released": int(released)}
-
-
 def meshdef(figure, layout_hash, vertices, faces):
     """Fields of ``meshdef/<figure>``: rest vertices (float32 triples) and triangles (uint32)."""
     return {"figure": figure, "layout": layout_hash,

@@ -31,13 +31,14 @@ _FIELDS = {
     "skeleton": {"figure": str, "dofs": list, "layout": str, "hierarchy": dict, "rate": _NUMBER},
     "frame": {"figure": str, "layout": str, "n": int, "t": _NUMBER, "values": bytes},
     "input": {"device": str, "kind": str, "axes": list, "raw": list,
-              "buttons": int, "pressed": int, "released": int},
+              "buttons": int, "pressed": list, "released": list},
     "meshdef": {"figure": str, "layout": str, "vertices": bytes, "faces": bytes},
     "mesh": {"figure": str, "n": int, "t": _NUMBER, "vertices": bytes},
     "control": {"set": dict},
     "heartbeat": {"node": str, "pid": int, "uptime": _NUMBER, "state": str},
 }
-_OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict}}
+_OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict},
+             "input": {"motion": list, "info": dict}}
 
 
 class WireError(FormatError):

@@ -11,10 +11,10 @@ def stop_on_signals(stop):
         signal.signal(number, lambda *_: stop())
 
 
-def status(text):
-    """A progress or status line on stderr, only when stderr is a terminal."""
+def status(text, end="\n"):
+    """A progress or status line on stderr, only when stderr is a terminal (``end="\\r"``: redraw)."""
     if sys.stderr.isatty():
-        print(text, file=sys.stderr, flush=True)
+        print(text, file=sys.stderr, end=end, flush=True)
 
 
 def event(enabled, **fields):

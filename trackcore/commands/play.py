@@ -1,0 +1,43 @@
+"""`track play`: publish a motion file on the bus in real time."""
+
+from trackcore.commands._common import add_scale, positive, read_motion
+
+VERB = "play"
+HELP = "publish a motion file (.bvh, .trk) on the bus in real time at its own rate: skeleton, then frames"
+EXAMPLE = "track play walk.bvh --loop --speed 0.5"
+
+
+def add_arguments(parser):
+    parser.add_argument("file", help="motion file to play")
+    parser.add_argument("--figure", help="figure name on the bus (default: the file's name without extension)")
+    parser.add_argument("--loop", action="store_true", help="start again at the end, until stopped")
+    parser.add_argument("--speed", type=positive, default=1.0, help="playback speed factor (default 1)")
+    parser.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
+                        help="wait up to this long for a subscriber to the frames before starting")
+    parser.add_argument("--name", help="node id on the bus (default: play-<figure>)")
+    parser.add_argument("--json", action="store_true", help="print JSON lines when ready and when done")
+    add_scale(parser)
+
+
+def run(args):
+    from pathlib import Path
+
+    from trackcore.bus import Publisher
+    from trackcore.nodes.lifecycle import event, status, stop_on_signals
+    from trackcore.nodes.player import play
+
+    motion = read_motion(args.file, args.scale)
+    figure = args.figure or Path(args.file).stem
+    stopping = []
+    stop_on_signals(lambda: stopping.append(True))
+    with Publisher(args.name or f"play-{figure}") as publisher:
+        waited = publisher.wait_for_subscriber(f"frame/{figure}", args.wait) if args.wait else None
+        event(args.json, event="ready", figure=figure, frames=len(motion.sequence.times),
+              rate=motion.sequence.rate, subscriber=waited)
+        every = max(1, round(motion.sequence.rate or 1))
+        sent = play(motion, publisher, figure, loop=args.loop, speed=args.speed,
+                    stopped=lambda: bool(stopping),
+                    progress=lambda n, count: n % every or status(f"play {figure}: frame {n % count + 1}/{count}", "\r"))
+        status("")
+        event(args.json, event="done", figure=figure, sent=sent, dropped=publisher.dropped)
+    return 0
