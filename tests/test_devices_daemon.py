@@ -92,7 +92,7 @@ def test_repeat_interval_resends_a_held_puck_in_milliseconds():
         time.sleep(0.4)
         held = len(events.of("motion"))
         assert 5 <= held <= 10, held  # one real, then one every 50 ms (spacenavd would repeat every 50 µs)
-        hub.send(WIRELESS, bytes(13)[:0] + bytes([1]) + bytes(12))
+        hub.send(WIRELESS, bytes([1]) + bytes(12))
         time.sleep(0.2)
         settled = len(events.of("motion"))
         time.sleep(0.2)
@@ -133,7 +133,7 @@ def test_config_per_device_id_applies_to_that_device_only():
     events = Collector()
     with running(daemon(events, hid=hub, cfg=cfg)):
         events.wait_count(lambda e: e.kind == "added", 2)
-        hub.send(NAV, bytes.fromhex("01 0A 00 00 00 00 00"), bytes(7)[:0] + bytes([2]) + bytes(6))
+        hub.send(NAV, bytes.fromhex("01 0A 00 00 00 00 00"), bytes([2]) + bytes(6))
         hub.send(WIRELESS, bytes.fromhex("01 0A 00 00 00 00 00 00 00 00 00 00 00"))
         motions = {m.device: m.motion[0] for m in events.wait_count(lambda e: e.kind == "motion", 2)}
         assert motions == {"spacemouse-046d-c626": 10.0, "spacemouse-256f-c62e": -10.0}
