@@ -109,12 +109,15 @@ def broker(processes):
 
 
 def synthetic_skeleton(figure, dofs):
-    """Skeleton fields for a figure of ``dofs`` translational DOFs under one root (no core needed)."""
+    """Skeleton fields for a chain of ``dofs`` translational joints along x (a valid hierarchy)."""
     from trackcore.bus import messages
+    from trackcore.hierarchy import TRANSLATIONAL, Hierarchy, Node, NodeType
 
-    names = [f"j{i}.t" for i in range(dofs)]
-    nodes = [{"name": "root", "type": "NEUTRAL", "parent": -1}]
-    return messages.skeleton(figure, names, {"nodes": nodes}, 100.0)
+    nodes = [Node("root")]
+    for i in range(dofs):
+        nodes.append(Node(f"j{i}.t", NodeType.JOINT, nodes[-1].name, (0.1, 0, 0), (1, 0, 0), TRANSLATIONAL))
+    hierarchy = Hierarchy(nodes, name=figure)
+    return messages.skeleton(figure, hierarchy.dofs, hierarchy.to_dict(), 100.0)
 
 
 def publish_frames(figure, count, rate, dofs, node="synthetic"):

@@ -1,0 +1,100 @@
+"""Player -> broker -> recorder with real processes: exact takes, new takes, lost frames, kill -9 and recover."""
+
+import signal
+import time
+
+import numpy as np
+import zmq
+
+from bus_helpers import SHARED_BVH, broker, bus_config, json_line, processes, synthetic_skeleton  # noqa: F401
+from trackcore import formats
+from trackcore.bus import Subscriber, messages, wire
+
+
+def take_of(event):
+    assert event["event"] == "take", event
+    return formats.read(event["paths"][0])
+
+
+def test_a_played_bvh_file_is_recorded_exactly(tmp_path, broker, processes):
+    source = SHARED_BVH / "walk01_zxy.bvh"
+    recorder = processes.start("record", "--out", tmp_path, "--json", "--bvh")
+    assert json_line(recorder)["event"] == "ready"
+    player = processes.start("play", source, "--figure", "walker", "--speed", "4", "--wait", "10", "--json")
+    assert json_line(player)["subscriber"] is True
+    assert json_line(player, timeout=20) == {"event": "done", "figure": "walker", "sent": 101, "dropped": 0}
+    time.sleep(0.3)
+    assert processes.stop(recorder, signal.SIGINT) == 0
+    event = json_line(recorder)
+    take, original = take_of(event), formats.read(source)
+    times, values = original.sequence.frames()
+    assert event["frames"] == 101 and event["lost"] == 0 and take.sequence.meta["lost_frames"] == 0
+    assert np.array_equal(take.sequence.times, times)
+    assert np.array_equal(take.sequence.sample(times), values)
+    assert take.hierarchy.dofs == original.hierarchy.dofs
+    assert take.hierarchy.to_dict()["nodes"] == original.hierarchy.to_dict()["nodes"]
+    assert np.allclose(formats.read(event["paths"][1]).sequence.sample(times), values, atol=1e-5)
+    assert not list(tmp_path.glob("*.journal"))
+
+
+def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, broker, processes, bus_config):
+    recorder = processes.start("record", "--out", tmp_path, "--figure", "arm", "--json")
+    json_line(recorder)
+    raw = zmq.Context.instance().socket(zmq.PUB)
+    raw.connect(bus_config.pub)
+    first, second = synthetic_skeleton("arm", 2), synthetic_skeleton("arm", 3)
+    with Subscriber(["frame/arm"], bus_config) as witness:
+        time.sleep(1.0)
+        for seq, n in enumerate(range(8)):
+            skeleton = first if n < 5 else second
+            if n in (0, 5):
+                raw.send(wire.encode("skeleton/arm", {"v": 1, "src": "raw", "seq": n // 5, "stamp": 0, **skeleton}))
+                time.sleep(0.2)
+            if n in (2, 3):
+                continue
+            frame = messages.frame("arm", skeleton["layout"], n, n * 0.1, [n] * len(skeleton["dofs"]))
+            raw.send(wire.encode("frame/arm", {"v": 1, "src": "raw", "seq": seq, "stamp": 0, **frame}))
+        assert [m["n"] for m in witness.messages(0.5) if m.kind == "frame"] == [0, 1, 4, 5, 6, 7]
+    assert processes.stop(recorder) == 0
+    takes = [take_of(json_line(recorder)) for _ in range(2)]
+    assert [t.sequence.times.tolist() for t in takes] == [[n * 0.1 for n in (0, 1, 4)], [n * 0.1 for n in (5, 6, 7)]]
+    assert [t.sequence.meta["lost_frames"] for t in takes] == [2, 0]
+    assert [len(t.hierarchy.dofs) for t in takes] == [2, 3]
+    raw.close()
+
+
+def test_kill_9_mid_take_then_recover_loses_at_most_the_last_second(tmp_path, broker, processes, bus_config):
+    source = SHARED_BVH / "cmu_01_01.bvh"
+    rate = 120
+    recorder = processes.start("record", "--out", tmp_path, "--json")
+    json_line(recorder)
+    with Subscriber(["frame/cmu"], bus_config) as witness:
+        player = processes.start("play", source, "--figure", "cmu", "--wait", "10", "--json")
+        assert json_line(player)["subscriber"] is True
+        seen = [m["n"] for m in witness.messages(3.0) if m.kind == "frame"]
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(5)
+        seen += [m["n"] for m in witness.messages(0.05) if m.kind == "frame"]
+    processes.stop(player)
+    (journal,) = tmp_path.glob("cmu-*.journal")
+    out = tmp_path / "recovered.trk"
+    recover = processes.start("recover", journal, out, "--json")
+    assert recover.wait(20) == 0
+    summary = json_line(recover)
+    recovered = formats.read(out)
+    times, values = formats.read(source).sequence.frames()
+    count = summary["frames"]
+    assert seen == list(range(len(seen))) and len(seen) > 2 * rate
+    assert len(seen) - rate <= count <= len(seen)
+    assert recovered.sequence.meta["lost_frames"] == 0
+    assert np.array_equal(recovered.sequence.times, times[:count])
+    assert np.array_equal(recovered.sequence.sample(times[:count]), values[:count])
+
+
+def test_recover_refuses_a_file_that_is_no_journal_in_one_line(tmp_path, processes):
+    bogus = tmp_path / "x.journal"
+    bogus.write_bytes(b"\x93\x01\x02")
+    recover = processes.start("recover", bogus, tmp_path / "out.trk")
+    assert recover.wait(20) == 2
+    time.sleep(0.2)
+    assert "".join(recover.errors) == f"track: error: {bogus}: not a trackcore journal\n"

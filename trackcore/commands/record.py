@@ -1,0 +1,59 @@
+"""`track record`: the headless recorder daemon."""
+
+VERB = "record"
+HELP = ("record figures from the bus: an append-only journal while recording (synced twice a second), "
+        "a .trk take per figure and skeleton when stopped (SIGINT/SIGTERM)")
+EXAMPLE = "track record --figure walker --out takes/ --bvh"
+
+
+def add_arguments(parser):
+    parser.add_argument("--out", required=True, help="directory for journals and takes")
+    parser.add_argument("--figure", help="record only this figure (default: every figure)")
+    parser.add_argument("--bvh", action="store_true", help="also write each take as .bvh")
+    parser.add_argument("--compress", type=float, metavar="TOLERANCE",
+                        help="compress each take, keeping every value within TOLERANCE")
+    parser.add_argument("--name", help="node id on the bus (default: record-<pid>)")
+    parser.add_argument("--json", action="store_true", help="print JSON lines: ready, each take, stopped")
+
+
+def run(args):
+    import os
+    import sys
+
+    from trackcore.bus import Publisher, Subscriber
+    from trackcore.nodes.lifecycle import event, status, stop_on_signals
+    from trackcore.nodes.recorder import Recorder, record
+
+    compress = _compressor(args.compress) if args.compress is not None else None
+    stopping = []
+    stop_on_signals(lambda: stopping.append(True))
+    topics = [f"frame/{args.figure}"] if args.figure else ["frame/", "skeleton/"]
+
+    def announce(paths, meta):
+        event(args.json, event="take", paths=[str(p) for p in paths], **meta)
+        if paths:
+            status(f"take: {', '.join(map(str, paths))} ({meta['frames']} frames, {meta['lost']} lost)")
+        else:
+            print(f"track: error: take of {meta['figure']} not written ({meta['error']}); "
+                  f"journal kept: {meta['journal']}", file=sys.stderr)
+
+    with Subscriber(topics) as subscriber, Publisher(args.name or f"record-{os.getpid()}") as publisher:
+        recorder = Recorder(subscriber, args.out, bvh=args.bvh, compress=compress, on_take=announce)
+        event(args.json, event="ready", out=str(recorder.out))
+        status(f"recording into {recorder.out} (Ctrl-C writes the takes)")
+        record(subscriber, recorder, publisher, lambda: bool(stopping))
+        event(args.json, event="stopped", takes=recorder.count, skipped=recorder.skipped,
+              dropped=dict(subscriber.dropped))
+    return 0
+
+
+def _compressor(tolerance):
+    from trackcore.errors import ParameterError
+
+    if not tolerance > 0:
+        raise ParameterError(f"--compress {tolerance}: the tolerance must be positive")
+    try:
+        from trackcore.compress import compress
+    except ImportError:
+        raise ParameterError("--compress: this trackcore has no compression filter yet") from None
+    return lambda sequence: compress(sequence, tolerance)
