@@ -164,12 +164,12 @@ def test_node_matrices_of_the_object_view():
     assert not np.allclose(figure.world("pelvis"), before)
 
 
-def test_positions_default_to_every_group_frame():
+def test_positions_of_chosen_nodes_are_their_world_translations():
     figure = biped()
     values = np.random.default_rng(0).normal(size=(5, 6))
     world = kinematics.forward(figure, values)
     chosen = kinematics.positions(figure, values, nodes=["l_foot", "pelvis"])
-    assert np.allclose(chosen, world[:, [figure.index("l_foot"), figure.index("pelvis")], :3, 3])
+    assert np.allclose(chosen, world[:, [figure.index("l_foot"), figure.index("pelvis")]][..., :3, 3])
 
 
 @pytest.mark.parametrize("nodes, message", [
