@@ -194,5 +194,8 @@ def record(source, duration, rate=100.0, inputs=None, start=0.0):
             values[i] = out
             known = False
     if not known:
-        velocities = np.gradient(values, times, axis=0) if count > 1 else np.zeros_like(values)
+        if count > 2:
+            velocities = np.gradient(values, times, axis=0, edge_order=2)
+        else:
+            velocities = np.gradient(values, times, axis=0) if count == 2 else np.zeros_like(values)
     return Sequence.from_frames(times, names, values, velocities, rate=rate)

@@ -233,7 +233,7 @@ def _parse_motion(text, start, lines, path, hierarchy, joints, scale):
     body = text[header.end():]
     numbers = _numbers(body)
     if numbers is None or not np.all(np.isfinite(numbers)):
-        _raise_bad_number(body, lines.at(header.end()) - 1, path)
+        _raise_bad_number(body, lines.at(header.end()), path)
     if numbers.size != frames * channels:
         rows = sum(1 for row in body.split("\n") if row.strip())
         raise FormatError(f"Frames: {frames} x {channels} channels = {frames * channels} values declared, "

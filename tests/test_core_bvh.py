@@ -1,0 +1,242 @@
+"""BVH files: every shared file loads, positions agree with an independent reading of the spec,
+round trips keep names, channel orders and positions, and bad files fail clearly."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from trackcore import kinematics
+from trackcore.errors import FormatError
+from trackcore.formats import bvh
+
+SHARED = ["bvhio_example.bvh", "cmu_01_01.bvh", "cmu_mixed_line_endings.bvh", "cmu_rest_1frame.bvh",
+          "mocapbank_19joint_crlf.bvh", "simple_2joint.bvh", "sinusoidal_4joint.bvh", "walk01_zxy.bvh",
+          "zero_frames.bvh"]
+
+
+def reference_positions(path):
+    """World joint positions straight from the spec: T(position channels replacing OFFSET) . R,
+    rotations intrinsic in the listed order, world = parent world . local."""
+    words = open(path, "rb").read().decode().split()
+    joints, stack, i = [], [], 1  # after HIERARCHY
+    while words[i].upper() != "MOTION":
+        word = words[i]
+        if word in ("ROOT", "JOINT"):
+            joints.append({"name": words[i + 1], "parent": stack[-1] if stack else None})
+            i += 2
+        elif word == "End":
+            joints.append(None)  # a placeholder consumed by its closing brace
+            i += 2
+        elif word == "{":
+            stack.append(len(joints) - 1)
+            i += 1
+        elif word == "}":
+            stack.pop()
+            i += 1
+        elif word == "OFFSET":
+            if joints[-1] is not None:
+                joints[-1]["offset"] = np.array(words[i + 1:i + 4], float)
+            i += 4
+        elif word == "CHANNELS":
+            count = int(words[i + 1])
+            joints[-1]["channels"] = words[i + 2:i + 2 + count]
+            i += 2 + count
+        else:
+            raise AssertionError(word)
+    index = [k for k, j in enumerate(joints) if j is not None]
+    frames = int(words[i + 2])
+    channels = sum(len(joints[k]["channels"]) for k in index)
+    numbers = np.array(words[i + 6:], float).reshape(frames, channels)
+    world = {}
+    column = 0
+    out = np.zeros((frames, len(index), 3))
+    for slot, k in enumerate(index):
+        joint = joints[k]
+        translation = np.tile(joint["offset"], (frames, 1))
+        order, angles = "", []
+        for channel in joint["channels"]:
+            axis = "XYZ".index(channel[0].upper())
+            if channel.lower().endswith("position"):
+                translation[:, axis] = numbers[:, column]
+            else:
+                order += channel[0].upper()
+                angles.append(numbers[:, column])
+            column += 1
+        local = np.tile(np.eye(4), (frames, 1, 1))
+        if order:
+            local[:, :3, :3] = Rotation.from_euler(order, np.column_stack(angles), degrees=True).as_matrix()
+        local[:, :3, 3] = translation
+        parent = joint["parent"]
+        world[k] = local if parent is None else world[parent] @ local
+        out[:, slot] = world[k][:, :3, 3]
+    return [joints[k]["name"] for k in index], out
+
+
+def our_positions(motion):
+    return kinematics.positions(motion.hierarchy, motion.sequence.frames()[1])
+
+
+def body_height(positions):
+    return max(np.ptp(positions[..., 1], axis=1).max(), 1.0) if positions.size else 1.0
+
+
+@pytest.mark.parametrize("name", SHARED)
+def test_every_shared_file_loads_and_matches_the_spec(bvh_dir, name):
+    motion = bvh.read(bvh_dir / name)
+    names, expected = reference_positions(bvh_dir / name)
+    assert motion.hierarchy.joint_names == names
+    ours = our_positions(motion)
+    assert ours.shape == expected.shape
+    if expected.size:
+        assert np.abs(ours - expected).max() <= 1e-9 * body_height(expected)
+
+
+def test_channels_become_dofs_named_after_joint_and_channel(bvh_dir):
+    motion = bvh.read(bvh_dir / "cmu_01_01.bvh")
+    h = motion.hierarchy
+    assert h.dofs[:6] == ["Hips.Xposition", "Hips.Yposition", "Hips.Zposition",
+                          "Hips.Zrotation", "Hips.Yrotation", "Hips.Xrotation"]
+    assert "LeftLeg.Xrotation" in h.dofs and len(h.dofs) == 96 == len(motion.sequence.channels)
+    assert motion.sequence.times.size == 2752
+    assert motion.sequence.rate == pytest.approx(1 / 0.0083333)
+    # angles are radians inside: the file's degrees, converted
+    text_first_row = (bvh_dir / "cmu_01_01.bvh").read_text().split("Frame Time:")[1].split("\n")[1].split()
+    column = h.dofs.index("Hips.Zrotation")
+    assert motion.sequence.channels["Hips.Zrotation"].values[0] == pytest.approx(np.radians(float(text_first_row[column])))
+
+
+@pytest.mark.parametrize("name", [n for n in SHARED if n != "zero_frames.bvh"])
+def test_read_write_read_keeps_names_channel_orders_and_positions(bvh_dir, tmp_path, name):
+    first = bvh.read(bvh_dir / name)
+    bvh.write(tmp_path / name, first)
+    second = bvh.read(tmp_path / name)
+    assert second.hierarchy.joint_names == first.hierarchy.joint_names
+    assert second.hierarchy.dofs == first.hierarchy.dofs
+    assert [g.meta["channels"] for g in second.hierarchy.groups] == [g.meta["channels"] for g in first.hierarchy.groups]
+    a, b = our_positions(first), our_positions(second)
+    assert a.shape == b.shape
+    assert np.abs(a - b).max() <= 1e-6 * body_height(a)
+    assert second.sequence.rate == pytest.approx(first.sequence.rate, rel=1e-6)
+
+
+def test_zero_frames_is_a_skeleton_without_motion(bvh_dir, tmp_path):
+    motion = bvh.read(bvh_dir / "zero_frames.bvh")
+    assert motion.sequence.times.size == 0 and len(motion.hierarchy.dofs) == 9
+    bvh.write(tmp_path / "zero.bvh", motion)
+    again = bvh.read(tmp_path / "zero.bvh")
+    assert again.sequence.times.size == 0 and again.hierarchy.joint_names == ["Base", "End"]
+
+
+SIMPLE = """HIERARCHY
+ROOT mixamorig:Hips
+{
+  OFFSET 1 2 3
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT mixamorig:Spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 ZROTATION xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 5 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.5
+0 0 0 0 0 0 0 0 0
+1 2 3 10 20 30 -0 1e-005 2E-1
+"""
+
+
+def test_text_variants_parse_alike(tmp_path):
+    reference = bvh.parse(SIMPLE)
+    variants = {
+        "crlf": SIMPLE.replace("\n", "\r\n"),
+        "cr": SIMPLE.replace("\n", "\r"),
+        "tabs": SIMPLE.replace("Frames: 2", "Frames:\t\t2").replace(" ", "  "),
+        "no final newline": SIMPLE.rstrip("\n"),
+        "wrapped frame": SIMPLE.replace("1 2 3 10 20", "1 2 3\n10 20"),
+        "blank lines": SIMPLE.replace("{\n", "{\n\n\n"),
+    }
+    for label, text in variants.items():
+        path = tmp_path / f"{label}.bvh"
+        path.write_bytes(text.encode())
+        motion = bvh.read(path)
+        assert motion.hierarchy.joint_names == ["mixamorig:Hips", "mixamorig:Spine"], label
+        assert np.allclose(our_positions(motion), our_positions(reference)), label
+    assert reference.hierarchy.dofs[6] == "mixamorig:Spine.ZROTATION"  # spelled as in the file
+
+
+def test_position_channels_replace_the_offset(tmp_path):
+    motion = bvh.parse(SIMPLE)
+    positions = our_positions(motion)
+    assert np.allclose(positions[0, 0], [0, 0, 0])  # not the OFFSET (1, 2, 3): replaced
+    assert np.allclose(positions[1, 0], [1, 2, 3])
+    partial = SIMPLE.replace("CHANNELS 6 Xposition Yposition Zposition", "CHANNELS 4 Yposition")
+    partial = partial.replace("0 0 0 0 0 0 0 0 0", "0 0 0 0 0 0 0").replace("1 2 3 10 20", "2 10 20")
+    moved = our_positions(bvh.parse(partial))
+    assert np.allclose(moved[1, 0], [1, 2, 3]) and np.allclose(moved[0, 0], [1, 0, 3])
+
+
+BAD = {
+    "unknown channel": (SIMPLE.replace("Yrotation\n    End", "Wrotation\n    End"), "unknown channel 'Wrotation'", 9),
+    "too few values": (SIMPLE.replace(" 2E-1", ""), "18 values declared, but 17 follow", 17),
+    "too many values": (SIMPLE + "4\n", "18 values declared, but 19 follow", 17),
+    "text for a number": (SIMPLE.replace("-0 1e-005", "-0 abc"), "expected a number, found 'abc'", 20),
+    "text in an offset": (SIMPLE.replace("OFFSET 0 10 0", "OFFSET 0 ten 0"), "found 'ten'", 8),
+    "missing MOTION": (SIMPLE.split("MOTION")[0], "no MOTION section", None),
+    "unclosed brace": (SIMPLE.replace("    }\n  }\n}", "    }\n  }"), "never closed", 2),
+    "extra brace": (SIMPLE.replace("MOTION", "}\nMOTION"), "unbalanced '}'", 16),
+    "duplicate names": (SIMPLE.replace("mixamorig:Spine", "mixamorig:Hips"), "duplicate joint name", 6),
+    "zero frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: 0"), "must be positive", 18),
+    "negative frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: -0.1"), "must be positive", 18),
+    "negative frames": (SIMPLE.replace("Frames: 2", "Frames: -2"), "not a whole number", 17),
+    "channel count": (SIMPLE.replace("CHANNELS 3", "CHANNELS 4"), "declares 4 channels but lists 3", 9),
+    "no hierarchy": ("MOTION\nFrames: 0\nFrame Time: 1\n", "expected HIERARCHY", 1),
+    "infinite value": (SIMPLE.replace("2E-1", "inf"), "not a finite number", 20),
+    "empty file": ("", "no MOTION section", None),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_files_raise_format_errors_naming_file_and_line(tmp_path, case):
+    text, message, line = BAD[case]
+    path = tmp_path / "bad.bvh"
+    path.write_text(text)
+    with pytest.raises(FormatError) as caught:
+        bvh.read(path)
+    error = caught.value
+    assert message in str(error)
+    assert error.path == str(path)
+    if line is not None:
+        assert error.line == line, str(error)
+
+
+def test_the_command_line_prints_one_line_and_exits_2_on_a_bad_file(tmp_path):
+    path = tmp_path / "bad.bvh"
+    path.write_text(BAD["too few values"][0])
+    done = subprocess.run([sys.executable, "-m", "trackcore.cli", "info", str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0
+    assert done.stderr.startswith("track: error: ") and "bad.bvh:17" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_a_truncated_large_file_fails_fast_instead_of_waiting(bvh_dir, tmp_path):
+    data = (bvh_dir / "cmu_01_01.bvh").read_bytes()
+    path = tmp_path / "cut.bvh"
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(FormatError, match="2752 x 96 channels"):
+        bvh.read(path)
+
+
+def test_scale_converts_lengths_but_not_angles(bvh_dir):
+    plain = bvh.read(bvh_dir / "walk01_zxy.bvh")
+    scaled = bvh.read(bvh_dir / "walk01_zxy.bvh", scale=0.01)
+    assert np.allclose(our_positions(scaled), our_positions(plain) * 0.01)
