@@ -1,0 +1,85 @@
+"""`track run` as a process: live frames, control/<node> changes (refused when out of schema), input axis maps, --record."""
+
+import signal
+
+import numpy as np
+
+from bus_helpers import broker, bus_config, json_line, processes, wait_until  # noqa: F401
+from trackcore import formats
+from trackcore.bus import Publisher, Subscriber, messages
+
+GENERATOR = '''
+from trackcore.generator import Generator
+from trackcore.params import Param, Schema
+
+
+class Level(Generator):
+    """Holds the pelvis at (amplitude, offset) in x and y: a generator whose output shows its parameters."""
+
+    name = "level"
+    params = Schema(Param("amplitude", float, 1.0, low=0, high=10), Param("offset", float, 0.0, low=-5, high=5))
+
+    def start(self):
+        self.dofs = ["pelvis.tx", "pelvis.ty"]
+
+    def step(self, t, dt, inputs):
+        return [self.values["amplitude"], self.values["offset"]]
+'''
+
+
+def pelvis(subscriber, timeout=5):
+    """The (tx, ty) of the next frame, with its number and time."""
+    for message in subscriber.messages(timeout):
+        if message.kind == "frame":
+            dofs = subscriber.skeletons["level"]["dofs"]
+            values = messages.values_of(message)
+            return message["n"], message["t"], (values[dofs.index("pelvis.tx")], values[dofs.index("pelvis.ty")])
+    raise AssertionError("no frame")
+
+
+def test_runner_obeys_control_and_input_and_records_what_it_published(tmp_path, broker, processes, bus_config):
+    (tmp_path / "level_gen.py").write_text(GENERATOR)
+    record = tmp_path / "live.trk"
+    runner = processes.start("run", "level_gen:Level", "--param", "amplitude=2", "--rate", "50",
+                             "--map", "tz=offset:-1:3", "--record", record, "--json",
+                             env={"PYTHONPATH": str(tmp_path)})
+    assert json_line(runner)["node"] == "level"
+    seen = {}
+    with Subscriber(["frame/level", "heartbeat/level"], bus_config) as subscriber, \
+            Publisher("test", bus_config) as control:
+
+        def settles(expected):
+            def check():
+                n, t, value = pelvis(subscriber)
+                seen[n] = t
+                return value == expected
+            return wait_until(check, 5, step=0)
+
+        assert settles((2.0, 0.0))
+        assert control.wait_for_subscriber("control/level", 5)
+        control.send("control/level", messages.control(amplitude=3.5))
+        assert settles((3.5, 0.0))
+        control.send("control/level", messages.control(amplitude=99.0))
+        control.send("control/level", messages.control(nonsense=1))
+        event = {"device": "spaceball", "kind": "motion", "axes": [0, 0, 0.5, 0, 0, 0], "raw": [0] * 6,
+                 "buttons": 0, "pressed": [], "released": []}
+        control.send("input/spaceball", event)
+        assert settles((3.5, 2.0))
+        beats = [m for m in subscriber.messages(1.5) if m.kind == "heartbeat"]
+        assert beats and beats[-1]["stats"]["refused"] == 2
+    assert processes.stop(runner, signal.SIGINT) == 0
+    done = json_line(runner)
+    assert done["event"] == "done" and done["refused"] == 2
+    take = formats.read(record)
+    assert take.sequence.times.size == done["sent"]
+    assert np.array_equal(take.sequence.times, np.arange(done["sent"]) / 50)
+    assert all(take.sequence.times[n] == t for n, t in seen.items())
+    tx = take.sequence.sample(take.sequence.times, ["pelvis.tx"])[:, 0]
+    assert tx[0] == 2.0 and tx[-1] == 3.5 and set(np.unique(tx)) == {2.0, 3.5}
+
+
+def test_an_unknown_generator_is_one_line_exit_2(processes):
+    runner = processes.start("run", "no-such-generator")
+    assert runner.wait(20) == 2
+    assert wait_until(lambda: runner.errors, 2)
+    assert "".join(runner.errors).startswith("track: error: no generator named 'no-such-generator'")

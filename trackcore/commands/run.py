@@ -1,0 +1,48 @@
+"""`track run`: a generator, live on the bus."""
+
+VERB = "run"
+HELP = ("run a generator live: publish its skeleton and frames at --rate, read input/* events and "
+        "control/<name> parameter changes; GENERATOR is a registered name or module:Class")
+EXAMPLE = "track run walking --param rv=1.2 --map tz=rv:0.2:2.5 --record walk.trk"
+
+
+def add_arguments(parser):
+    parser.add_argument("generator", help="registered generator name (see `track plugins`) or module:Class")
+    parser.add_argument("--param", action="append", default=[], metavar="K=V", help="parameter value (repeatable)")
+    parser.add_argument("--map", action="append", default=[], metavar="AXIS=PARAM:LOW:HIGH",
+                        help="drive PARAM from an input axis (tx ty tz rx ry rz) in [-1, 1] (repeatable)")
+    parser.add_argument("--figure", help="figure name on the bus (default: the generator's name)")
+    parser.add_argument("--name", help="node id, and the NAME of control/NAME (default: the figure)")
+    parser.add_argument("--rate", type=float, default=100.0, help="frames per second (default 100)")
+    parser.add_argument("--duration", type=float, help="stop after this many seconds (default: run until stopped)")
+    parser.add_argument("--height", type=float, help="height of the built-in humanoid in metres")
+    parser.add_argument("--record", metavar="FILE", help="also write what was published to FILE (.trk, .bvh)")
+    parser.add_argument("--json", action="store_true", help="print JSON lines when ready and when done")
+
+
+def run(args):
+    from trackcore import formats
+    from trackcore.bus import Publisher, Subscriber
+    from trackcore.errors import ParameterError
+    from trackcore.figure import humanoid
+    from trackcore.nodes.lifecycle import event, status, stop_on_signals
+    from trackcore.nodes.runner import AxisMap, Runner, load_generator
+
+    if not args.rate > 0:
+        raise ParameterError(f"--rate {args.rate}: must be positive")
+    mappings = [AxisMap.parse(text) for text in args.map]
+    generator = load_generator(args.generator, humanoid(args.height), args.param)
+    figure = args.figure or generator.name
+    node = args.name or figure
+    stopping = []
+    stop_on_signals(lambda: stopping.append(True))
+    with Publisher(node) as publisher, Subscriber(["input/", f"control/{node}"]) as subscriber:
+        runner = Runner(generator, publisher, subscriber, figure, node, args.rate, mappings,
+                        keep=bool(args.record))
+        event(args.json, event="ready", figure=figure, node=node, dofs=len(runner.skeleton["dofs"]))
+        status(f"run {generator.name} as {figure} at {args.rate:g} Hz (Ctrl-C stops)")
+        sent = runner.run(lambda: bool(stopping), args.duration)
+    if args.record:
+        formats.write(args.record, runner.recorded())
+    event(args.json, event="done", sent=sent, refused=runner.refused, record=args.record)
+    return 0
