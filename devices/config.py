@@ -41,6 +41,7 @@ class DaemonSettings:
     """How the daemon finds devices and whom it serves."""
 
     serial: tuple = ()
+    trackball: tuple = ()
     hid: bool = True
     hid_ids: tuple = ()
     led: bool = True
@@ -127,10 +128,10 @@ def _daemon(checker, table):
     values = {}
     for key, value in table.items():
         where = f"daemon.{key}"
-        if key in ("serial", "hid_ids"):
+        if key in ("serial", "trackball", "hid_ids"):
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 checker.fail(f"{where} must be a list of strings", key)
-            values[key] = tuple(value) if key == "serial" else tuple(_usb_id(checker, v, key) for v in value)
+            values[key] = tuple(_usb_id(checker, v, key) for v in value) if key == "hid_ids" else tuple(value)
         elif key in ("hid", "led", "bus"):
             values[key] = _bool(checker, value, where, key)
         elif key == "spnav_socket":

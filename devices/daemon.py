@@ -15,11 +15,13 @@ import signal
 import threading
 import time
 
+from devices.base import DeviceError
 from devices.config import Config, ConfigError, load
 from devices.pipeline import Pipeline
 from devices.serial_probe import SerialTiming, open_serial, parse_serial_spec
 from devices.spacemouse import SpaceMouse
 from devices.spnav_server import SpnavServer
+from devices.trackball import Trackball
 from devices.workers import Mailbox, Worker
 from trackcore.input import InputEvent
 
@@ -29,13 +31,15 @@ MAX_RETRY = 8.0
 
 
 class Daemon:
-    """Runs the devices; ``sinks`` are callables taking each processed :class:`InputEvent`."""
+    """Runs the devices; ``sinks`` are callables taking each processed :class:`InputEvent`
+    (a sink with a ``tick()`` method also gets it called once per turn of the loop)."""
 
-    def __init__(self, config=None, *, serial=(), sinks=(), hid_transport=None, config_path=None,
-                 spnav_socket=None, timing=None):
+    def __init__(self, config=None, *, serial=(), trackball=(), sinks=(), hid_transport=None,
+                 config_path=None, spnav_socket=None, timing=None):
         self.config = config or Config()
         self.config_path = config_path
         self.extra_serial = tuple(serial)
+        self.extra_trackball = tuple(trackball)
         self.sinks = list(sinks)
         self.transport = hid_transport
         self.timing = timing or SerialTiming(startup_delay=self.config.daemon.startup_delay)
@@ -49,7 +53,13 @@ class Daemon:
         self.stopping = threading.Event()
         self.reload_requested = False
         socket_path = spnav_socket if spnav_socket is not None else self.config.daemon.spnav_socket
-        self.spnav = SpnavServer(socket_path, self.identities) if socket_path else None
+        self.spnav = None
+        if socket_path:
+            try:
+                self.spnav = SpnavServer(socket_path, self.identities)
+            except OSError as error:
+                self.mailbox.close()
+                raise DeviceError(f"cannot serve spacenavd clients on {socket_path}: {error.strerror}") from None
         self.serial_specs = self._serial_specs()
 
     def _serial_specs(self):
@@ -95,6 +105,10 @@ class Daemon:
         for message in self.mailbox.drain():
             self._handle(*message)
         self._repeat(time.monotonic())
+        for sink in self.sinks:
+            tick = getattr(sink, "tick", None)
+            if tick:
+                tick()
         if self.reload_requested:
             self.reload_requested = False
             self.reload()
@@ -116,7 +130,10 @@ class Daemon:
         for port, protocol in self.serial_specs:
             if os.path.exists(port):
                 wanted[("serial", port)] = self._serial_opener(port, protocol)
-        for key in [k for k in self.devices if k[0] == "hid" and k not in wanted]:
+        for spec in (*self.config.daemon.trackball, *self.extra_trackball):
+            if os.path.exists(spec.removeprefix("evdev:")):
+                wanted[("trackball", spec)] = lambda spec=spec: Trackball.open(spec)
+        for key in [k for k in self.devices if k[0] in ("hid", "trackball") and k not in wanted]:
             self._lost(key, "no longer connected")
         for key, opener in wanted.items():
             if key in self.workers or self.retry.get(key, (0.0, 0))[0] > now:

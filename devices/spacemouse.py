@@ -135,3 +135,11 @@ def _shown(path):
 @hookimpl
 def trackcore_devices():
     return [SpaceMouse]
+
+
+@hookimpl
+def trackcore_device_daemon():
+    """The device daemon's entry point: ``track devices`` reaches it through the plugin manager."""
+    from devices.service import serve
+
+    return serve

@@ -1,0 +1,107 @@
+"""`track devices` as a real process: printed events, SIGHUP reloads, one-line errors, the bus."""
+
+import json
+import queue
+import signal
+import subprocess
+import sys
+import time
+
+from bus_helpers import ROOT, broker, bus_config, processes  # noqa: F401
+from devices_helpers import emulators
+from trackcore.bus import Subscriber
+
+D1 = bytes.fromhex("44 00 10 00 64 FF 9C 01 00 00 00 00 00 00 01 0D")
+CONFIG = "[daemon]\nhid = false\nstartup_delay = 0.05\nscan_interval = 0.2\n[defaults]\ndead_zone = 0\nsensitivity = {}\n"
+
+
+def track(*args, timeout=20):
+    return subprocess.run([sys.executable, "-m", "trackcore.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def next_json(process, kind, timeout=8.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            line = process.lines.get(timeout=max(0.01, deadline - time.monotonic()))
+        except queue.Empty:
+            break
+        event = json.loads(line)
+        if event["kind"] == kind:
+            return event
+    raise AssertionError(f"no {kind} event; stderr: {''.join(process.errors)}")
+
+
+def test_help_shows_an_example():
+    result = track("devices", "--help")
+    assert result.returncode == 0 and "example: track devices --config" in result.stdout
+
+
+def test_bad_input_is_one_line_without_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[defaults]\ndead_zone = [1, 2]\n")
+    for args, words in ((["--serial", "/dev/ttyS0:mouse"], "unknown protocol 'mouse'"),
+                        (["--config", str(bad)], "bad.toml:2: defaults.dead_zone must be one number or a list of 6"),
+                        (["--spnav-socket", str(tmp_path / "no" / "such" / "dir.sock"), "--no-bus", "--no-hid"],
+                         "cannot serve spacenavd clients")):
+        result = track("devices", *args)
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.strip().splitlines()[-1].startswith("track: error: ") and words in result.stderr
+        assert "Traceback" not in result.stderr
+
+
+def test_printed_events_and_sighup_reload(tmp_path, processes):  # noqa: F811
+    config = tmp_path / "devices.toml"
+    config.write_text(CONFIG.format(1.0))
+    device = emulators.spaceball()
+    try:
+        daemon = processes.start("devices", "--config", config, "--serial", device.port, "--json", "--no-bus")
+        added = next_json(daemon, "added")
+        assert added["info"]["name"] == "Spaceball 3003/3003C"
+        device.write(D1)
+        assert next_json(daemon, "motion")["motion"] == [100, -100, 256, 0, 0, 1]
+        config.write_text(CONFIG.format(2.0))
+        daemon.send_signal(signal.SIGHUP)
+        time.sleep(0.5)
+        device.write(D1)
+        assert next_json(daemon, "motion")["motion"] == [200, -200, 512, 0, 0, 2]
+        config.write_text("[defaults]\nsensitivity = 'loud'\n")
+        daemon.send_signal(signal.SIGHUP)
+        time.sleep(0.5)
+        device.write(D1)
+        assert next_json(daemon, "motion")["motion"] == [200, -200, 512, 0, 0, 2]
+        assert processes.stop(daemon) == 0
+        errors = "".join(daemon.errors)
+        assert "configuration not reloaded, keeping the previous one" in errors and "devices.toml:2" in errors
+        assert "Traceback" not in errors
+    finally:
+        device.close()
+
+
+def test_input_messages_reach_a_subscriber_through_a_real_broker(tmp_path, broker, bus_config, processes):  # noqa: F811
+    config = tmp_path / "devices.toml"
+    config.write_text(CONFIG.format(1.0))
+    device = emulators.spaceball()
+    name = "spaceball-" + device.port.rsplit("/", 1)[1]
+    try:
+        with Subscriber(["input/"], bus_config) as subscriber:
+            daemon = processes.start("devices", "--config", config, "--serial", device.port)
+            messages = []
+            deadline = time.monotonic() + 8
+            while not any(m["kind"] == "added" for m in messages) and time.monotonic() < deadline:
+                messages += list(subscriber.messages(0.2))
+            assert any(m.topic == f"input/{name}" and m["kind"] == "added" for m in messages), daemon.errors
+            device.write(D1 + bytes.fromhex("4B 01 01 0D"))
+            deadline = time.monotonic() + 5
+            while not any(m["kind"] == "button" for m in messages) and time.monotonic() < deadline:
+                messages += list(subscriber.messages(0.2))
+            motion = next(m for m in messages if m["kind"] == "motion")
+            button = next(m for m in messages if m["kind"] == "button")
+            assert motion.topic == f"input/{name}" and motion["device"] == name
+            assert motion["raw"] == [100, -100, 256, 0, 0, 1] and motion["src"] == "devices"
+            assert motion["axes"] == [100 / 8000, -100 / 8000, 256 / 8000, 0, 0, 1 / 1600]
+            assert button["pressed"] == [0, 4] and button["buttons"] == 0b10001
+            assert processes.stop(daemon) == 0
+    finally:
+        device.close()

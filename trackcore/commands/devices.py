@@ -1,0 +1,36 @@
+"""`track devices`: the input-device daemon, reached through the plugin manager (trackcore never imports devices)."""
+
+from trackcore import plugins
+from trackcore.errors import TrackError
+
+VERB = "devices"
+HELP = ("run the input-device daemon: Spaceball and Magellan on serial ports, SpaceMouse over USB/Bluetooth, "
+        "trackball emulation; each device publishes input/<device-id> on the bus; hotplug; SIGHUP reloads the config")
+EXAMPLE = ("track devices --config configs/devices.toml --serial /dev/ttyS0:spaceball --spnav-socket /tmp/spnav.sock "
+           "--print")
+
+
+def add_arguments(parser):
+    parser.add_argument("--config", help="device settings (TOML; default: configs/devices.toml when present)")
+    parser.add_argument("--serial", action="append", default=[], metavar="PORT[:spaceball|magellan]",
+                        help="a serial port with a Spaceball or a Magellan (protocol probed when not given); repeatable")
+    parser.add_argument("--trackball", action="append", default=[], metavar="evdev:/dev/input/eventN",
+                        help="a pointer device to emulate a 6-DOF device with (needs the evdev package); repeatable")
+    parser.add_argument("--spnav-socket", metavar="PATH",
+                        help="also serve libspnav programs on this UNIX socket (spacenavd protocol; default off)")
+    parser.add_argument("--pub", help="bus endpoint to publish to (default: $TRACK_BUS_PUB or configs/bus.toml)")
+    parser.add_argument("--no-bus", action="store_true", help="do not publish on the bus")
+    parser.add_argument("--no-hid", action="store_true", help="do not open USB/Bluetooth devices")
+    parser.add_argument("--print", action="store_true", help="print one line per event on stdout")
+    parser.add_argument("--json", action="store_true", help="print events (or --list entries) as JSON lines")
+    parser.add_argument("--list", action="store_true", help="list the devices found and the ports configured, then exit")
+    parser.add_argument("--quiet", action="store_true", help="report only problems on stderr")
+
+
+def run(args):
+    hook = getattr(plugins.manager().hook, "trackcore_device_daemon", None)
+    entry = next((serve for serve in (hook() if hook else []) if serve), None)
+    if entry is None:
+        failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("devices"))
+        raise TrackError(f"no device daemon plugin is installed{': ' + failed if failed else ''}")
+    return entry(args)
