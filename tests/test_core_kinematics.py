@@ -192,3 +192,27 @@ def test_hierarchy_round_trips_through_plain_data():
     assert np.array_equal(kinematics.forward(again, values), kinematics.forward(figure, values))
     with pytest.raises(HierarchyError):
         Hierarchy.from_dict({"nodes": [{"name": "x", "type": "BOGUS"}]})
+
+
+def test_figure_and_camera_nodes_are_validated_and_carried():
+    from trackcore.hierarchy import projection_matrix
+    mesh = {"vertices": np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float), "faces": np.array([[0, 1, 2]])}
+    nodes = [Node("base"), Node("skin", NodeType.FIGURE, "base", mesh=mesh),
+             Node("eye", NodeType.CAMERA, "base", (0, 1, 5), camera={"projection": "perspective", "fov": 60})]
+    figure = Hierarchy(nodes)
+    again = Hierarchy.from_dict(figure.to_dict())
+    assert np.array_equal(again.node("skin").mesh["faces"], mesh["faces"])
+    assert again.node("eye").camera["fov"] == 60
+    # a point on the camera's axis projects to the centre; the near plane maps to depth -1
+    project = projection_matrix({"projection": "perspective", "fov": 90, "near": 1, "far": 10})
+    clip = project @ [0, 0, -1, 1]
+    assert np.allclose(clip[:3] / clip[3], [0, 0, -1])
+    parallel = projection_matrix({"projection": "parallel", "height": 4, "near": 1, "far": 3})
+    assert np.allclose(parallel @ [2, 2, -3, 1], [1, 1, 1, 1])
+    bad = dict(mesh, faces=np.array([[0, 1, 7]]))
+    with pytest.raises(HierarchyError, match="vertex"):
+        Hierarchy([Node("base"), Node("skin", NodeType.FIGURE, "base", mesh=bad)])
+    with pytest.raises(HierarchyError, match="perspective or parallel"):
+        Hierarchy([Node("eye", NodeType.CAMERA, camera={"projection": "fisheye"})])
+    with pytest.raises(HierarchyError, match="rigid"):
+        Hierarchy([Node("t", NodeType.FREE, transform=np.diag([2.0, 1, 1, 1]))])

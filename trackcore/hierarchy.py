@@ -120,7 +120,11 @@ class Hierarchy:
                         raise HierarchyError(f"joint {nd.name!r}: limits {nd.limits} are reversed")
                     self.limits[dof_position[nd.name]] = (low, high)
             elif nd.type == NodeType.FREE and nd.transform is not None:
-                self.rest[i] = self.rest[i] @ np.asarray(nd.transform, dtype=float)
+                self.rest[i] = self.rest[i] @ _rigid(nd.transform, nd.name)
+            elif nd.type == NodeType.FIGURE:
+                _check_mesh(nd)
+            elif nd.type == NodeType.CAMERA:
+                projection_matrix(nd.camera or {}, nd.name)
         self.node_of_dof = np.empty(len(self.dofs), dtype=np.int64)
         self.node_of_dof[self.dof_of_node[self.dof_of_node >= 0]] = np.nonzero(self.dof_of_node >= 0)[0]
         self.depth = np.zeros(n, dtype=np.int64)
@@ -269,6 +273,54 @@ class Hierarchy:
         import json
         text = json.dumps({"dofs": self.dofs, "nodes": self.to_dict()["nodes"]}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _rigid(transform, name):
+    matrix = np.asarray(transform, dtype=float)
+    if matrix.shape != (4, 4) or not np.allclose(matrix[:3, :3] @ matrix[:3, :3].T, np.eye(3), atol=1e-6) \
+            or not np.allclose(matrix[3], [0, 0, 0, 1]):
+        raise HierarchyError(f"FREE node {name!r}: transform must be a rigid 4x4 matrix")
+    return matrix
+
+
+def _check_mesh(node):
+    """A FIGURE holds a triangle mesh in its parent joint's frame: vertices (V, 3), faces (T, 3)."""
+    mesh = node.mesh or {}
+    vertices = np.asarray(mesh.get("vertices", np.zeros((0, 3))), dtype=float)
+    faces = np.asarray(mesh.get("faces", np.zeros((0, 3))))
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise HierarchyError(f"FIGURE {node.name!r}: mesh needs vertices (V, 3) and triangle faces (T, 3)")
+    if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise HierarchyError(f"FIGURE {node.name!r}: a face names a vertex that does not exist")
+    if node.parent is None:
+        raise HierarchyError(f"FIGURE {node.name!r}: a mesh is bound to a parent joint")
+
+
+def projection_matrix(camera, name="camera", aspect=1.0):
+    """The 4x4 projection of a CAMERA: ``perspective`` (vertical ``fov`` degrees) or ``parallel``
+    (vertical ``height`` of the view), looking down its own -z between ``near`` and ``far``."""
+    kind = camera.get("projection", "perspective")
+    near, far = float(camera.get("near", 0.1)), float(camera.get("far", 100.0))
+    if not 0 < near < far:
+        raise HierarchyError(f"CAMERA {name!r}: needs 0 < near < far")
+    depth = np.array([-(far + near) / (far - near), -2 * far * near / (far - near)])
+    out = np.zeros((4, 4))
+    if kind == "perspective":
+        fov = float(camera.get("fov", 45.0))
+        if not 0 < fov < 180:
+            raise HierarchyError(f"CAMERA {name!r}: fov must be between 0 and 180 degrees")
+        focal = 1.0 / np.tan(np.radians(fov) / 2)
+        out[0, 0], out[1, 1] = focal / aspect, focal
+        out[2, 2:], out[3, 2] = depth, -1.0
+    elif kind == "parallel":
+        height = float(camera.get("height", 2.0))
+        if not height > 0:
+            raise HierarchyError(f"CAMERA {name!r}: the view height must be positive")
+        out[0, 0], out[1, 1] = 2.0 / (height * aspect), 2.0 / height
+        out[2, 2], out[2, 3], out[3, 3] = -2.0 / (far - near), -(far + near) / (far - near), 1.0
+    else:
+        raise HierarchyError(f"CAMERA {name!r}: projection must be perspective or parallel, not {kind!r}")
+    return out
 
 
 def rigid_inverse(matrix):
