@@ -25,8 +25,8 @@ class Damping:
     lambda^2 = (maximum * s_max)^2 * (1 - (s / (threshold * s_max))^2); above it, none.
     """
 
-    threshold: float = 0.02
-    maximum: float = 0.05
+    threshold: float = 0.005
+    maximum: float = 0.02
 
 
 def _decompose(jacobian, damping):
