@@ -35,7 +35,7 @@ class _Lines:
         return bisect_right(self.starts, offset)
 
 
-def _decode(data, path):
+def _decode(data):
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
@@ -49,7 +49,7 @@ def read(path, scale=1.0):
             data = handle.read()
     except OSError as error:
         raise FormatError(error.strerror or str(error), path) from None
-    return parse(_decode(data, path), path=str(path), scale=scale)
+    return parse(_decode(data), path=str(path), scale=scale)
 
 
 def parse(text, path="<bvh>", scale=1.0):
@@ -59,17 +59,17 @@ def parse(text, path="<bvh>", scale=1.0):
     motion = re.search(r"^\s*MOTION\b", text, re.M | re.I)
     if motion is None:
         raise FormatError("no MOTION section", path, len(lines.starts))
-    joints = _parse_hierarchy(text[:motion.start()], path)
+    joints = _parse_hierarchy(text[:motion.start()], lines, path)
     hierarchy = _build_hierarchy(joints, path, scale)
-    times, values = _parse_motion(text, motion.end(), lines, path, hierarchy, joints, scale)
+    times, values = _parse_motion(text, motion.end(), lines, path, hierarchy, scale)
     frame_time = hierarchy.meta["frame_time"]
     sequence = Sequence.from_frames(times, hierarchy.dofs, values, rate=1.0 / frame_time)
     return Motion(hierarchy, sequence, source=path, meta={"format": "bvh", "frame_time": frame_time})
 
 
-def _parse_hierarchy(text, path):
+def _parse_hierarchy(text, lines, path):
     """Joints as dicts (name, parent, offset, channels, line, ends) in file order."""
-    tokens = [(m.group(), text.count("\n", 0, m.start()) + 1) for m in re.finditer(r"\S+", text)]
+    tokens = [(m.group(), lines.at(m.start())) for m in re.finditer(r"\S+", text)]
     joints, stack = [], []
     pending = None  # a joint or end site whose '{' is expected next
     if not tokens or tokens[0][0].upper() != "HIERARCHY":
@@ -214,7 +214,7 @@ def _build_hierarchy(joints, path, scale):
 _HEADER = re.compile(r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)", re.I)
 
 
-def _parse_motion(text, start, lines, path, hierarchy, joints, scale):
+def _parse_motion(text, start, lines, path, hierarchy, scale):
     header = _HEADER.match(text, start)
     if header is None:
         raise FormatError("expected 'Frames:' and 'Frame Time:' after MOTION", path, lines.at(start))
