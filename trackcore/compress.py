@@ -1,0 +1,555 @@
+"""The compression filter: keep few keys of a densely sampled sequence, within a bound.
+
+Two methods share one engine, which refines every track (or every joint) at once, a
+pass at a time, until each segment between kept keys meets the criterion:
+
+- ``track1994`` (Boulic et al. 1994): a segment whose samples lie within the tolerance
+  of its chord is linear (its first key gets the LINEAR mode); any other segment is the
+  Hermite cubic between its end keys with the sampled values and slopes, accepted when
+  the area between it and the samples (Simpson), divided by its duration, is below the
+  tolerance; a rejected segment is split in the middle.
+- ``refit`` (the default): a rejected segment is split at its worst sample, and the
+  slopes of the kept keys are refitted by least squares at every pass; the result
+  always meets the **max-abs** bound it was given.
+
+Metrics: ``max`` (largest value error of each track), ``area`` (mean error, the paper's
+criterion) and ``position``: one bound, in file units, on the world position error of
+every joint and bone tip of the figure, with the DOFs of a joint keyed at the same
+instants. Value tolerances are in each track's own units (radians for angles).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import simpson
+from scipy.linalg import solveh_banded
+
+from trackcore.errors import EditError, ParameterError
+from trackcore.kinematics import positions
+from trackcore.sequence import Channel, Sequence
+from trackcore.track import SlopeMode
+
+METHODS = ("refit", "track1994")
+METRICS = ("max", "area", "position")
+DEBUG=0
+CUT_POWER=0.25
+SHARE_POWER=0.0
+_REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
+
+
+# -- the engine ------------------------------------------------------------------------------
+
+@dataclass
+class _Problem:
+    """Samples of D tracks on N instants, in G groups that share key instants.
+
+    ``member`` (D,) is each track's group, ``weight`` (D,) the factor turning its value
+    error into the group's error, ``tolerance`` (G,) each group's bound.
+    """
+
+    times: np.ndarray
+    values: np.ndarray  # (D, N)
+    slopes: np.ndarray  # (D, N) sampled derivatives
+    member: np.ndarray
+    weight: np.ndarray
+    tolerance: np.ndarray
+
+    def __post_init__(self):
+        if np.any(np.diff(self.member) < 0):
+            raise ValueError("tracks of a group must be contiguous")
+        self.first = np.flatnonzero(np.diff(self.member, prepend=-1))
+
+    @property
+    def groups(self):
+        return self.tolerance.size
+
+    def subset(self, groups):
+        """The problem restricted to the groups flagged in ``groups`` (G,) bool."""
+        if groups.all():
+            return self
+        rows = groups[self.member]
+        renumber = np.cumsum(groups) - 1
+        return _Problem(self.times, self.values[rows], self.slopes[rows], renumber[self.member[rows]],
+                        self.weight[rows], self.tolerance[groups])
+
+
+def _neighbour_keys(mask):
+    """For every sample, the last key at or before it and the first key after it."""
+    n = mask.shape[1]
+    index = np.arange(n)
+    left = np.maximum.accumulate(np.where(mask, index, 0), axis=1)
+    following = np.minimum.accumulate(np.where(mask, index, n - 1)[:, ::-1], axis=1)[:, ::-1]
+    right = np.empty_like(following)
+    right[:, :-1] = following[:, 1:]
+    right[:, -1] = n - 1
+    return left, right
+
+
+class _Layout:
+    """Where every sample lies between its group's keys: neighbour keys and Hermite basis (D, N)."""
+
+    def __init__(self, problem, mask):
+        times, n = problem.times, mask.shape[1]
+        left, right = _neighbour_keys(mask)
+        width = times[right] - times[left]
+        safe = np.where(width > 0, width, 1.0)
+        u = np.where(width > 0, (times - times[left]) / safe, 0.0)
+        u2 = u * u
+        u3 = u2 * u
+        h01 = 3.0 * u2 - 2.0 * u3
+        rows = problem.member
+        offset = (np.arange(rows.size) * n)[:, None]
+        self.keyed = mask[rows]
+        self.left, self.right, self.u = left[rows], right[rows], u[rows]
+        self.left_flat, self.right_flat = self.left + offset, self.right + offset
+        self.h00, self.h01 = (1.0 - h01)[rows], h01[rows]
+        self.h10, self.h11 = ((u3 - 2.0 * u2 + u) * safe)[rows], ((u3 - u2) * safe)[rows]
+
+    def ends(self, array):
+        """``array`` (D, N) at every sample's left and right key."""
+        flat = array.ravel()
+        return flat.take(self.left_flat), flat.take(self.right_flat)
+
+    def evaluate(self, values, slopes, linear):
+        """The keyed curves at every sample: Hermite segments, or lines after LINEAR keys."""
+        p0, p1 = self.ends(values)
+        s0, s1 = self.ends(slopes)
+        curve = p0 * self.h00 + p1 * self.h01 + s0 * self.h10 + s1 * self.h11
+        if not linear.any():
+            return curve
+        return np.where(linear.ravel().take(self.left_flat), p0 + (p1 - p0) * self.u, curve)
+
+
+def _group_error(problem, deviation):
+    """(G, N) group errors: the weighted sum of its tracks' absolute deviations."""
+    return np.add.reduceat(np.abs(deviation) * problem.weight[:, None], problem.first, axis=0)
+
+
+def _segments(mask):
+    """Flat positions of every key of the (G, N) mask, and of the key after it (same row)."""
+    flat = np.flatnonzero(mask.ravel())
+    following = np.append(flat[1:], flat[-1])
+    last = (flat % mask.shape[1]) == mask.shape[1] - 1
+    following[last] = flat[last]
+    return flat, following
+
+
+def _segment_max(error, starts):
+    return np.maximum.reduceat(error.ravel(), starts)
+
+
+def _segment_area(error, times, starts, ends):
+    """Simpson integral of the error over each segment, divided by its duration."""
+    flat = error.ravel()
+    n = error.shape[1]
+    out = np.zeros(starts.size)
+    lengths = ends - starts + 1
+    for length in np.unique(lengths[lengths >= 3]):
+        which = np.nonzero(lengths == length)[0]
+        span = starts[which, None] + np.arange(length)
+        x = times[span % n]
+        out[which] = simpson(flat[span], x=x, axis=1) / (x[:, -1] - x[:, 0])
+    return out
+
+
+def _refit_slopes(problem, layout, pinned):
+    """Least-squares slopes of every track's keys, pulled lightly towards the sampled ones.
+
+    Each track's error is linear in its key slopes and each sample involves the two
+    slopes of its segment, so the normal equations are tridiagonal (one banded solve).
+    """
+    keyed = layout.keyed
+    y = problem.values
+    number = np.cumsum(keyed.ravel()) - 1
+    jl = number.take(layout.left_flat).ravel()
+    p0, p1 = layout.ends(y)
+    a_left, a_right = layout.h10.ravel(), layout.h11.ravel()
+    target = (y - p0 * layout.h00 - p1 * layout.h01).ravel()
+    unknowns = int(keyed.sum())
+    spacing = np.median(np.diff(problem.times))
+    pull = np.full(unknowns, _REGULARIZATION * spacing ** 2)
+    sampled = problem.slopes[keyed]
+    size = unknowns + 1  # a key sample's second index may point one past the end, with weight 0
+    diagonal = (np.bincount(jl, a_left * a_left, size) + np.bincount(jl + 1, a_right * a_right, size))[:unknowns]
+    upper = np.bincount(jl, a_left * a_right, size)[:unknowns]
+    rhs = (np.bincount(jl, a_left * target, size) + np.bincount(jl + 1, a_right * target, size))[:unknowns]
+    if pinned is not None:
+        pull[pinned[keyed]] = 1e8 * max(float(diagonal.max(initial=0.0)), spacing ** 2)
+    diagonal += pull
+    rhs += pull * sampled
+    banded = np.zeros((2, unknowns))
+    banded[0, 1:] = upper[:-1]
+    banded[1] = diagonal
+    out = problem.slopes.copy()
+    out[keyed] = solveh_banded(banded, rhs, check_finite=False)
+    return out
+
+
+def _refine(problem, method, criterion, pin_ends=False, mask=None, active=None):
+    """Key masks (G, N), slopes and LINEAR flags (D, N), and the keyed curves at the samples.
+
+    The refinement goes on from ``mask`` when given (keys are only ever added), for the
+    ``active`` groups only (default: all; the others' rows are returned as sampled).
+    Groups are independent, so a group that meets the criterion is set aside for good.
+    """
+    g, n = problem.groups, problem.times.size
+    mask = np.zeros((g, n), dtype=bool) if mask is None else mask.copy()
+    mask[:, [0, -1]] = True
+    slopes = problem.slopes.copy()
+    linear = np.zeros(problem.values.shape, dtype=bool)
+    approx = np.empty_like(problem.values)
+    active = np.ones(g, dtype=bool) if active is None else active.copy()
+    while active.any():
+        rows = active[problem.member]
+        sub = problem.subset(active)
+        sub_mask = mask[active]
+        fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pin_ends)
+        slopes[rows], linear[rows], approx[rows] = fitted, lines, curve
+        if DEBUG: print("pass", int(mask.sum()), split.size)
+        groups = np.flatnonzero(active)
+        sub_mask.ravel()[split] = True
+        mask[active] = sub_mask
+        active[groups] = False
+        active[groups[np.unique(split // n)]] = True
+    return mask, slopes, linear, approx
+
+
+def _pass(problem, mask, method, criterion, pin_ends):
+    """One refinement pass: slopes, LINEAR flags and curves for ``mask``, and where to split."""
+    n = problem.times.size
+    starts, ends = _segments(mask)
+    layout = _Layout(problem, mask)
+    linear = np.zeros(problem.values.shape, dtype=bool)
+    if method == "refit":
+        pinned = None
+        if pin_ends:
+            pinned = np.zeros(problem.values.shape, dtype=bool)
+            pinned[:, [0, -1]] = True
+        slopes = _refit_slopes(problem, layout, pinned)
+    else:
+        chord = layout.evaluate(problem.values, problem.slopes, ~linear)
+        straight = _segment_max(_group_error(problem, problem.values - chord), starts) \
+            <= problem.tolerance[starts // n]
+        flags = np.zeros(mask.size, dtype=bool)
+        flags[starts[straight & (ends > starts)]] = True
+        linear = flags.reshape(mask.shape)[problem.member]
+        slopes = np.where(linear, _chord_slopes(problem, layout), problem.slopes)
+    approx = layout.evaluate(problem.values, slopes, linear)
+    error = _group_error(problem, problem.values - approx)
+    if criterion == "area":
+        score = _segment_area(error, problem.times, starts, ends)
+    else:
+        score = _segment_max(error, starts)
+    bound = problem.tolerance[starts // n]
+    failing = (score > bound) & (ends - starts >= 2)
+    if not failing.any():
+        split = np.zeros(0, dtype=np.int64)
+    elif method == "refit":
+        split = np.concatenate([_worst_samples(error, mask, problem.tolerance, failing),
+                                _even_cuts(starts, ends, score / bound, failing)])
+    else:
+        split = (starts[failing] + ends[failing]) // 2
+    return slopes, linear, approx, split
+
+
+def _chord_slopes(problem, layout):
+    """At every key, the slope of the chord to the track's next key."""
+    y, t = problem.values, problem.times
+    right = layout.right
+    return (np.take_along_axis(y, right, 1) - y) / np.maximum(t[right] - t, 1e-300)
+
+
+def _even_cuts(starts, ends, ratio, failing):
+    """Extra cuts for segments far out of tolerance: about ratio^(1/4) even pieces.
+
+    A cubic segment's error falls with the fourth power of its length, so a segment
+    ``ratio`` times over its bound needs at least that many pieces; cutting them at once
+    saves refinement passes.
+    """
+    pieces = np.floor(np.where(failing, ratio, 0.0) ** CUT_POWER).astype(np.int64)
+    which = np.flatnonzero(pieces >= 2)
+    if which.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    count = pieces[which]
+    segment = np.repeat(which, count - 1)
+    step = np.arange(segment.size) - np.repeat(np.cumsum(count - 1) - (count - 1), count - 1) + 1
+    cuts = starts[segment] + (ends[segment] - starts[segment]) * step // np.repeat(count, count - 1)
+    return cuts[(cuts > starts[segment]) & (cuts < ends[segment])]
+
+
+def _worst_samples(error, mask, tolerance, failing):
+    """In every failing segment, the worst sample of each stretch that is out of tolerance."""
+    segment = np.cumsum(mask.ravel()) - 1
+    out = np.flatnonzero((error > tolerance[:, None]).ravel() & failing[segment])
+    values = error.ravel()[out]
+    run = np.cumsum(np.diff(out, prepend=-2) > 1) - 1
+    starts = np.flatnonzero(np.diff(run, prepend=-1))
+    peaks = np.maximum.reduceat(values, starts)
+    hits = np.flatnonzero(values == peaks[run])
+    return out[hits[np.unique(run[hits], return_index=True)[1]]]
+
+
+# -- sequences in, sequences out -----------------------------------------------------------------
+
+@dataclass
+class Compression:
+    """A compressed sequence and how it compares with its source."""
+
+    sequence: Sequence
+    keys_before: int
+    keys_after: int
+    max_value_error: dict = field(default_factory=dict)  # track name -> largest error at the samples
+    mean_value_error: dict = field(default_factory=dict)
+    max_position_error: float | None = None
+    body_height: float | None = None
+
+    @property
+    def kept_ratio(self):
+        return self.keys_after / self.keys_before if self.keys_before else 1.0
+
+
+def sample_times(sequence):
+    """The instants a compression is measured at: the time base and the nominal frames."""
+    return np.union1d(sequence.times, sequence.frame_times())
+
+
+def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, names=None,
+             pin_ends=False):
+    """A new Sequence with few keys reproducing ``sequence`` within ``tolerance``.
+
+    ``tolerance`` is a number or a mapping track name -> number for the value metrics,
+    a length (file units) for ``metric="position"``, which needs ``hierarchy``. Tracks
+    not in ``names`` (default: all) are kept as they are. ``pin_ends`` keeps the sampled
+    slopes of the first and last keys (for splicing a compressed zone between others).
+    """
+    if method not in METHODS:
+        raise ParameterError(f"unknown compression method {method!r} (one of {', '.join(METHODS)})")
+    if metric not in METRICS:
+        raise ParameterError(f"unknown compression metric {metric!r} (one of {', '.join(METRICS)})")
+    names = sequence.names if names is None else list(names)
+    times = sample_times(sequence)
+    if times.size < 3 or not names:
+        return sequence.copy()
+    values = sequence.sample(times, names).T
+    slopes = sequence.sample(times, names, derivative=True).T
+    if metric == "position":
+        if hierarchy is None:
+            raise ParameterError("the position metric needs the figure's hierarchy")
+        return _compress_positions(sequence, names, times, values, slopes, hierarchy, float(tolerance),
+                                   method, pin_ends)
+    problem = _value_problem(names, times, values, slopes, tolerance)
+    mask, fitted, linear, _ = _refine(problem, method, metric, pin_ends)
+    return _build(sequence, names, problem, mask, fitted, linear)
+
+
+def _value_problem(names, times, values, slopes, tolerance):
+    if isinstance(tolerance, dict):
+        missing = [n for n in names if n not in tolerance]
+        if missing:
+            raise ParameterError(f"no tolerance for track(s) {', '.join(missing)}")
+        bound = np.array([float(tolerance[n]) for n in names])
+    else:
+        bound = np.full(len(names), float(tolerance))
+    if not np.all(bound > 0):
+        raise ParameterError("a compression tolerance must be a positive number")
+    count = len(names)
+    return _Problem(times, values, slopes, np.arange(count), np.ones(count), bound)
+
+
+def _build(sequence, names, problem, mask, slopes, linear):
+    """The Sequence keyed where ``mask`` says, the other tracks copied."""
+    times = problem.times
+    keyed = mask[problem.member]
+    base = np.union1d(times[keyed.any(axis=0)],
+                      np.concatenate([sequence.times[c.index] for n, c in sequence.channels.items()
+                                      if n not in names] or [np.zeros(0)]))
+    channels = {}
+    for name, ch in sequence.channels.items():
+        if name not in names:
+            channels[name] = Channel(np.searchsorted(base, sequence.times[ch.index]), ch.values.copy(),
+                                     ch.slopes.copy(), ch.modes.copy(), ch.tension)
+    for row, name in enumerate(names):
+        keys = np.flatnonzero(keyed[row])
+        modes = np.where(linear[row, keys], SlopeMode.LINEAR, SlopeMode.FREE).astype(np.int8)
+        channels[name] = Channel(np.searchsorted(base, times[keys]), problem.values[row, keys].copy(),
+                                 slopes[row, keys].copy(), modes)
+    ordered = {name: channels[name] for name in sequence.channels}
+    return Sequence(base, ordered, sequence.rate, dict(sequence.meta))
+
+
+# -- the position metric ------------------------------------------------------------------------
+
+def _points(hierarchy):
+    """Nodes whose world position the position metric bounds: every joint and bone tip."""
+    tips = [i for i in range(len(hierarchy)) if not hierarchy.children[i]
+            and hierarchy.dof_of_node[i] < 0 and i not in set(hierarchy.joint_frames)]
+    return np.unique(np.concatenate([hierarchy.joint_frames, np.array(tips, dtype=np.int64)]))
+
+
+def _ancestors(hierarchy, node):
+    out = []
+    while node >= 0:
+        out.append(int(node))
+        node = hierarchy.parent[node]
+    return out
+
+
+def _dof_groups(hierarchy, names):
+    """Group index of every track: the hierarchy group holding its DOF, else a group of its own."""
+    node_group = {}
+    for k, group in enumerate(hierarchy.groups):
+        for node in group.nodes:
+            node_group[int(node)] = k
+    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
+    labels, member = {}, []
+    for name in names:
+        if name in dof_position:
+            node = int(hierarchy.node_of_dof[dof_position[name]])
+            key = ("group", node_group.get(node, ("node", node)))
+        else:
+            key = ("track", name)
+        member.append(labels.setdefault(key, len(labels)))
+    return np.array(member, dtype=np.int64), list(labels)
+
+
+def position_weights(hierarchy, names, values):
+    """Per track: the largest distance its DOF can move a point by unit of value error.
+
+    A rotation moves a point below it by at most (angle) x (distance to its axis), a
+    translation by the translation itself; tracks that are not DOFs get 0.
+    """
+    points = _points(hierarchy)
+    world = positions(hierarchy, values, nodes=np.arange(len(hierarchy)))
+    weights = np.zeros(len(names))
+    reach = {}  # DOFs of one joint share a pivot and the points below it
+    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
+    chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
+              for p in points}
+    for j, name in enumerate(names):
+        if name not in dof_position:
+            continue
+        node = int(hierarchy.node_of_dof[dof_position[name]])
+        below = [int(p) for p in points if node in chains[int(p)] or int(p) == node]
+        if hierarchy.translational[node]:
+            weights[j] = 1.0 if below else 0.0
+            continue
+        below = tuple(p for p in below if p != node)
+        if below:
+            key = (below, world[:, node].tobytes())
+            if key not in reach:
+                reach[key] = float(np.sqrt(((world[:, below] - world[:, [node]]) ** 2).sum(axis=2).max()))
+            weights[j] = reach[key]
+    return weights, points, chains, world[:, points]
+
+
+def _movers(hierarchy, member, names, points, chains, weights):
+    """For every point, the groups whose tracks move it."""
+    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
+    node_of = {j: int(hierarchy.node_of_dof[dof_position[n]]) for j, n in enumerate(names) if n in dof_position}
+    return [sorted({int(member[j]) for j, node in node_of.items()
+                    if weights[j] > 0 and (node in chains[int(p)] or node == int(p))
+                    and (hierarchy.translational[node] or node != int(p))}) for p in points]
+
+
+def position_error(hierarchy, reference, values):
+    """Largest world distance, per point (joints and bone tips), between two pose arrays (F, D)."""
+    points = _points(hierarchy)
+    delta = positions(hierarchy, reference, nodes=points) - positions(hierarchy, values, nodes=points)
+    return np.linalg.norm(delta, axis=2).max(axis=0)
+
+
+def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound, method, pin_ends):
+    """Joint-wise keys such that no joint or bone tip moves more than ``bound``.
+
+    Each joint starts with a share of the bound (the bound over the square root of the
+    number of joints above its deepest point); the result is checked by forward
+    kinematics and the joints above any point still out of bound are tightened, the
+    refinement going on from the keys already chosen.
+    """
+    if not bound > 0:
+        raise ParameterError("a position tolerance must be a positive length")
+    frames = _full_pose(sequence, hierarchy, times)
+    member, _ = _dof_groups(hierarchy, names)
+    order = np.argsort(member, kind="stable")
+    names, member, values, slopes = [names[k] for k in order], member[order], values[order], slopes[order]
+    weights, points, chains, reference = position_weights(hierarchy, names, frames)
+    movers = _movers(hierarchy, member, names, points, chains, weights)
+    groups = int(member.max()) + 1
+    counts = np.ones(groups)
+    for moving in movers:
+        counts[moving] = np.maximum(counts[moving], len(moving))
+    tolerance = bound / counts ** SHARE_POWER
+    moves = np.zeros(groups, dtype=bool)
+    moves[[g for moving in movers for g in moving]] = True
+    tolerance[~moves] = np.inf  # moves no point: two keys are enough
+    dofs = set(hierarchy.dofs)
+    scalar = np.array([n not in dofs for n in names])
+    tolerance[np.unique(member[scalar])] = bound  # tracks that are not DOFs: held to the bound as values
+    weights = np.where(scalar | (weights == 0), 1.0, weights)
+    dof_names = [n for n in names if n in dofs]
+    columns = [hierarchy.dofs.index(n) for n in dof_names]
+    rows = [j for j, n in enumerate(names) if n in dofs]
+    mask, active = None, None
+    slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
+    for attempt in range(16):
+        problem = _Problem(times, values, slopes, member, weights, tolerance)
+        mask, fitted, linear, approx = _refine(problem, method, "max", pin_ends, mask, active)
+        rows_done = np.ones(member.size, bool) if active is None else active[member]
+        slopes_out[rows_done], linear_out[rows_done], approx_out[rows_done] = \
+            fitted[rows_done], linear[rows_done], approx[rows_done]
+        pose = frames.copy()
+        pose[:, columns] = approx_out[rows].T
+        error = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2).max(axis=0))
+        if DEBUG: print("attempt", attempt, int(mask.sum()), error.max() / bound)
+        if np.all(error <= bound):
+            break
+        factor = np.ones(groups)
+        for k in np.flatnonzero(error > bound):
+            factor[movers[k]] = np.minimum(factor[movers[k]], 0.9 * bound / error[k])
+        tolerance = tolerance * factor * (0.5 if attempt >= 8 else 1.0)
+        active = factor < 1.0
+    return _build(sequence, names, problem, mask, slopes_out, linear_out)
+
+
+def _full_pose(sequence, hierarchy, times):
+    """Values of every DOF of the hierarchy at ``times`` (DOFs without a track at 0)."""
+    out = np.zeros((times.size, len(hierarchy.dofs)))
+    present = [j for j, d in enumerate(hierarchy.dofs) if d in sequence.channels]
+    if present:
+        out[:, present] = sequence.sample(times, [hierarchy.dofs[j] for j in present])
+    return out
+
+
+def body_height(hierarchy):
+    """The figure's height: vertical extent of its joints and bone tips at the rest pose."""
+    points = _points(hierarchy)
+    rest = positions(hierarchy, np.zeros((1, len(hierarchy.dofs))), nodes=points)[0]
+    return float(np.ptp(rest[:, 1]))
+
+
+def measure(original, compressed, hierarchy=None, names=None):
+    """A Compression comparing ``compressed`` with ``original`` at the original's samples."""
+    names = original.names if names is None else list(names)
+    times = sample_times(original)
+    before = original.sample(times, names)
+    after = compressed.sample(times, names)
+    error = np.abs(before - after)
+    result = Compression(compressed, original.key_count(), compressed.key_count(),
+                         dict(zip(names, error.max(axis=0).tolist())) if times.size else {},
+                         dict(zip(names, error.mean(axis=0).tolist())) if times.size else {})
+    if hierarchy is not None and times.size:
+        result.max_position_error = float(position_error(
+            hierarchy, _full_pose(original, hierarchy, times), _full_pose(compressed, hierarchy, times)).max())
+        result.body_height = body_height(hierarchy)
+    return result
+
+
+def compress_motion(motion, tolerance, method="refit", metric="max"):
+    """Compress a Motion's sequence and measure it: a (Motion, Compression) pair."""
+    from trackcore.sequence import Motion
+
+    if motion.sequence.times.size == 0:
+        raise EditError("nothing to compress: the sequence has no keys")
+    compressed = compress(motion.sequence, tolerance, method, metric, hierarchy=motion.hierarchy)
+    report = measure(motion.sequence, compressed, motion.hierarchy)
+    return Motion(motion.hierarchy, compressed, motion.source, dict(motion.meta)), report
