@@ -1,0 +1,350 @@
+"""The walking generator: the global walking model on the built-in humanoid, with planted feet.
+
+The model (:mod:`generators.walking_model`) gives every joint curve as a function of the
+cycle phase and the normalized velocity RV. This generator advances the phase by
+``dt / Dc`` (never from absolute time, so speed changes are smooth), moves the pelvis along
+a path at the speed V, and keeps each stance foot planted with a closed-form leg IK
+(:mod:`generators.walking_leg`):
+
+- a stance foot rolls on its footprint: about the heel while the model's foot pitch is
+  toe-up, then about the ball with the toes flat; its yaw stays that of the footprint;
+- the pelvis height is the highest at which every stance leg reaches its foot with the
+  model's knee flexion, so in single support the stance knee follows the model exactly;
+- a swing foot follows the model's foot, blended from where it left the floor to where
+  it will land (the model heel, on the floor), and is lifted if it would go below it.
+"""
+
+import math
+
+import numpy as np
+
+from generators import walking_leg as leg
+from generators import walking_model as model
+from generators.walking_path import Path
+from trackcore.errors import ParameterError
+from trackcore.generator import Generator
+from trackcore.params import Param, Schema
+from trackcore.plugins import hookimpl
+
+ANGLES = ("tilt", "list", "torsion", "hip", "knee", "ankle", "thorax", "shoulder", "elbow")
+TRANSLATIONS = ("vertical", "lateral", "forward")
+SIDES = ("r", "l")
+_PHASE_OF = {"r": 0.0, "l": 0.5}
+CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
+LANDING = 0.3  # the swing progress from which the foot heads for the floor (ours)
+
+
+def _schema():
+    gains = [Param(f"{name}_gain", float, 1.0, low=0, high=3, help=f"gain of the {name} trajectory")
+             for name in TRANSLATIONS + ANGLES]
+    offsets = [Param(f"{name}_offset", float, 0.0, low=-30, high=30, unit="deg",
+                     help=f"offset added to the {name} trajectory") for name in ANGLES]
+    return Schema(
+        Param("speed", float, None, low=0, low_open=True, unit="m/s", help="walking speed V; overrides rv"),
+        Param("rv", float, 1.0, low=0, high=model.RV_MAX, low_open=True, unit="1/s",
+              help="normalized velocity RV = V / Ht"),
+        Param("step_length", float, 1.0, low=0.8, high=1.2, help="step-length factor lambda"),
+        Param("path", str, "straight", help="straight, circle:R (R < 0 turns right) or x,z;x,z;... metres"),
+        Param("smoothing", float, 0.3, low=0, high=5, unit="s",
+              help="time constant with which speed and personification changes take effect"),
+        *gains, *offsets)
+
+
+def _smoothstep(u):
+    u = min(max(u, 0.0), 1.0)
+    return u * u * (3 - 2 * u)
+
+
+class _Leg:
+    """Where one foot is: its footprint while in stance, what it left behind when in swing."""
+
+    def __init__(self, side, angles, foot):
+        self.side = side
+        self.stance = True
+        self.last = angles  # the leg's angles in the last frame
+        self.ankle_world, self.heel_world, self.model_ankle = foot["ankle"], foot["heel"], foot["ankle"]
+        self.model_yaw, _ = leg.yaw_pitch(foot["foot"])
+        self.yaw = self.model_yaw  # the footprint's yaw
+        self.heel = foot["heel"] * [1.0, 0.0, 1.0]  # the footprint of the heel, on the floor
+        self.lift_offset = np.zeros(3)  # the ankle's offset from the model's when it left the floor
+        self.yaw_offset = 0.0
+        self.toe_at_lift = 0.0
+
+
+class Walking(Generator):
+    """Walking along a path at a speed, with the model's trajectories and planted feet."""
+
+    name = "walking"
+    summary = "walk at a speed (m/s) or normalized velocity RV along a straight line, a circle or waypoints"
+    params = _schema()
+
+    # -- set-up ---------------------------------------------------------------------
+    def start(self):
+        h = self.hierarchy
+        self.dofs = list(h.dofs)
+        self.geom = leg.LegGeometry.of(h)
+        from trackcore.kinematics import positions
+        rest = positions(h, np.zeros((1, len(h.dofs))), ["l_hip", "l_heel"])[0]
+        self.ht = float(rest[0, 1] - rest[1, 1])
+        self.pelvis_rest = np.array(h.node("pelvis").offset, dtype=float)
+        self.columns = {name: int(h.dof_index([name])[0]) for name in h.dofs}
+        self.path = Path.parse(self.values["path"])
+        self.current = self._targets(self.values)
+        self.phase, self.s, self.time = 0.0, 0.0, None
+        self.legs = self._plant_initial_feet()
+
+    def changed(self, changes):
+        if "path" in changes:
+            raise ParameterError("walking: the path cannot change while walking; reset instead")
+        self._targets(self.values)
+
+    def _targets(self, values):
+        """The numeric parameters the walk eases toward; checks the speed against the model's domain."""
+        rv = values["speed"] / self.ht if values["speed"] is not None else values["rv"]
+        if not 0 < rv <= model.RV_MAX:
+            raise ParameterError(
+                f"speed {values['speed']:g} m/s is RV = {rv:.3g} for this figure (Ht = {self.ht:.3f} m); "
+                f"the walking model covers 0 < RV <= {model.RV_MAX:g}, that is up to "
+                f"{model.RV_MAX * self.ht:.2f} m/s")
+        model.timing(rv, values["step_length"])
+        targets = {"rv": rv, "step_length": values["step_length"]}
+        targets.update({k: v for k, v in values.items() if k.endswith(("_gain", "_offset"))})
+        return targets
+
+    def _ease(self, dt):
+        targets = self._targets(self.values)
+        tau = self.values["smoothing"]
+        weight = 1.0 if tau == 0 else 1.0 - math.exp(-dt / tau)
+        self.current = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
+
+    # -- the model pose ----------------------------------------------------------------
+    @property
+    def rv(self):
+        return self.current["rv"]
+
+    @property
+    def speed(self):
+        return self.current["rv"] * self.ht
+
+    def timing(self):
+        return model.timing(self.current["rv"], self.current["step_length"])
+
+    def _curves(self, phase):
+        """Personified trajectories at the reference leg's ``phase`` (degrees, fractions of Ht)."""
+        c = self.current
+        raw = model.trajectories(c["rv"], phase, c["step_length"])
+        return {name: float(raw[name]) * c[f"{name}_gain"] + c.get(f"{name}_offset", 0.0) for name in raw}
+
+    def _model_values(self, phase, ground, heading):
+        """DOF values of the model pose (pelvis from the path) at ``phase``; returns (values, right, left)."""
+        right, left = self._curves(phase), self._curves(phase + 0.5)
+        values = np.zeros(len(self.dofs))
+        col = self.columns
+        yaw = np.array([np.sin(heading), np.cos(heading)])
+        lateral = -right["lateral"] * self.ht  # toward the stance leg: the right one early in the cycle
+        forward = right["forward"] * self.ht
+        x = ground[0] + forward * yaw[0] + lateral * yaw[1]
+        z = ground[1] + forward * yaw[1] - lateral * yaw[0]
+        values[col["pelvis.tx"]], values[col["pelvis.tz"]] = x - self.pelvis_rest[0], z - self.pelvis_rest[2]
+        values[col["pelvis.torsion"]] = heading - math.radians(right["torsion"])
+        values[col["pelvis.tilt"]] = math.radians(right["tilt"])
+        values[col["pelvis.list"]] = math.radians(right["list"])
+        values[col["thorax.torsion"]] = -math.radians(right["thorax"])
+        for side, curves, other in (("r", right, left), ("l", left, right)):
+            values[col[f"{side}_hip.flexion"]] = math.radians(curves["hip"])
+            values[col[f"{side}_knee.flexion"]] = math.radians(curves["knee"])
+            values[col[f"{side}_ankle.flexion"]] = math.radians(curves["ankle"])
+            values[col[f"{side}_shoulder.flexion"]] = math.radians(curves["shoulder"])
+            values[col[f"{side}_elbow.flexion"]] = math.radians(curves["elbow"])
+        return values, right, left
+
+    def _pelvis_frame(self, values, height):
+        """World rotation and position of the pelvis frame the hips hang from."""
+        col = self.columns
+        rotation = (leg.ry(values[col["pelvis.torsion"]]) @ leg.rx(values[col["pelvis.tilt"]])
+                    @ leg.rz(values[col["pelvis.list"]]))
+        position = self.pelvis_rest + [values[col["pelvis.tx"]], 0.0, values[col["pelvis.tz"]]]
+        position[1] = height
+        return rotation, position
+
+    def _leg_angles(self, values, side):
+        return np.array([values[self.columns[f"{side}_{name}"]] for name in leg.LEG_DOFS])
+
+    # -- feet ----------------------------------------------------------------------------
+    def _stance_target(self, state, pitch):
+        """Ankle position and foot rotation of a planted foot rolling at ``pitch`` (toe-up > 0)."""
+        g = self.geom
+        if pitch >= 0:
+            foot = leg.foot_rotation(state.yaw, pitch)
+            return state.heel - foot @ g.heel, foot, 0.0
+        flat = leg.foot_rotation(state.yaw, 0.0)
+        ball = state.heel + flat @ (g.ball - g.heel)
+        foot = leg.foot_rotation(state.yaw, pitch)
+        return ball - foot @ g.ball, foot, pitch
+
+    def _plant_initial_feet(self):
+        """Footprints under the model's feet at phase 0, the lower foot on the floor."""
+        ground, heading = self.path.start()
+        values, _, _ = self._model_values(self.phase, ground, heading)
+        pelvis_r, origin = self._pelvis_frame(values, 0.0)
+        feet = {side: leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
+                for side in SIDES}
+        lift = np.array([0.0, -min(min(f["heel"][1], f["tip"][1]) for f in feet.values()), 0.0])
+        legs = {}
+        for side, foot in feet.items():
+            foot = {k: (v + lift if k != "foot" else v) for k, v in foot.items()}
+            state = legs[side] = _Leg(side, self._leg_angles(values, side), foot)
+            if leg.yaw_pitch(foot["foot"])[1] < 0:
+                flat = leg.foot_rotation(state.yaw, 0.0)
+                ball = foot["ball"] * [1.0, 0.0, 1.0] + [0.0, (flat @ (self.geom.ball - self.geom.heel))[1], 0.0]
+                state.heel = (ball - flat @ (self.geom.ball - self.geom.heel)) * [1.0, 0.0, 1.0]
+        return legs
+
+    def _leg_length(self, curve):
+        """Hip-to-ankle distance of a leg bent at the model's knee flexion."""
+        g, knee = self.geom, math.radians(curve["knee"])
+        return math.sqrt(g.thigh ** 2 + g.shank ** 2 + 2 * g.thigh * g.shank * math.cos(knee))
+
+    def _hip(self, side, pelvis_r, origin):
+        return origin + pelvis_r @ ((leg.MIRROR if side == "r" else np.eye(3)) @ self.geom.hip)
+
+    def _reach(self, side, pelvis_r, origin, ankle, length, follows=0.0):
+        """The pelvis height at which a leg of ``length`` just reaches ``ankle``.
+
+        ``ankle`` is given at pelvis height 0 and rises by ``follows`` times the height.
+        """
+        hip = self._hip(side, pelvis_r, origin)
+        across = (hip[0] - ankle[0]) ** 2 + (hip[2] - ankle[2]) ** 2
+        return (ankle[1] - hip[1] + math.sqrt(max(length ** 2 - across, 0.0))) / max(1.0 - follows, 1e-6)
+
+    def _height(self, pelvis_r, origin, curves, planted, landing, leading, blend):
+        """The pelvis height: where the stance leg's knee is the model's, within every leg's reach.
+
+        In double support the preference passes from the trailing leg to the ``leading`` one
+        (``blend`` from 0 to 1). Every planted or landing foot caps the height at the reach of
+        the leg as straight as at heel strike, except that the trailing foot's cap fades out
+        over the double support: that foot rolls further onto its toes instead (:meth:`_push_off`).
+        """
+        straight = self._leg_length(self._curves(0.0))
+        preferred = {side: self._reach(side, pelvis_r, origin, target[0], self._leg_length(curves[side]))
+                     for side, target in planted.items()}
+        if len(preferred) == 2:
+            trailing = "l" if leading == "r" else "r"
+            height = (1 - blend) * preferred[trailing] + blend * preferred[leading]
+        else:
+            height = next(iter(preferred.values()), 0.0)
+        fading = {side: 1.0 for side in planted}
+        if len(planted) == 2:
+            fading["l" if leading == "r" else "r"] = 1.0 - blend
+        caps = [self._reach(side, pelvis_r, origin, target[0], straight) + self.ht * (1.0 - fading[side]) / 1e-3
+                for side, target in planted.items() if fading[side] > 0]
+        caps += [self._reach(side, pelvis_r, origin, ankle, straight, follows)
+                 for side, (ankle, follows) in landing.items() if follows < 1.0]
+        return min([height] + caps)
+
+    def _push_off(self, state, side, pelvis_r, pelvis_p, target, pitch):
+        """A foot on its toes that the leg cannot reach rolls further onto them until it can."""
+        limit = self.geom.reach * math.cos(math.radians(1.0))
+        hip = self._hip(side, pelvis_r, pelvis_p)
+        if target[2] == 0.0 or np.linalg.norm(target[0] - hip) <= limit:
+            return target
+        low, high = pitch - 1.2, pitch
+        for _ in range(30):
+            middle = 0.5 * (low + high)
+            if np.linalg.norm(self._stance_target(state, middle)[0] - hip) <= limit:
+                low = middle
+            else:
+                high = middle
+        return self._stance_target(state, low)
+
+    def _events(self, state, side, stance):
+        """Heel strike: plant the footprint where the heel is; toe-off: remember how far off the model it was."""
+        if stance and not state.stance:
+            state.heel = state.heel_world * [1.0, 0.0, 1.0]
+            state.yaw = state.model_yaw
+        elif state.stance and not stance:
+            state.lift_offset = state.ankle_world - state.model_ankle
+            state.yaw_offset = state.yaw - state.model_yaw
+            state.toe_at_lift = state.last[-1]
+        state.stance = stance
+
+    def _swing_target(self, state, model_foot, progress):
+        """Ankle and foot of a swinging foot at pelvis height 0, and how much of the height it follows.
+
+        The model's foot, eased off where it left the floor and, in the second half of the
+        swing from LANDING on, down onto the floor (its heel height scaled to zero at heel strike).
+        """
+        leave = 1.0 - _smoothstep(progress / 0.5)
+        land = _smoothstep((progress - LANDING) / (1.0 - LANDING))
+        yaw, pitch = leg.yaw_pitch(model_foot["foot"])
+        foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch)
+        ankle = model_foot["ankle"] + state.lift_offset * leave
+        heel = ankle + foot @ self.geom.heel
+        return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
+
+    def _above_floor(self, ankle, foot, toe, progress):
+        """Raise a swinging foot to keep its heel and toe tip a little above the floor."""
+        g = self.geom
+        heel_y = (ankle + foot @ g.heel)[1]
+        tip_y = (ankle + foot @ (g.ball + leg.rx(toe) @ g.tip))[1]
+        clearance = CLEARANCE * self.ht * math.sin(math.pi * min(max(progress, 0.0), 1.0))
+        return ankle + [0.0, max(0.0, clearance - min(heel_y, tip_y)), 0.0]
+
+    # -- stepping ------------------------------------------------------------------------
+    def step(self, t, dt, inputs):
+        if dt > 0:
+            self._ease(dt)
+            self.phase += dt / self.timing().cycle
+            self.s += self.speed * dt
+        stance_fraction = self.timing().stance_fraction
+        ground, heading = self.path.at(self.s)
+        values, right, left = self._model_values(self.phase, ground, heading)
+        curves = {"r": right, "l": left}
+        pelvis_r, origin = self._pelvis_frame(values, 0.0)
+        planted, swinging, pitches = {}, {}, {}
+        for side, state in self.legs.items():
+            leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
+            model_foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
+            state.model_yaw, pitch = leg.yaw_pitch(model_foot["foot"])
+            self._events(state, side, leg_phase < stance_fraction)
+            pitches[side] = pitch
+            if state.stance:
+                planted[side] = self._stance_target(state, pitch)
+            else:
+                progress = (leg_phase - stance_fraction) / (1.0 - stance_fraction)
+                swinging[side] = (progress, model_foot["ankle"], self._swing_target(state, model_foot, progress))
+        landing = {side: (target[0], target[3]) for side, (_, _, target) in swinging.items()}
+        phases = {side: (self.phase + _PHASE_OF[side]) % 1.0 for side in planted}
+        leading = min(phases, key=phases.get) if phases else None
+        overlap = max(stance_fraction - 0.5, 1e-6)
+        blend = _smoothstep(phases[leading] / overlap) if leading else 0.0
+        height = self._height(pelvis_r, origin, curves, planted, landing, leading, blend)
+        pelvis_p = origin + [0.0, height, 0.0]
+        planted = {side: self._push_off(self.legs[side], side, pelvis_r, pelvis_p, target, pitches[side])
+                   for side, target in planted.items()}
+        values[self.columns["pelvis.ty"]] = height - self.pelvis_rest[1]
+        for side, state in self.legs.items():
+            if state.stance:
+                ankle, foot, toe = planted[side]
+            else:
+                progress, model_ankle, (ankle, foot, toe, follows) = swinging[side]
+                ankle = self._above_floor(ankle + [0.0, height * follows, 0.0], foot, toe, progress)
+                state.model_ankle = model_ankle + [0.0, height, 0.0]
+            angles, _ = leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, foot, toe)
+            for name, value in zip(leg.LEG_DOFS, angles):
+                values[self.columns[f"{side}_{name}"]] = value
+            reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
+            state.ankle_world, state.heel_world, state.last = reached["ankle"], reached["heel"], angles
+            if state.stance:
+                state.model_ankle = self._model_ankle(side, pelvis_r, pelvis_p, curves[side])
+        return values
+
+    def _model_ankle(self, side, pelvis_r, pelvis_p, curve):
+        model_angles = np.zeros(len(leg.LEG_DOFS))
+        model_angles[[0, 3, 4]] = np.radians([curve["hip"], curve["knee"], curve["ankle"]])
+        return leg.forward(self.geom, side, pelvis_r, pelvis_p, model_angles)["ankle"]
+
+
+@hookimpl
+def trackcore_generators():
+    return [Walking]
