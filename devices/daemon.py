@@ -98,10 +98,13 @@ class Daemon:
             self.next_scan = now + self.config.daemon.scan_interval
         deadline = min([now + timeout, self.next_scan, *self.repeat_due.values()])
         sockets = self.spnav.sockets() if self.spnav else []
-        readable, _, _ = select.select([self.mailbox.read_fd, *sockets], [], [], max(0.0, deadline - now))
-        for sock in readable:
-            if sock is not self.mailbox.read_fd:
-                self.spnav.readable(sock)
+        polled = [device for device in self.devices.values() if hasattr(device, "fileno")]
+        readable, _, _ = select.select([self.mailbox.read_fd, *polled, *sockets], [], [], max(0.0, deadline - now))
+        for ready in readable:
+            if ready in polled:
+                self._read(ready)
+            elif ready is not self.mailbox.read_fd:
+                self.spnav.readable(ready)
         for message in self.mailbox.drain():
             self._handle(*message)
         self._repeat(time.monotonic())
@@ -161,6 +164,20 @@ class Daemon:
         elif what == "gone" and self.devices.get(key) is rest[0]:
             self._lost(key, str(rest[1]))
 
+    def _read(self, device):
+        """Read a device the loop polls itself; a failure closes it, never the daemon."""
+        key = next(k for k, d in self.devices.items() if d is device)
+        try:
+            events = device.read(0.0)
+        except DeviceError as error:
+            self._lost(key, str(error))
+            return
+        except Exception as error:  # a plugin's bug must not stop the daemon
+            self._lost(key, f"{type(error).__name__}: {error}")
+            return
+        for event in events:
+            self._dispatch(device, event)
+
     def _opened(self, key, device):
         self.devices[key] = device
         self.retry.pop(key, None)
@@ -175,6 +192,8 @@ class Daemon:
         worker = self.workers.pop(key, None)
         if worker:
             worker.stop()
+        if hasattr(device, "fileno"):
+            device.close()
         self.pipelines.pop(device.device_id, None)
         self.repeat_due.pop(device.device_id, None)
         log.warning("closed %s: %s", device.device_id, reason)
@@ -256,6 +275,9 @@ class Daemon:
         if not any(worker.is_alive() for worker in self.workers.values()):
             self.mailbox.close()
         self.workers.clear()
+        for device in self.devices.values():
+            if hasattr(device, "fileno"):
+                device.close()
         self.devices.clear()
         if self.spnav:
             self.spnav.close()

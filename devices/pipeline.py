@@ -7,9 +7,8 @@ spacenavd does, so a spacenavd client truncating ``motion`` gets the same intege
 """
 
 import dataclasses
+import struct
 import time
-
-import numpy as np
 
 from trackcore.input import button_numbers
 
@@ -36,10 +35,19 @@ def invert(values, inverted):
     return [-v if flag else v for v, flag in zip(values, inverted)]
 
 
+def _single(values):
+    """``values`` rounded to single precision."""
+    layout = f"={len(values)}f"
+    return struct.unpack(layout, struct.pack(layout, *values))
+
+
 def scale(values, sensitivity, axis_sensitivity):
-    """Multiply by the global, then the per-axis sensitivity (float32, like spacenavd)."""
-    global_sens = np.float32(sensitivity)
-    return [float(np.float32(v) * global_sens * np.float32(s)) for v, s in zip(values, axis_sensitivity)]
+    """Multiply by the global, then the per-axis sensitivity, rounding each product to
+    single precision as spacenavd's float arithmetic does."""
+    (global_sens,) = _single([sensitivity])
+    gains = _single(axis_sensitivity)
+    scaled = _single([v * global_sens for v in _single(values)])
+    return list(_single([v * g for v, g in zip(scaled, gains)]))
 
 
 def dominant(values, full_scale):

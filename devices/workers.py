@@ -1,8 +1,9 @@
-"""One thread per device: open it (handshakes may take seconds), then read it until it fails.
+"""One thread per device opening: handshakes may take seconds and must not delay other devices.
 
-Workers never touch the daemon's state: they put messages on a queue and wake the
-daemon's select through a pipe, so a slow handshake or a blocking HID read never
-delays another device.
+A device with a file descriptor (serial ports, input devices) is then handed to the
+daemon, whose select reads it with no thread in between; one without (hidapi) is read
+by its worker until it fails. Workers never touch the daemon's state: they put messages
+on a queue and wake the daemon's select through a pipe.
 """
 
 import logging
@@ -54,10 +55,10 @@ class Mailbox:
 
 
 class Worker(threading.Thread):
-    """Opens a device with ``opener()`` and forwards its events as ("events", key, device, list).
+    """Opens a device with ``opener()``: ("opened", key, device), or ("failed", key, error).
 
-    Other messages: ("opened", key, device), ("failed", key, error) when it could not be
-    opened, ("gone", key, device, error) when it vanished or failed while read.
+    For a device without ``fileno()`` it goes on reading: ("events", key, device, list),
+    then ("gone", key, device, error) when the device vanished or failed while read.
     """
 
     def __init__(self, key, opener, mailbox):
@@ -77,6 +78,8 @@ class Worker(threading.Thread):
             self.mailbox.put("failed", self.key, DeviceError(f"{self.key}: {type(error).__name__}: {error}"))
             return
         self.mailbox.put("opened", self.key, device)
+        if hasattr(device, "fileno"):
+            return
         failure = None
         try:
             while not self.stopping.is_set():
