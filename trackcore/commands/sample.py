@@ -1,0 +1,49 @@
+"""`track sample`: record any registered generator into a motion file (batch, no bus)."""
+
+from trackcore.commands._common import positive
+
+VERB = "sample"
+HELP = ("run a registered generator for a duration on the built-in humanoid and write what it "
+        "produced (values and velocities as keys) to .bvh, .trk or .csv")
+EXAMPLE = "track sample walking walk.trk --duration 5 --param rv=1.5 --param path=circle:3"
+
+
+def add_arguments(parser):
+    parser.add_argument("generator", help="a generator name, as `track plugins` lists them")
+    parser.add_argument("out", help="output file (.bvh, .trk or .csv)")
+    parser.add_argument("--duration", type=positive, default=5.0, help="seconds to record (default: 5)")
+    parser.add_argument("--rate", type=positive, default=100.0, help="samples per second (default: 100)")
+    parser.add_argument("--height", type=positive, default=1.75, help="humanoid height in metres (default: 1.75)")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a generator parameter (repeatable); see `track plugins`")
+    parser.add_argument("--params", metavar="FILE", help="parameters from a TOML or JSON file (--param wins)")
+    parser.add_argument("--json", action="store_true", help="print what was written as JSON")
+
+
+def run(args):
+    from trackcore import formats, plugins
+    from trackcore.commands._common import print_json
+    from trackcore.errors import ParameterError
+    from trackcore.figure import humanoid
+    from trackcore.generator import create
+    from trackcore.params import read_values
+    from trackcore.sequence import Motion, record
+
+    found = plugins.generators()
+    if args.generator not in found:
+        raise ParameterError(f"no generator named {args.generator!r} (registered: {', '.join(sorted(found))})")
+    schema = found[args.generator].params
+    values = schema.validate(read_values(args.params)) if args.params else schema.defaults()
+    values = schema.parse(args.param, base=values)
+    figure = humanoid(args.height)
+    generator = create(args.generator, figure, values)
+    sequence = record(generator, args.duration, args.rate)
+    formats.write(args.out, Motion(figure, sequence, source=args.generator,
+                                   meta={"generator": args.generator, "frame_time": 1.0 / args.rate}))
+    summary = {"out": args.out, "generator": args.generator, "frames": int(sequence.times.size),
+               "duration": sequence.duration, "rate": args.rate}
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"wrote {args.out} ({summary['frames']} frames of {args.generator} at {args.rate:g} Hz)")
+    return 0

@@ -1,0 +1,57 @@
+"""`track walk`: a walk of the built-in humanoid, written as .bvh or .trk."""
+
+from trackcore.commands._common import positive
+
+VERB = "walk"
+HELP = ("walk the built-in humanoid at a speed (m/s) or normalized velocity RV along a straight line, "
+        "a circle or waypoints, with planted feet; writes .bvh, .trk or .csv")
+EXAMPLE = "track walk walk.bvh --speed 1.2 --duration 8 --path circle:4"
+
+
+def add_arguments(parser):
+    parser.add_argument("out", help="output file (.bvh, .trk or .csv)")
+    speed = parser.add_mutually_exclusive_group()
+    speed.add_argument("--speed", type=float, help="walking speed V in m/s")
+    speed.add_argument("--rv", type=float, help="normalized velocity RV = V / Ht, in (0, 3] (default: 1)")
+    parser.add_argument("--height", type=positive, default=1.75, help="body height H in metres (default: 1.75)")
+    parser.add_argument("--duration", type=positive, default=5.0, help="seconds (default: 5)")
+    parser.add_argument("--path", default="straight", help="straight, circle:R (R < 0 turns right) or x,z;x,z;...")
+    parser.add_argument("--rate", type=positive, default=100.0, help="frames per second (default: 100)")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a personification parameter, e.g. step_length=1.1 or knee_gain=1.2 "
+                             "(see `track plugins`)")
+    parser.add_argument("--json", action="store_true", help="print the walk's figures as JSON")
+
+
+def run(args):
+    from trackcore import formats, plugins
+    from trackcore.commands._common import print_json
+    from trackcore.errors import ParameterError
+    from trackcore.figure import humanoid
+    from trackcore.generator import create
+    from trackcore.sequence import Motion, record
+
+    walking = plugins.generators().get("walking")
+    if walking is None:
+        raise ParameterError("the walking generator is not registered (see `track plugins`)")
+    values = walking.params.parse(args.param)
+    values.update(path=args.path)
+    if args.speed is not None:
+        values["speed"] = walking.params["speed"].coerce(args.speed)
+    elif args.rv is not None:
+        values["rv"] = walking.params["rv"].coerce(args.rv)
+    figure = humanoid(args.height)
+    generator = create("walking", figure, values)
+    sequence = record(generator, args.duration, args.rate)
+    timing = generator.timing()
+    formats.write(args.out, Motion(figure, sequence, source="walking",
+                                   meta={"generator": "walking", "frame_time": 1.0 / args.rate}))
+    summary = {"out": args.out, "frames": int(sequence.times.size), "speed": generator.speed,
+               "rv": generator.rv, "ht": generator.ht, "cycle": timing.cycle, "support": timing.support,
+               "stride": timing.relative_length * generator.ht, "path": args.path}
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"wrote {args.out}: {summary['frames']} frames, {generator.speed:.2f} m/s (RV {generator.rv:.2f}), "
+              f"cycle {timing.cycle:.3f} s, stride {summary['stride']:.2f} m")
+    return 0
