@@ -1,0 +1,250 @@
+"""Bus benchmarks: trackcore's broker and helpers against bare pyzmq + msgpack, measured in the same run.
+
+    python benchmarks/bench_bus.py [--seconds S] [--json]
+
+Every figure is measured twice on the same path (publisher -> broker -> subscribers, one
+process each, loopback TCP): once with trackcore (``Broker``, ``Publisher``, ``Subscriber``),
+once with bare sockets (a ``zmq.proxy`` XSUB/XPUB broker, PUB and SUB sockets, msgpack).
+Frames carry 60 joints (180 float64 DOFs). Targets (issue 6): latency p99 within 1.5x of
+the baseline's, throughput at least 50 % of the baseline's, at 1 kHz no frame lost and the
+broker under 35 % of one core, a late subscriber holding the skeleton within 2 ms.
+"""
+
+import argparse
+import json
+import multiprocessing
+import os
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+DOFS = 180
+FIGURE = "bench"
+
+
+def free_endpoint():
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return f"tcp://127.0.0.1:{probe.getsockname()[1]}"
+
+
+def skeleton_fields():
+    from trackcore.bus import messages
+
+    nodes = [{"name": "root", "type": "NEUTRAL", "parent": None, "offset": [0.0, 0.0, 0.0]}]
+    return messages.skeleton(FIGURE, [f"j{i // 3}.r{i % 3}" for i in range(DOFS)], {"nodes": nodes}, 120.0)
+
+
+# -- brokers -----------------------------------------------------------------------------------
+def trackcore_broker(pub, sub):
+    from trackcore.bus import config
+    from trackcore.bus.broker import Broker
+
+    broker = Broker(config.load(pub, sub))
+    signal.signal(signal.SIGTERM, lambda *_: broker.stop())
+    broker.run()
+
+
+def bare_broker(pub, sub):
+    import zmq
+
+    context = zmq.Context()
+    frontend, backend = context.socket(zmq.XSUB), context.socket(zmq.XPUB)
+    frontend.bind(pub)
+    backend.bind(sub)
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
+    zmq.proxy(frontend, backend)
+
+
+# -- publishers --------------------------------------------------------------------------------
+def trackcore_publisher(pub, rate, seconds, ready):
+    from trackcore.bus import Publisher, config, messages
+
+    skeleton = skeleton_fields()
+    with Publisher("bench", config.load(pub, None), linger=2) as publisher:
+        publisher.send(f"skeleton/{FIGURE}", skeleton, retain=True)
+        ready.wait()
+        values = np.zeros(DOFS)
+        _paced(rate, seconds, lambda n: publisher.send(
+            f"frame/{FIGURE}", messages.frame(FIGURE, skeleton["layout"], n, n / 120, values)))
+
+
+def bare_publisher(pub, rate, seconds, ready):
+    import msgpack
+    import zmq
+
+    context = zmq.Context()
+    socket_ = context.socket(zmq.PUB)
+    socket_.setsockopt(zmq.LINGER, 2000)
+    socket_.connect(pub)
+    ready.wait()
+    values = np.zeros(DOFS).tobytes()
+    _paced(rate, seconds, lambda n: socket_.send(b"frame/bench\0" + msgpack.packb(
+        {"n": n, "stamp": time.time_ns(), "values": values}, use_bin_type=True)))
+    socket_.close()
+    context.term()
+
+
+def _paced(rate, seconds, send):
+    start, n = time.monotonic(), 0
+    while (now := time.monotonic()) - start < seconds:
+        if rate:
+            delay = start + n / rate - now
+            if delay > 0:
+                time.sleep(delay)
+        send(n)
+        n += 1
+
+
+# -- subscribers -------------------------------------------------------------------------------
+def trackcore_subscriber(sub, results, connected):
+    from trackcore.bus import Subscriber, config
+
+    with Subscriber([f"frame/{FIGURE}"], config.load(None, sub)) as subscriber:
+        connected.release()
+        latencies, numbers = [], []
+        while (message := subscriber.recv(1.5)) is not None:
+            if message.kind == "frame":
+                latencies.append(time.time_ns() - message["stamp"])
+                numbers.append((time.monotonic(), message["n"]))
+        results.put({"latencies": latencies, "numbers": numbers, "lost": sum(subscriber.lost.values())})
+
+
+def bare_subscriber(sub, results, connected):
+    import msgpack
+    import zmq
+
+    context = zmq.Context()
+    socket_ = context.socket(zmq.SUB)
+    socket_.setsockopt(zmq.SUBSCRIBE, b"frame/bench\0")
+    socket_.setsockopt(zmq.RCVHWM, 100000)
+    socket_.connect(sub)
+    connected.release()
+    latencies, numbers = [], []
+    while socket_.poll(1500):
+        topic, _, body = socket_.recv().partition(b"\0")
+        message = msgpack.unpackb(body)
+        latencies.append(time.time_ns() - message["stamp"])
+        numbers.append((time.monotonic(), message["n"]))
+    results.put({"latencies": latencies, "numbers": numbers, "lost": None})
+    socket_.close()
+    context.term()
+
+
+# -- one run -----------------------------------------------------------------------------------
+def cpu_seconds(pid):
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run(kind, rate, seconds, subscribers):
+    """Start broker, subscribers and publisher of ``kind``; return their results and the broker's CPU."""
+    spawn = multiprocessing.get_context("spawn")
+    pub, sub = free_endpoint(), free_endpoint()
+    broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub))
+    broker.start()
+    time.sleep(1.0)
+    results, connected, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event()
+    readers = [spawn.Process(target=globals()[f"{kind}_subscriber"], args=(sub, results, connected))
+               for _ in range(subscribers)]
+    for reader in readers:
+        reader.start()
+    for _ in readers:
+        connected.acquire()
+    writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, ready))
+    writer.start()
+    time.sleep(1.0)
+    cpu_before, started = cpu_seconds(broker.pid), time.monotonic()
+    ready.set()
+    writer.join()
+    cpu = (cpu_seconds(broker.pid) - cpu_before) / (time.monotonic() - started)
+    outcome = [results.get(timeout=60) for _ in readers]
+    for reader in readers:
+        reader.join()
+    broker.terminate()
+    broker.join()
+    return outcome, cpu
+
+
+def latency_p99(outcome):
+    return float(np.percentile(np.concatenate([r["latencies"] for r in outcome]), 99)) / 1e6
+
+
+def throughput(outcome):
+    rates = []
+    for result in outcome:
+        stamps = [t for t, _ in result["numbers"]]
+        if len(stamps) > 1:
+            rates.append((len(stamps) - 1) / (stamps[-1] - stamps[0]))
+    return float(np.mean(rates))
+
+
+def late_join(samples=20):
+    """Milliseconds from creating a subscriber to holding the skeleton the broker replays."""
+    from trackcore.bus import Publisher, Subscriber, config
+
+    spawn = multiprocessing.get_context("spawn")
+    pub, sub = free_endpoint(), free_endpoint()
+    broker = spawn.Process(target=trackcore_broker, args=(pub, sub))
+    broker.start()
+    time.sleep(1.0)
+    times = []
+    with Publisher("bench", config.load(pub, sub)) as publisher:
+        publisher.wait_for_subscriber(f"skeleton/{FIGURE}", 5)
+        publisher.send(f"skeleton/{FIGURE}", skeleton_fields(), retain=True)
+        time.sleep(0.3)
+        for _ in range(samples):
+            start = time.perf_counter()
+            with Subscriber([f"frame/{FIGURE}"], config.load(pub, sub)) as subscriber:
+                while subscriber.recv(1.0) is None or FIGURE not in subscriber.skeletons:
+                    pass
+                times.append((time.perf_counter() - start) * 1000)
+    broker.terminate()
+    broker.join()
+    return times
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=4.0, help="length of each timed run (default 4)")
+    parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    args = parser.parse_args()
+    report = {}
+    for kind in ("bare", "trackcore"):
+        outcome, _ = run(kind, 120, args.seconds, 3)
+        report[f"{kind}_p99_ms_120hz"] = latency_p99(outcome)
+        outcome, _ = run(kind, 0, args.seconds / 2, 1)
+        report[f"{kind}_frames_per_s"] = throughput(outcome)
+        outcome, cpu = run(kind, 1000, args.seconds, 3)
+        expected = max(max(n for _, n in r["numbers"]) for r in outcome) + 1
+        report[f"{kind}_1khz_missing"] = sum(expected - len(r["numbers"]) for r in outcome)
+        report[f"{kind}_1khz_broker_cpu"] = cpu
+        if kind == "trackcore":
+            report["trackcore_1khz_seq_gaps"] = sum(r["lost"] for r in outcome)
+    joins = late_join()
+    report["late_join_ms_median"], report["late_join_ms_max"] = float(np.median(joins)), float(max(joins))
+    report["latency_p99_ratio"] = report["trackcore_p99_ms_120hz"] / report["bare_p99_ms_120hz"]
+    report["throughput_ratio"] = report["trackcore_frames_per_s"] / report["bare_frames_per_s"]
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(f"latency p99 at 120 Hz, 3 subscribers: {report['trackcore_p99_ms_120hz']:.3f} ms vs bare "
+          f"{report['bare_p99_ms_120hz']:.3f} ms -> ratio {report['latency_p99_ratio']:.2f} (target <= 1.5)")
+    print(f"throughput, 60-joint frames:          {report['trackcore_frames_per_s']:.0f}/s vs bare "
+          f"{report['bare_frames_per_s']:.0f}/s -> ratio {report['throughput_ratio']:.2f} (target >= 0.5)")
+    print(f"1 kHz, 3 subscribers:                 {report['trackcore_1khz_missing']} frames missing "
+          f"({report['trackcore_1khz_seq_gaps']} seq gaps), broker {report['trackcore_1khz_broker_cpu']:.1%} "
+          f"of a core (bare proxy: {report['bare_1khz_missing']} missing, "
+          f"{report['bare_1khz_broker_cpu']:.1%}) (target: 0 lost, <= 35 %)")
+    print(f"late subscriber holds the skeleton:   median {report['late_join_ms_median']:.2f} ms, "
+          f"max {report['late_join_ms_max']:.2f} ms over 20 joins (target <= 2 ms)")
+
+
+if __name__ == "__main__":
+    main()
