@@ -182,6 +182,8 @@ def _refit_slopes(problem, layout, pinned):
     banded[1] = diagonal
     out = problem.slopes.copy()
     out[keyed] = solveh_banded(banded, rhs, check_finite=False)
+    if pinned is not None:
+        out[pinned] = problem.slopes[pinned]
     return out
 
 

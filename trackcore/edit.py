@@ -27,7 +27,7 @@ TIME_TOLERANCE = 5e-4  # seconds: well under a frame at any capture rate up to 1
 
 
 @dataclass
-class _Keys:
+class Keys:
     """One track's keys as plain arrays (times in seconds), free to edit."""
 
     times: np.ndarray
@@ -44,13 +44,17 @@ class _Keys:
         return k if abs(self.times[k] - at) <= TIME_TOLERANCE else None
 
 
-def _keys(sequence, name):
+def keys_of(sequence, name):
+    """A copy of one track's keys, times in seconds."""
     ch = sequence.channels[name]
-    return _Keys(sequence.times[ch.index].copy(), ch.values.copy(), ch.slopes.copy(), ch.modes.copy(), ch.tension)
+    return Keys(sequence.times[ch.index].copy(), ch.values.copy(), ch.slopes.copy(), ch.modes.copy(), ch.tension)
 
 
-def _assemble(sequence, tracks):
-    """A new Sequence from edited tracks (name -> _Keys); validates and resolves slopes."""
+def assemble(sequence, tracks):
+    """A new Sequence (rate and meta of ``sequence``) from tracks name -> Keys.
+
+    Validates every track (raises EditError naming it) and resolves its slopes.
+    """
     for name, keys in tracks.items():
         if keys.times.size == 0:
             raise EditError(f"track {name!r} would be left without keys")
@@ -71,8 +75,9 @@ def _assemble(sequence, tracks):
     return Sequence(base, channels, sequence.rate, dict(sequence.meta))
 
 
-def _all_keys(sequence):
-    return {name: _keys(sequence, name) for name in sequence.channels}
+def all_keys(sequence):
+    """Copies of every track's keys, by name."""
+    return {name: keys_of(sequence, name) for name in sequence.channels}
 
 
 def _chosen(sequence, dofs):
@@ -114,7 +119,7 @@ def insert_key(sequence, at, dofs=None, value=None, slope=None, mode=None):
     """
     at = float(at)
     names = _chosen(sequence, dofs)
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     taken = [n for n in names if tracks[n].find(at) is not None]
     if taken:
         raise EditError(f"track {', '.join(map(repr, taken))} already has a key at {at:g} s")
@@ -130,13 +135,13 @@ def insert_key(sequence, at, dofs=None, value=None, slope=None, mode=None):
         keys.values = np.insert(keys.values, k, key_value)
         keys.slopes = np.insert(keys.slopes, k, key_slope)
         keys.modes = np.insert(keys.modes, k, SlopeMode.FREE if slope is not None else chosen_mode)
-    return _assemble(sequence, tracks)
+    return assemble(sequence, tracks)
 
 
 def remove_key(sequence, at, dofs=None):
     """Remove the key at ``at`` from the chosen tracks (default: every track keyed there)."""
     at = float(at)
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     for name in _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         if keys.times.size == 1:
@@ -144,7 +149,7 @@ def remove_key(sequence, at, dofs=None):
         k = keys.find(at)
         keys.times, keys.values = np.delete(keys.times, k), np.delete(keys.values, k)
         keys.slopes, keys.modes = np.delete(keys.slopes, k), np.delete(keys.modes, k)
-    return _assemble(sequence, tracks)
+    return assemble(sequence, tracks)
 
 
 def set_value(sequence, at, value, dofs=None):
@@ -164,7 +169,7 @@ def set_mode(sequence, at, mode, dofs=None):
 
 def _set(sequence, at, dofs, what, field):
     at = float(at)
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     names = _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs)
     given = what if field == "mode" else _per_track(what, names, field)
     for name in names:
@@ -176,7 +181,7 @@ def _set(sequence, at, dofs, what, field):
             keys.slopes[k], keys.modes[k] = given[name], SlopeMode.FREE
         else:
             keys.modes[k] = given
-    return _assemble(sequence, tracks)
+    return assemble(sequence, tracks)
 
 
 # -- key times ----------------------------------------------------------------------------------
@@ -184,7 +189,7 @@ def _set(sequence, at, dofs, what, field):
 def move_key(sequence, at, to, dofs=None):
     """Single: move the key at ``at`` to ``to``, strictly between its track's neighbours."""
     at, to = float(at), float(to)
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     for name in _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         k = keys.find(at)
@@ -194,7 +199,7 @@ def move_key(sequence, at, to, dofs=None):
             raise EditError(f"track {name!r}: the key at {at:g} s must stay strictly between "
                             f"{low:g} s and {high:g} s, not go to {to:g} s")
         keys.times[k] = to
-    return _assemble(sequence, _snap(sequence, tracks))
+    return assemble(sequence, _snap(sequence, tracks))
 
 
 def shift_keys(sequence, at, to, side="before", dofs=None):
@@ -203,7 +208,7 @@ def shift_keys(sequence, at, to, side="before", dofs=None):
         raise EditError(f"side must be 'before' or 'after', not {side!r}")
     at, to = float(at), float(to)
     delta = to - at
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     names = _chosen(sequence, dofs)
     _keyed_at(sequence, tracks, names, at, None)
     for name in names:
@@ -219,7 +224,7 @@ def shift_keys(sequence, at, to, side="before", dofs=None):
                                 f"past its key at {limit:g} s")
         keys.times = keys.times.copy()
         keys.times[moving] = moved
-    return _assemble(sequence, _snap(sequence, tracks))
+    return assemble(sequence, _snap(sequence, tracks))
 
 
 def time_map(at, to, left, right):
@@ -256,7 +261,7 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
     at, to = float(at), float(to)
     remap = time_map(at, to, left, right)
     before, after = (at - left) / (to - left), (right - at) / (right - to)
-    tracks = _all_keys(sequence)
+    tracks = all_keys(sequence)
     for name in _chosen(sequence, dofs):
         keys = tracks[name]
         inside = (keys.times > left + TIME_TOLERANCE) & (keys.times < right - TIME_TOLERANCE)
@@ -266,7 +271,7 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
         ratio[np.abs(keys.times - at) <= TIME_TOLERANCE] = 0.5 * (before + after)
         keys.slopes = np.where(inside, keys.slopes * ratio, keys.slopes)
         keys.times = np.where(inside, remap(keys.times), keys.times)
-    return _assemble(sequence, _snap(sequence, tracks))
+    return assemble(sequence, _snap(sequence, tracks))
 
 
 def _snap(sequence, tracks):
