@@ -1,5 +1,6 @@
 """``track devices``: the daemon as a command, with its sinks (bus, printed lines) and ``--list``."""
 
+import dataclasses
 import json
 import logging
 import os
@@ -62,6 +63,8 @@ def serve(options):
     config, config_path = configuration(options.config)
     for text in options.serial:
         parse_serial_spec(text)
+    if options.no_hid:
+        config = dataclasses.replace(config, daemon=dataclasses.replace(config.daemon, hid=False))
     if options.list:
         for entry in listing(config, options.serial):
             print(json.dumps(entry) if options.json else f"{entry['kind']:<11} {entry['path']:<24} {entry['name']}")
@@ -74,10 +77,6 @@ def serve(options):
         from devices.bus_sink import BusSink
 
         sinks.append(BusSink(config=bus_config.load(options.pub, None)))
-    if options.no_hid:
-        import dataclasses
-
-        config = dataclasses.replace(config, daemon=dataclasses.replace(config.daemon, hid=False))
     try:
         daemon = Daemon(config, serial=options.serial, trackball=options.trackball, sinks=sinks,
                         config_path=config_path, spnav_socket=options.spnav_socket)

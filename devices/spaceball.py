@@ -2,7 +2,6 @@
 
 import logging
 import os
-import time
 
 from devices.base import Device, DeviceError, Identity
 from devices.serial_port import SerialLink

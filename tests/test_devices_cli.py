@@ -105,3 +105,11 @@ def test_input_messages_reach_a_subscriber_through_a_real_broker(tmp_path, broke
             assert processes.stop(daemon) == 0
     finally:
         device.close()
+
+
+def test_list_shows_configured_ports_and_whether_they_are_present(tmp_path):
+    result = track("devices", "--list", "--json", "--no-hid", "--serial", f"{tmp_path}/ttyNONE:magellan",
+                   "--config", str(ROOT / "configs" / "devices.toml"))
+    assert result.returncode == 0, result.stderr
+    entries = [json.loads(line) for line in result.stdout.splitlines()]
+    assert {"device": None, "kind": "magellan", "path": f"{tmp_path}/ttyNONE", "name": "missing"} in entries

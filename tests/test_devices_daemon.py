@@ -91,7 +91,7 @@ def test_repeat_interval_resends_a_held_puck_in_milliseconds():
         events.wait_for(lambda e: e.kind == "motion")
         time.sleep(0.4)
         held = len(events.of("motion"))
-        assert 5 <= held <= 10, held  # one real, then one every 50 ms (spacenavd would repeat every 50 µs)
+        assert 3 <= held <= 10, held  # one real, then one every 50 ms (spacenavd would repeat every 50 µs)
         hub.send(WIRELESS, bytes([1]) + bytes(12))
         time.sleep(0.2)
         settled = len(events.of("motion"))

@@ -4,13 +4,13 @@ import os
 import re
 import time
 
-from devices_helpers import emulators
-from devices_helpers.running import FAST, Collector, config, daemon, running
+import pytest
+
+from devices.base import DeviceError
 from devices.magellan_protocol import encode_axes
 from devices.serial_probe import open_serial, parse_serial_spec
-from devices.base import DeviceError
-
-import pytest
+from devices_helpers import emulators
+from devices_helpers.running import FAST, Collector, daemon, running
 
 EXAMPLE_1 = bytes.fromhex("44 00 10 00 64 FF 9C 01 00 00 00 00 00 00 01 0D")
 EXAMPLE_2 = bytes.fromhex("44 02 00 00 5E 4D 5E 51 00 FF FF 00 5E 5E 00 5E 53 FE D4 0D")

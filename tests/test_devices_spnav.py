@@ -4,7 +4,7 @@ the real spacenavd 1.1 and to our daemon, whose decoded motion and buttons must 
 import time
 
 from devices_helpers import emulators
-from devices_helpers.running import Collector, config, daemon, running
+from devices_helpers.running import Collector, daemon, running
 from devices_helpers.spnav import Spacenavd, SpnavClient, libspnav
 
 D1 = bytes.fromhex("44 00 10 00 64 FF 9C 01 00 00 00 00 00 00 01 0D")
@@ -25,13 +25,14 @@ def split_after_escape(packet):
     return [packet[:cut], packet[cut:]]
 
 
-#: Writes to the pty, one packet (or one part of a packet) each, so that no read of either
-#: daemon ends a packet and starts another (see the buffer test below for why).
+#: Writes to the pty, one packet (or one part of a packet) each. The first part of a split
+#: packet is never longer than the write before it, so that even when spacenavd reads two
+#: writes at once its buffer bug (see the buffer test below) cannot strike.
 WRITES = [
     b"\x00\x11\r", D1, *split_after_escape(D2),
     d_packet(-32768, 32767, 13, 0x11, 0x13, 0x5E),
     bytes.fromhex("4B 01 01 0D"), *split_after_escape(bytes.fromhex("4B 00 5E 4D 0D")), b"K\x00\x00\r",
-    d_packet(5, 6, 7, 8, 9, 10)[:7], d_packet(5, 6, 7, 8, 9, 10)[7:],
+    d_packet(5, 6, 7, 8, 9, 10)[:3], d_packet(5, 6, 7, 8, 9, 10)[3:],
     bytes.fromhex("2E 21 01 0D"), b"K\x00\x02\r", b".\x00\x00\r",
     d_packet(0, 0, 0, 0, 0, 0),
 ]

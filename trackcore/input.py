@@ -8,6 +8,8 @@ the wire, ``buttons`` is the bitmask of buttons held after the event.
 
 from dataclasses import asdict, dataclass, field
 
+from trackcore.errors import FormatError
+
 AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
 ZERO = (0.0,) * 6
 
@@ -53,12 +55,15 @@ class InputEvent:
 
     @classmethod
     def from_message(cls, fields):
-        """Rebuild an event from a decoded ``input/<device>`` message."""
+        """Rebuild an event from a decoded ``input/<device>`` message; FormatError if it cannot be one."""
         known = {name: fields[name] for name in cls.__dataclass_fields__ if name in fields}
-        for name in ("axes", "raw", "motion", "pressed", "released"):
-            if name in known:
-                known[name] = tuple(known[name])
-        return cls(**known)
+        try:
+            for name in ("axes", "raw", "motion", "pressed", "released"):
+                if name in known:
+                    known[name] = tuple(known[name])
+            return cls(**known)
+        except (TypeError, ValueError) as error:
+            raise FormatError(f"not an input event: {error}") from None
 
 
 def button_numbers(mask):

@@ -4,7 +4,7 @@ import contextlib
 import threading
 import time
 
-from devices.config import Config, DaemonSettings, DeviceSettings
+from devices.config import Config, DaemonSettings
 from devices.daemon import Daemon
 from devices.serial_probe import SerialTiming
 
@@ -71,5 +71,3 @@ def daemon(collector, *, serial=(), hid=None, cfg=None, **kwargs):
     return Daemon(cfg or config(hid=hid is not None), serial=serial, sinks=[collector],
                   hid_transport=hid, timing=kwargs.pop("timing", FAST), **kwargs)
 
-
-__all__ = ["Collector", "DeviceSettings", "FAST", "config", "daemon", "running"]
