@@ -1,0 +1,75 @@
+"""`track compress`: fewer keys within a bound, for one file or a whole library."""
+
+VERB = "compress"
+HELP = ("compress the tracks of a motion file (or of every .bvh/.trk below a directory) to few keys "
+        "within a tolerance; prints keys before/after and the errors")
+EXAMPLE = "track compress walk.bvh walk.trk --tolerance 1% --metric position --json"
+
+
+def add_arguments(parser):
+    parser.add_argument("input", help="a .bvh or .trk file, or a directory of them")
+    parser.add_argument("output", help="the file to write (any motion format), or a directory")
+    parser.add_argument("--tolerance", default="1%",
+                        help="position metric: a length in file units or a percentage of the body height "
+                             "(default 1%%); max/area metrics: degrees for rotations, file units for lengths")
+    parser.add_argument("--metric", choices=("position", "max", "area"), default="position",
+                        help="position: world error of every joint (default); max: largest value error "
+                             "of each track; area: mean value error")
+    parser.add_argument("--method", choices=("refit", "track1994"), default="refit",
+                        help="refit: split at the worst sample, least-squares slopes (default); "
+                             "track1994: the paper's linear subsets and middle splits")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes for a directory (default: all cores)")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def run(args):
+    import json
+    import sys
+    import time
+    from pathlib import Path
+
+    from trackcore.errors import ParameterError
+
+    if Path(args.input).is_dir():
+        from trackcore.library import ProgressBar, compress_library, summary_table
+
+        if args.jobs is not None and args.jobs < 1:
+            raise ParameterError("--jobs must be at least 1")
+        results = compress_library(args.input, args.output, args.tolerance, args.method, args.metric,
+                                   args.jobs, None if args.json else ProgressBar(sys.stderr))
+        failed = [r for r in results if r.status != "ok"]
+        for r in failed:
+            print(f"track: skipped {r.input}: {r.error}", file=sys.stderr)
+        if args.json:
+            print(json.dumps({"files": [r.as_dict() for r in results], "count": len(results),
+                              "failed": len(failed)}))
+        else:
+            print(summary_table(results))
+        return 1 if failed else 0
+
+    from trackcore import formats
+    from trackcore.compress import compress_motion, resolve_tolerance
+
+    started = time.perf_counter()
+    motion = formats.read(args.input)
+    bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, args.tolerance, args.metric)
+    compressed, report = compress_motion(motion, bound, args.method, args.metric)
+    formats.write(args.output, compressed)
+    figures = {"input": args.input, "output": args.output, "method": args.method, "metric": args.metric,
+               "tolerance": args.tolerance, **report.summary(motion.hierarchy),
+               "seconds": round(time.perf_counter() - started, 4)}
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        print(f"{args.input} -> {args.output}: {figures['keys_before']} keys -> {figures['keys_after']} "
+              f"(kept {figures['kept_ratio']:.1%})")
+        if figures["max_value_error_deg"] is not None:
+            print(f"  rotation error: max {figures['max_value_error_deg']:.4g} deg, "
+                  f"mean {figures['mean_value_error_deg']:.4g} deg")
+        if figures["max_value_error_units"] is not None:
+            print(f"  other tracks: max {figures['max_value_error_units']:.4g}, "
+                  f"mean {figures['mean_value_error_units']:.4g} (file units)")
+        if figures["max_position_error"] is not None:
+            print(f"  joint position error: max {figures['max_position_error']:.4g} "
+                  f"({figures['max_position_error'] / figures['body_height']:.2%} of the body height)")
+    return 0

@@ -1,0 +1,89 @@
+"""`track edit`: insert, remove or change a key of one track or of every track at an instant."""
+
+VERB = "edit"
+HELP = ("edit the key at an instant: set its value, slope or slope mode, insert a key (value taken from "
+        "the curve unless given) or remove it; on the tracks named by --dof, else on every track keyed "
+        "there. Values in degrees for rotations, slopes in degrees (or units) per second")
+EXAMPLE = "track edit walk.bvh walk-edited.trk --dof LeftKnee.Xrotation --at 1.25 --value 40"
+
+
+def add_arguments(parser):
+    parser.add_argument("file", help="the motion file to edit")
+    parser.add_argument("output", help="where to write the edited motion")
+    parser.add_argument("--dof", action="append", help="a track to edit (repeat, or separate by commas); "
+                                                        "default: every track keyed at --at")
+    parser.add_argument("--at", type=float, required=True, help="the key's time in seconds")
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument("--value", type=float, help="set the key's value")
+    what.add_argument("--slope", type=float, help="set the key's slope (the key becomes FREE)")
+    what.add_argument("--mode", help="set the slope mode: cardinal, clamped, flat, linear, free, stepped")
+    what.add_argument("--insert", action="store_true", help="insert a key (with --insert-value to give its value)")
+    what.add_argument("--remove", action="store_true", help="remove the key")
+    parser.add_argument("--insert-value", type=float, help="the value of an inserted key (default: the curve's)")
+    parser.add_argument("--json", action="store_true", help="print what was edited as JSON")
+
+
+def dof_list(options):
+    """Track names from repeated and comma-separated options (None when none given)."""
+    if not options:
+        return None
+    return [name.strip() for option in options for name in option.split(",") if name.strip()]
+
+
+def display_scale(hierarchy, name):
+    """Factor from a person's units (degrees for rotations) to the track's (radians)."""
+    import math
+
+    if name in hierarchy.dofs and not hierarchy.translational[hierarchy.node_of_dof[hierarchy.dofs.index(name)]]:
+        return math.pi / 180.0
+    return 1.0
+
+
+def run(args):
+    import json
+
+    from trackcore import edit, formats
+    from trackcore.errors import EditError
+    from trackcore.sequence import Motion
+
+    motion = formats.read(args.file)
+    sequence, hierarchy = motion.sequence, motion.hierarchy
+    dofs = dof_list(args.dof)
+    if args.insert_value is not None and not args.insert:
+        raise EditError("--insert-value goes with --insert")
+    if args.insert:
+        names = dofs or sequence.names
+        value = None if args.insert_value is None else \
+            {n: args.insert_value * display_scale(hierarchy, n) for n in names}
+        edited = edit.insert_key(sequence, args.at, names, value=value)
+        action = "insert"
+    elif args.remove:
+        edited, action = edit.remove_key(sequence, args.at, dofs), "remove"
+    elif args.mode is not None:
+        edited, action = edit.set_mode(sequence, args.at, args.mode, dofs), "mode"
+    else:
+        given = args.value if args.value is not None else args.slope
+        names = dofs or [n for n in sequence.names if edit.keys_of(sequence, n).find(args.at) is not None]
+        scaled = {n: given * display_scale(hierarchy, n) for n in names}
+        if args.value is not None:
+            edited, action = edit.set_value(sequence, args.at, scaled, names or None), "value"
+        else:
+            edited, action = edit.set_slope(sequence, args.at, scaled, names or None), "slope"
+    formats.write(args.output, Motion(hierarchy, edited, motion.source, dict(motion.meta)))
+    changed = [n for n in edited.names if n in sequence.channels and _differs(sequence, edited, n)]
+    result = {"output": args.output, "action": action, "at": args.at, "tracks": changed,
+              "keys_before": sequence.key_count(), "keys_after": edited.key_count()}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{action} at {args.at:g} s on {len(changed)} track(s); {result['keys_before']} -> "
+              f"{result['keys_after']} keys; wrote {args.output}")
+    return 0
+
+
+def _differs(before, after, name):
+    import numpy as np
+
+    a, b = before.track(name), after.track(name)
+    return a.times.size != b.times.size or not (np.array_equal(a.times, b.times) and np.array_equal(
+        a.values, b.values) and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes))
