@@ -12,7 +12,8 @@ import tomllib
 from dataclasses import dataclass, field
 
 from devices.pipeline import ACTIONS
-from trackcore.errors import FormatError
+from devices.serial_probe import parse_serial_spec
+from trackcore.errors import FormatError, TrackError
 from trackcore.input import AXES
 
 
@@ -131,6 +132,9 @@ def _daemon(checker, table):
         if key in ("serial", "trackball", "hid_ids"):
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 checker.fail(f"{where} must be a list of strings", key)
+            if key == "serial":
+                for text in value:
+                    _serial(checker, text, key)
             values[key] = tuple(_usb_id(checker, v, key) for v in value) if key == "hid_ids" else tuple(value)
         elif key in ("hid", "led", "bus"):
             values[key] = _bool(checker, value, where, key)
@@ -229,6 +233,13 @@ def _action(checker, value, where, key):
     if value not in ACTIONS:
         checker.fail(f"{where}: unknown action {value!r}; known: {', '.join(ACTIONS)}", key)
     return value
+
+
+def _serial(checker, text, key):
+    try:
+        parse_serial_spec(text)
+    except TrackError as error:
+        checker.fail(f"daemon.{key}: {error}", key)
 
 
 def _usb_id(checker, value, key):

@@ -217,7 +217,11 @@ class Daemon:
 
     def _dispatch(self, device, event):
         pipeline = self.pipelines[device.device_id]
-        processed = pipeline.process(event)
+        try:
+            processed = pipeline.process(event)
+        except Exception as error:  # a malformed event from a plugin is dropped, never fatal
+            log.warning("%s: event dropped: %s: %s", device.device_id, type(error).__name__, error)
+            return
         if processed is None:
             return
         interval = pipeline.settings.repeat_interval_ms
@@ -230,11 +234,12 @@ class Daemon:
             if due > now:
                 continue
             pipeline = self.pipelines[device_id]
-            event = pipeline.repeated()
+            interval = pipeline.settings.repeat_interval_ms
+            event = pipeline.repeated() if interval else None
             if event is None:
                 del self.repeat_due[device_id]
                 continue
-            self.repeat_due[device_id] = now + pipeline.settings.repeat_interval_ms / 1000.0
+            self.repeat_due[device_id] = now + interval / 1000.0
             identity = next(d.identity for d in self.devices.values() if d.device_id == device_id)
             self._emit(event, identity)
 
@@ -245,7 +250,10 @@ class Daemon:
             except Exception as error:  # a failing sink is reported, never fatal
                 log.warning("event sink %r failed: %s", sink, error)
         if self.spnav:
-            self.spnav.publish(event, identity)
+            try:
+                self.spnav.publish(event, identity)
+            except Exception as error:  # a client's trouble never stops the daemon
+                log.warning("spacenavd socket: %s: %s", type(error).__name__, error)
 
     # -- configuration ----------------------------------------------------------------------
 
@@ -259,8 +267,8 @@ class Daemon:
             log.error("configuration not reloaded, keeping the previous one: %s", error)
             return
         self.config = config
-        self.timing = dataclasses.replace(self.timing, startup_delay=config.daemon.startup_delay)
         self.serial_specs = self._serial_specs()
+        self.timing = dataclasses.replace(self.timing, startup_delay=config.daemon.startup_delay)
         for key, device in list(self.devices.items()):
             settings = config.settings_for(device.device_id, device.name)
             self.pipelines[device.device_id].reconfigure(settings)

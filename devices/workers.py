@@ -77,6 +77,9 @@ class Worker(threading.Thread):
         except Exception as error:  # a device plugin's bug must not stop the daemon
             self.mailbox.put("failed", self.key, DeviceError(f"{self.key}: {type(error).__name__}: {error}"))
             return
+        if self.stopping.is_set():
+            device.close()
+            return
         self.mailbox.put("opened", self.key, device)
         if hasattr(device, "fileno"):
             return

@@ -135,6 +135,7 @@ def test_config_layers_defaults_kind_and_id(tmp_path):
     ("[defaults]\nbutton_actions = { \"0\" = \"explode\" }\n", "unknown action 'explode'", 2),
     ("[daemon]\nscan_interval = -1\n", "at least 0", 2),
     ("[daemon]\nhid_ids = [\"xyz\"]\n", "not a USB id", 2),
+    ("[daemon]\nserial = [\"/dev/ttyS0:mouse\"]\n", "unknown protocol 'mouse'", 2),
     ("[defaults]\ndeadzone = 3\n", "unknown setting", 2),
     ("[nonsense]\n", "unknown section", 1),
     ("[defaults\n", "not valid TOML", 1),
