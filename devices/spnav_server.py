@@ -66,6 +66,7 @@ class SpnavServer:
         self.devices = devices
         self.clients = {}
         self._last_motion = {}
+        self._numbers = {}
         if os.path.exists(path):
             os.unlink(path)
         self.listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -211,7 +212,8 @@ class SpnavServer:
             packets += [(EVMASK_BUTTON, [UEV_RELEASE, n], None) for n in event.released]
         elif event.kind in ("added", "removed") and identity is not None:
             op = DEV_ADD if event.kind == "added" else DEV_REMOVE
-            packets = [(EVMASK_DEV, [UEV_DEV, op, 0, identity.devtype, *identity.usbid], None)]
+            number = self._numbers.setdefault(event.device, len(self._numbers))
+            packets = [(EVMASK_DEV, [UEV_DEV, op, number, identity.devtype, *identity.usbid], None)]
             if event.kind == "removed":
                 self._last_motion.pop(event.device, None)
         for fd, client in list(self.clients.items()):

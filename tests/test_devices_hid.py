@@ -131,3 +131,10 @@ def test_identical_devices_get_distinct_ids():
     hub.plug(b"/dev/hidraw2", 0x256F, 0xC650)  # CadMouse: blacklisted
     ids = sorted(spec["device_id"] for spec in SpaceMouse.probe(hub))
     assert ids == ["spacemouse-256f-c635", "spacemouse-256f-c635-2"]
+
+
+def test_the_real_hidapi_module_is_the_default_transport():
+    from devices.spacemouse import HidapiTransport
+
+    assert isinstance(SpaceMouse.transport, HidapiTransport)
+    assert isinstance(SpaceMouse.probe(), list)  # enumerates through hidapi; none may be plugged in
