@@ -8,10 +8,13 @@ a path at the speed V, and keeps each stance foot planted with a closed-form leg
 
 - a stance foot rolls on its footprint: about the heel while the model's foot pitch is
   toe-up, then about the ball with the toes flat; its yaw stays that of the footprint;
-- the pelvis height is the highest at which every stance leg reaches its foot with the
-  model's knee flexion, so in single support the stance knee follows the model exactly;
+- the pelvis height is the one at which the stance leg reaches its foot with the model's
+  knee flexion, so in single support the stance knee follows the model exactly (in double
+  support the preference passes from the trailing leg to the leading one);
 - a swing foot follows the model's foot, blended from where it left the floor to where
-  it will land (the model heel, on the floor), and is lifted if it would go below it.
+  it will land (the model heel, on the floor), and is kept a little above the floor; the
+  pelvis eases down during the swing to the height from which the leg, as straight as at
+  heel strike, reaches the model's footprint.
 """
 
 import math
@@ -31,6 +34,7 @@ TRANSLATIONS = ("vertical", "lateral", "forward")
 SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
 CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
+MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
 LANDING = 0.3  # the swing progress from which the foot heads for the floor (ours)
 
 
@@ -68,6 +72,8 @@ class _Leg:
         self.heel = foot["heel"] * [1.0, 0.0, 1.0]  # the footprint of the heel, on the floor
         self.lift_offset = np.zeros(3)  # the ankle's offset from the model's when it left the floor
         self.yaw_offset = 0.0
+        self.model_pitch = self.pitch = leg.yaw_pitch(foot["foot"])[1]
+        self.pitch_offset = 0.0
         self.toe_at_lift = 0.0
 
 
@@ -217,45 +223,72 @@ class Walking(Generator):
         across = (hip[0] - ankle[0]) ** 2 + (hip[2] - ankle[2]) ** 2
         return (ankle[1] - hip[1] + math.sqrt(max(length ** 2 - across, 0.0))) / max(1.0 - follows, 1e-6)
 
-    def _height(self, pelvis_r, origin, curves, planted, landing, leading, blend):
-        """The pelvis height: where the stance leg's knee is the model's, within every leg's reach.
+    def _height(self, pelvis_r, origin, curves, planted, leading, blend):
+        """The pelvis height: where the stance leg's knee is the model's, within the stance legs' reach.
 
         In double support the preference passes from the trailing leg to the ``leading`` one
-        (``blend`` from 0 to 1). Every planted or landing foot caps the height at the reach of
-        the leg as straight as at heel strike, except that the trailing foot's cap fades out
-        over the double support: that foot rolls further onto its toes instead (:meth:`_push_off`).
+        (``blend`` from 0 to 1). The leading leg caps the height at the reach of the leg as
+        straight as at heel strike; the trailing foot rolls further onto its toes when it must
+        (:meth:`_roll`), so it caps the height only at its furthest roll, MAX_ROLL.
         """
-        straight = self._leg_length(self._curves(0.0))
         preferred = {side: self._reach(side, pelvis_r, origin, target[0], self._leg_length(curves[side]))
                      for side, target in planted.items()}
         if len(preferred) == 2:
             trailing = "l" if leading == "r" else "r"
             height = (1 - blend) * preferred[trailing] + blend * preferred[leading]
         else:
-            height = next(iter(preferred.values()), 0.0)
-        fading = {side: 1.0 for side in planted}
+            leading = next(iter(preferred))
+            height = preferred[leading]
+        straight = self._leg_length(self._curves(0.0))
+        caps = [self._reach(leading, pelvis_r, origin, planted[leading][0], straight)]
         if len(planted) == 2:
-            fading["l" if leading == "r" else "r"] = 1.0 - blend
-        caps = [self._reach(side, pelvis_r, origin, target[0], straight) + self.ht * (1.0 - fading[side]) / 1e-3
-                for side, target in planted.items() if fading[side] > 0]
-        caps += [self._reach(side, pelvis_r, origin, ankle, straight, follows)
-                 for side, (ankle, follows) in landing.items() if follows < 1.0]
+            rolled = self._stance_target(self.legs[trailing], -MAX_ROLL)[0]
+            caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight))
         return min([height] + caps)
 
-    def _push_off(self, state, side, pelvis_r, pelvis_p, target, pitch):
-        """A foot on its toes that the leg cannot reach rolls further onto them until it can."""
-        limit = self.geom.reach * math.cos(math.radians(1.0))
-        hip = self._hip(side, pelvis_r, pelvis_p)
-        if target[2] == 0.0 or np.linalg.norm(target[0] - hip) <= limit:
+    def _landing_height(self, side, leg_phase):
+        """The pelvis height at this leg's coming heel strike that lets the leg reach the model's footprint.
+
+        The pose at the strike is predicted from the path, the speed and the model's curves.
+        """
+        ahead = (1.0 - leg_phase) * self.timing().cycle
+        ground, heading = self.path.at(self.s + self.speed * ahead)
+        phase = self.phase + (1.0 - leg_phase)
+        values, right, left = self._model_values(phase, ground, heading)
+        pelvis_r, origin = self._pelvis_frame(values, 0.0)
+        foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
+        ankle = foot["ankle"] - [0.0, foot["heel"][1], 0.0]
+        landing = self._reach(side, pelvis_r, origin, ankle, self._leg_length(self._curves(0.0)))
+        return landing + self.ht * self._curves(phase)["vertical"] * 0.0
+
+    def _roll(self, state, side, pelvis_r, pelvis_p, target, pitch, knee):
+        """Adjust how far a foot on its toes has rolled so its leg reaches it with the model's knee.
+
+        Too far for the leg even straight: the foot rolls further onto its toes (push-off).
+        Nearer than the model's knee allows: the heel comes down first (down to a flat
+        foot), before the knee bends more than the model's.
+        """
+        if target[2] == 0.0:
             return target
-        low, high = pitch - 1.2, pitch
+        hip = self._hip(side, pelvis_r, pelvis_p)
+        straight = self.geom.reach * math.cos(math.radians(1.0))
+        bent = self._leg_length({"knee": math.degrees(knee)})
+        distance = np.linalg.norm(target[0] - hip)
+        if distance > straight:
+            low, high, goal = min(-MAX_ROLL, pitch), pitch, straight
+        elif distance < bent:
+            low, high, goal = pitch, 0.0, bent
+        else:
+            return target
+        reach_low = np.linalg.norm(self._stance_target(state, low)[0] - hip) - goal
         for _ in range(30):
             middle = 0.5 * (low + high)
-            if np.linalg.norm(self._stance_target(state, middle)[0] - hip) <= limit:
-                low = middle
+            reach = np.linalg.norm(self._stance_target(state, middle)[0] - hip) - goal
+            if (reach > 0) == (reach_low > 0):
+                low, reach_low = middle, reach
             else:
                 high = middle
-        return self._stance_target(state, low)
+        return self._stance_target(state, 0.5 * (low + high))
 
     def _events(self, state, side, stance):
         """Heel strike: plant the footprint where the heel is; toe-off: remember how far off the model it was."""
@@ -265,6 +298,7 @@ class Walking(Generator):
         elif state.stance and not stance:
             state.lift_offset = state.ankle_world - state.model_ankle
             state.yaw_offset = state.yaw - state.model_yaw
+            state.pitch_offset = state.pitch - state.model_pitch
             state.toe_at_lift = state.last[-1]
         state.stance = stance
 
@@ -277,7 +311,7 @@ class Walking(Generator):
         leave = 1.0 - _smoothstep(progress / 0.5)
         land = _smoothstep((progress - LANDING) / (1.0 - LANDING))
         yaw, pitch = leg.yaw_pitch(model_foot["foot"])
-        foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch)
+        foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch + state.pitch_offset * leave)
         ankle = model_foot["ankle"] + state.lift_offset * leave
         heel = ankle + foot @ self.geom.heel
         return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
@@ -305,7 +339,8 @@ class Walking(Generator):
         for side, state in self.legs.items():
             leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
             model_foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
-            state.model_yaw, pitch = leg.yaw_pitch(model_foot["foot"])
+            state.model_yaw, state.model_pitch = leg.yaw_pitch(model_foot["foot"])
+            pitch = state.model_pitch
             self._events(state, side, leg_phase < stance_fraction)
             pitches[side] = pitch
             if state.stance:
@@ -313,14 +348,18 @@ class Walking(Generator):
             else:
                 progress = (leg_phase - stance_fraction) / (1.0 - stance_fraction)
                 swinging[side] = (progress, model_foot["ankle"], self._swing_target(state, model_foot, progress))
-        landing = {side: (target[0], target[3]) for side, (_, _, target) in swinging.items()}
         phases = {side: (self.phase + _PHASE_OF[side]) % 1.0 for side in planted}
         leading = min(phases, key=phases.get) if phases else None
         overlap = max(stance_fraction - 0.5, 1e-6)
         blend = _smoothstep(phases[leading] / overlap) if leading else 0.0
-        height = self._height(pelvis_r, origin, curves, planted, landing, leading, blend)
+        height = self._height(pelvis_r, origin, curves, planted, leading, blend)
+        for side, (progress, _, _) in swinging.items():
+            lower = _smoothstep((progress - LANDING) / (1.0 - LANDING))
+            leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
+            height -= lower * max(0.0, height - self._landing_height(side, leg_phase))
         pelvis_p = origin + [0.0, height, 0.0]
-        planted = {side: self._push_off(self.legs[side], side, pelvis_r, pelvis_p, target, pitches[side])
+        planted = {side: self._roll(self.legs[side], side, pelvis_r, pelvis_p, target, pitches[side],
+                                    math.radians(curves[side]["knee"]))
                    for side, target in planted.items()}
         values[self.columns["pelvis.ty"]] = height - self.pelvis_rest[1]
         for side, state in self.legs.items():
@@ -335,6 +374,7 @@ class Walking(Generator):
                 values[self.columns[f"{side}_{name}"]] = value
             reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
             state.ankle_world, state.heel_world, state.last = reached["ankle"], reached["heel"], angles
+            state.pitch = leg.yaw_pitch(reached["foot"])[1]
             if state.stance:
                 state.model_ankle = self._model_ankle(side, pelvis_r, pelvis_p, curves[side])
         return values

@@ -125,7 +125,7 @@ def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0, it
         flexion, abduction = _aim(geom, p, knee, rotation)
         shank_r = rx(-flexion) @ rz(abduction) @ ry(-rotation) @ rx(knee)
         x_angle, z_angle, residual = Rotation.from_matrix(shank_r.T @ foot_r).as_euler("XZY")
-        rotation -= residual
+        rotation = (rotation - residual + np.pi) % (2 * np.pi) - np.pi
     return np.array([flexion, abduction, rotation, knee, -x_angle, -z_angle, toe]), bool(reached)
 
 
