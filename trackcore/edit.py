@@ -24,6 +24,7 @@ from trackcore.sequence import Channel, Sequence
 from trackcore.track import SlopeMode, parse_mode, resolve_slopes
 
 TIME_TOLERANCE = 5e-4  # seconds: well under a frame at any capture rate up to 1 kHz
+_ROUNDING = 1e-12
 
 
 @dataclass
@@ -241,9 +242,10 @@ def time_map(at, to, left, right):
         out = t.copy()
         before = (t > left) & (t < at)
         after = (t > at) & (t < right)
+        exact = np.abs(t - at) <= TIME_TOLERANCE
         out[before] = left + (t[before] - left) * ((to - left) / (at - left))
         out[after] = right - (right - t[after]) * ((right - to) / (right - at))
-        out[np.abs(t - at) <= TIME_TOLERANCE] = to
+        out[exact] = to
         return out
 
     return apply
@@ -264,7 +266,7 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
     tracks = all_keys(sequence)
     for name in _chosen(sequence, dofs):
         keys = tracks[name]
-        inside = (keys.times > left + TIME_TOLERANCE) & (keys.times < right - TIME_TOLERANCE)
+        inside = (keys.times > left) & (keys.times < right)
         if not inside.any():
             continue
         ratio = np.where(keys.times < at, before, after)
@@ -275,7 +277,7 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
 
 
 def _snap(sequence, tracks):
-    """Moved key times within the tolerance of an instant of the old time base land on it."""
+    """Moved key times a rounding error away from an instant of the old time base land on it."""
     base = sequence.times
     if not base.size:
         return tracks
@@ -284,6 +286,6 @@ def _snap(sequence, tracks):
             np.zeros(keys.times.size, dtype=np.int64)
         for candidate in (nearest - 1, nearest):
             candidate = np.clip(candidate, 0, base.size - 1)
-            close = np.abs(base[candidate] - keys.times) <= TIME_TOLERANCE
+            close = np.abs(base[candidate] - keys.times) <= _ROUNDING * np.maximum(1.0, np.abs(keys.times))
             keys.times = np.where(close, base[candidate], keys.times)
     return tracks
