@@ -153,7 +153,10 @@ class Daemon:
         return lambda: open_serial(port, protocol, self.timing)
 
     def _handle(self, what, key, *rest):
-        if what == "opened":
+        if what == "attach" and key not in self.workers:
+            self.workers[key] = Worker(key, rest[0], self.mailbox)
+            self.workers[key].start()
+        elif what == "opened":
             self._opened(key, rest[0])
         elif what == "events" and self.devices.get(key) is rest[0]:
             for event in rest[1]:

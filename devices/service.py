@@ -72,11 +72,13 @@ def serve(options):
     sinks = []
     if options.print or options.json:
         sinks.append(printer(options.json))
+    bus = None
     if config.daemon.bus and not options.no_bus:
         from trackcore.bus import config as bus_config
         from devices.bus_sink import BusSink
 
-        sinks.append(BusSink(config=bus_config.load(options.pub, None)))
+        bus = bus_config.load(options.pub, None)
+        sinks.append(BusSink(config=bus))
     try:
         daemon = Daemon(config, serial=options.serial, trackball=options.trackball, sinks=sinks,
                         config_path=config_path, spnav_socket=options.spnav_socket)
@@ -84,11 +86,18 @@ def serve(options):
         for sink in sinks:
             getattr(sink, "close", lambda: None)()
         raise
+    pointer = None
+    if bus is not None:
+        from devices.bus_pointer import ViewerPointer
+
+        pointer = ViewerPointer(daemon.mailbox, bus)
     signal.signal(signal.SIGINT, lambda *_: daemon.stop())
     logging.getLogger("devices").info("running (SIGHUP reloads %s; Ctrl-C stops)", config_path or "the built-in defaults")
     try:
         daemon.run()
     finally:
+        if pointer is not None:
+            pointer.close()
         for sink in sinks:
             getattr(sink, "close", lambda: None)()
     sys.stdout.flush()

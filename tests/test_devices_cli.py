@@ -113,3 +113,29 @@ def test_list_shows_configured_ports_and_whether_they_are_present(tmp_path):
     assert result.returncode == 0, result.stderr
     entries = [json.loads(line) for line in result.stdout.splitlines()]
     assert {"device": None, "kind": "magellan", "path": f"{tmp_path}/ttyNONE", "name": "missing"} in entries
+
+
+def test_pointer_events_from_a_viewer_drive_the_trackball(tmp_path, broker, bus_config, processes):  # noqa: F811
+    from trackcore.bus import Publisher
+
+    config = tmp_path / "devices.toml"
+    config.write_text(CONFIG.format(1.0))
+    with Subscriber(["input/"], bus_config) as subscriber, Publisher("viewer", bus_config) as viewer:
+        daemon = processes.start("devices", "--config", config)
+        assert viewer.wait_for_subscriber("control/devices", 8), daemon.errors
+        viewer.send("control/devices", {"set": {"pointer": {"x": 0.0, "y": 0.0, "buttons": 1}}})
+        viewer.send("control/devices", {"set": {"pointer": {"x": 0.5, "y": 0.0, "buttons": 9, "shift": "no"}}})
+        messages = []
+        deadline = time.monotonic() + 5
+        while not any(m["kind"] == "added" for m in messages) and time.monotonic() < deadline:
+            messages += list(subscriber.messages(0.2))
+        assert any(m.topic == "input/trackball-viewer" for m in messages), daemon.errors
+        viewer.send("control/devices", {"set": {"pointer": {"x": 0.1, "y": 0.0, "buttons": 1}}})
+        deadline = time.monotonic() + 5
+        while not any(m["kind"] == "motion" for m in messages) and time.monotonic() < deadline:
+            messages += list(subscriber.messages(0.2))
+        motion = next(m for m in messages if m["kind"] == "motion")
+        assert motion["device"] == "trackball-viewer"
+        assert motion["motion"][4] > 0.09 and motion["motion"][:3] == [0, 0, 0]
+        assert processes.stop(daemon) == 0
+        assert "bad value" in "".join(daemon.errors)
