@@ -1,0 +1,161 @@
+"""Half-space constraints on end effectors: planar, spherical and cylindrical boundaries.
+
+Each constraint is a signed distance d (positive on the allowed side, negative inside
+the forbidden region) with its unit gradient, and a transition zone of ``thickness`` W
+on the allowed side. The activity f is 0 outside the zone (d >= W) and grows with the
+penetration depth p = W - d into it, C1 (indeed smooth), toward 1:
+
+    f(p) = 1 - tanh(p / W) / (p / W)
+
+Thickness 0 is hard switching: f is a step at the boundary.
+
+The correction blends the coach's displacement with the one that brings the effector
+to the zone's outer edge, weighted by f. An effector whose coach is at distance x then
+ends at (1 - f) x + f W = W (1 - tanh(p / W)): the coach's own path outside the zone,
+a smooth curve inside it that never crosses the boundary, whose curvature is at most
+0.77 / W, so a joint's velocity changes by at most about 0.77 v^2 dt / W per frame
+where hard switching jumps by v (v the coach's speed across the boundary).
+"""
+
+import copy
+
+import numpy as np
+
+from trackcore.errors import ParameterError
+
+
+def transition(distance, thickness):
+    """The activity f in [0, 1) at signed ``distance`` for a zone of ``thickness`` (array in, array out)."""
+    distance = np.asarray(distance, dtype=float)
+    if thickness <= 0:
+        return (distance < 0).astype(float)
+    s = np.maximum(thickness - distance, 0.0) / thickness
+    small = s < 1e-4
+    ratio = np.tanh(s) / np.where(small, 1.0, s)
+    return np.where(small, s * s / 3.0, 1.0 - ratio)
+
+
+def _vector(value, name):
+    vector = np.asarray(value, dtype=float).reshape(-1)
+    if vector.shape != (3,) or not np.all(np.isfinite(vector)):
+        raise ParameterError(f"{name} must be three finite numbers, not {value!r}")
+    return vector
+
+
+def _unit(value, name):
+    vector = _vector(value, name)
+    norm = np.linalg.norm(vector)
+    if norm == 0:
+        raise ParameterError(f"{name} must not be the zero vector")
+    return vector / norm
+
+
+def _positive(value, name, allow_zero=False):
+    value = float(value)
+    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise ParameterError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, not {value:g}")
+    return value
+
+
+class Constraint:
+    """A boundary with a signed distance; subclasses define ``distance`` and ``normal_at`` (unit gradient)."""
+
+    kind = ""
+
+    def __init__(self, thickness):
+        self.thickness = _positive(thickness, "thickness", allow_zero=True)
+
+    def with_thickness(self, thickness):
+        """The same boundary with another transition zone (0: hard switching)."""
+        other = copy.copy(self)
+        other.thickness = _positive(thickness, "thickness", allow_zero=True)
+        return other
+
+    def activity(self, points):
+        """The transition function f at ``points`` (..., 3)."""
+        return transition(self.distance(points), self.thickness)
+
+    def describe(self):
+        """Plain data for reports and ``--json``."""
+        fields = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in vars(self).items()}
+        return {"kind": self.kind, **fields}
+
+    def __repr__(self):
+        fields = ", ".join(f"{k}={v}" for k, v in self.describe().items() if k != "kind")
+        return f"{type(self).__name__}({fields})"
+
+
+class Plane(Constraint):
+    """The allowed side of a plane is where ``normal`` points (a floor: normal +Y)."""
+
+    kind = "plane"
+
+    def __init__(self, point, normal, thickness=0.0):
+        super().__init__(thickness)
+        self.point = _vector(point, "plane point")
+        self.normal = _unit(normal, "plane normal")
+
+    def distance(self, points):
+        return (np.asarray(points, dtype=float) - self.point) @ self.normal
+
+    def normal_at(self, points):
+        return np.broadcast_to(self.normal, np.shape(points)).copy()
+
+
+class Sphere(Constraint):
+    """Keep effectors outside a ball (an obstacle), or ``inside`` it (a reach envelope)."""
+
+    kind = "sphere"
+
+    def __init__(self, center, radius, inside=False, thickness=0.0):
+        super().__init__(thickness)
+        self.center = _vector(center, "sphere center")
+        self.radius = _positive(radius, "sphere radius")
+        self.inside = bool(inside)
+
+    def distance(self, points):
+        gap = np.linalg.norm(np.asarray(points, dtype=float) - self.center, axis=-1) - self.radius
+        return -gap if self.inside else gap
+
+    def normal_at(self, points):
+        return _radial(np.asarray(points, dtype=float) - self.center, self.inside)
+
+
+class Cylinder(Constraint):
+    """Keep effectors outside an infinite cylinder (a pole), or ``inside`` it (a tube)."""
+
+    kind = "cylinder"
+
+    def __init__(self, point, axis, radius, inside=False, thickness=0.0):
+        super().__init__(thickness)
+        self.point = _vector(point, "cylinder point")
+        self.axis = _unit(axis, "cylinder axis")
+        self.radius = _positive(radius, "cylinder radius")
+        self.inside = bool(inside)
+
+    def _radial(self, points):
+        rel = np.asarray(points, dtype=float) - self.point
+        return rel - (rel @ self.axis)[..., None] * self.axis
+
+    def distance(self, points):
+        gap = np.linalg.norm(self._radial(points), axis=-1) - self.radius
+        return -gap if self.inside else gap
+
+    def normal_at(self, points):
+        return _radial(self._radial(points), self.inside)
+
+
+def _radial(rel, inside):
+    """Unit vectors along ``rel`` (outward), flipped for an inside constraint; any unit vector at 0."""
+    norm = np.linalg.norm(rel, axis=-1, keepdims=True)
+    safe = np.where(norm > 0, norm, 1.0)
+    out = np.where(norm > 0, rel / safe, np.array([0.0, 1.0, 0.0]))
+    return -out if inside else out
+
+
+def floor(height=0.0, thickness=0.0):
+    """The floor y = ``height`` (Y up): effectors must stay above it."""
+    return Plane((0.0, height, 0.0), (0.0, 1.0, 0.0), thickness)
+
+
+__all__ = ["Constraint", "Cylinder", "Plane", "Sphere", "floor", "transition"]

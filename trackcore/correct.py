@@ -1,0 +1,278 @@
+"""Coach-Trainee correction: a duplicate of the figure (the trainee) tracks a reference motion
+(the coach) through the secondary task of IK, while half-space constraints on end
+effectors are the main task (Boulic & Thalmann 1992).
+
+At each frame the trainee takes one step toward the coach's posture,
+dz = the norm-limited half gradient of |theta_coach - theta_trainee|^2, and, for the rows of
+the constrained effectors (one per effector and constraint, along the boundary normal),
+
+    dtheta = J+ (f dx + (1 - f) J dz) + (I - J+ J) dz,    dx = -d (back onto the boundary),
+
+with f the transition function at the distance the effector would have after dz alone.
+It is computed as dz + J+_damped f (dx - J dz): equal to the line above with the exact
+J+, and, near a singularity, damping only the correction, never the coach's own motion.
+While one effector of a chain is constrained, the others keep the coach's displacement
+along their nearest boundary's normal (a zero-residual row), so rows never appear or
+vanish while a correction is under way. Where no constraint is active the step is dz
+itself: the trainee equals the coach, or tracks back to it at the step limit.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from trackcore.errors import EditError, HierarchyError
+from trackcore.constraints import transition
+from trackcore.ik import Damping, clip_norm, limited_step
+from trackcore.jacobian import Chain
+from trackcore.kinematics import forward_transforms, positions
+from trackcore.sequence import Sequence
+
+
+@dataclass
+class Correction:
+    """A correction's frames: the coach and trainee values (F, C) of the ``dofs`` corrected,
+    each effector's activity f (F, E) and its signed distance to the nearest boundary
+    for the coach and the trainee (F, E), and the recorded trainee ``sequence``."""
+
+    times: np.ndarray
+    dofs: list
+    effectors: list
+    coach: np.ndarray
+    trainee: np.ndarray
+    activity: np.ndarray
+    coach_distance: np.ndarray
+    trainee_distance: np.ndarray
+    sequence: Sequence
+    chains: dict = field(default_factory=dict)
+    tolerance: float = 0.0
+
+    def summary(self):
+        """Before (the coach) and after (the trainee): violating frames, deepest penetration, largest deviation."""
+        return {"before": _figures(self.coach_distance, self.coach, self.coach, self.dofs, self.tolerance),
+                "after": _figures(self.trainee_distance, self.trainee, self.coach, self.dofs, self.tolerance)}
+
+
+def _figures(distance, values, coach, dofs, tolerance):
+    below = distance < -tolerance
+    deviation = np.abs(values - coach)
+    worst = np.unravel_index(np.argmax(deviation), deviation.shape) if deviation.size else (0, 0)
+    return {"violating_frames": int(below.any(axis=1).sum()),
+            "deepest_penetration": float(max(0.0, -distance.min())) if distance.size else 0.0,
+            "largest_deviation": float(deviation.max()) if deviation.size else 0.0,
+            "largest_deviation_dof": dofs[worst[1]] if deviation.size and deviation.max() > 0 else None}
+
+
+def correct(sequence, hierarchy, constraints, effectors, chains=None, **options):
+    """The trainee's motion (values and velocities) as a new Sequence; see :func:`coach_trainee`."""
+    return coach_trainee(sequence, hierarchy, constraints, effectors, chains, **options).sequence
+
+
+def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, rate=None, max_step=0.25,
+                  tolerance=None, damping=Damping()):
+    """Correct ``sequence`` (the coach) on ``hierarchy`` so ``effectors`` respect ``constraints``.
+
+    ``chains`` names the root node of each IK chain (default: for each effector, the
+    joint just below the figure's root joint, e.g. the hip); every effector is moved by
+    the chain whose root is its nearest listed ancestor. ``rate`` resamples the coach
+    (default: its own frames); ``max_step`` bounds the joint-space norm of each step
+    toward the coach; ``tolerance`` is the penetration left after a frame's correction
+    (default: 1e-5 of the chain's length). Joints stay within their limits, widened at
+    each frame to include the coach's own value.
+    """
+    h = hierarchy
+    constraints = list(constraints)
+    effectors = [h.nodes[h.index(e)].name for e in effectors]
+    if not constraints or not effectors:
+        raise EditError("a correction needs at least one constraint and one effector")
+    times = sequence.frame_times(rate)
+    if times.size == 0:
+        raise EditError("the sequence has no frames to correct")
+    driven = [name for name in h.dofs if name in sequence.channels]
+    coach = np.zeros((times.size, len(h.dofs)))
+    coach[:, h.dof_index(driven)] = sequence.sample(times, driven)
+    built = _chains(h, effectors, chains, set(driven))
+    world_r, world_t = forward_transforms(h, coach)
+    trainee = coach.copy()
+    activity = np.zeros((times.size, len(effectors)))
+    for chain in built:
+        columns = [effectors.index(h.nodes[e].name) for e in chain.effectors]
+        trainee[:, chain.dofs], activity[:, columns] = _track(
+            chain, coach[:, chain.dofs], chain.base_transforms(world_r, world_t), world_t[:, chain.effectors],
+            constraints, max_step, tolerance, damping)
+    corrected = sorted(int(d) for chain in built for d in chain.dofs)
+    sequence_out = _record(sequence, times, trainee, [h.dofs[d] for d in corrected], corrected, rate)
+    sequence_out.meta["correction"] = {
+        "constraints": [c.describe() for c in constraints], "effectors": effectors,
+        "chains": {h.nodes[c.root].name: [h.nodes[e].name for e in c.effectors] for c in built}}
+    return Correction(
+        times, [h.dofs[d] for d in corrected], effectors, coach[:, corrected], trainee[:, corrected], activity,
+        nearest_distance(positions(h, coach, effectors), constraints),
+        nearest_distance(positions(h, trainee, effectors), constraints), sequence_out,
+        sequence_out.meta["correction"]["chains"], tolerance if tolerance is not None else _tolerance(built[0]))
+
+
+def _record(sequence, times, trainee, names, columns, rate):
+    """The input's tracks sampled at ``times``, the corrected DOFs replaced by the trainee's values and velocities."""
+    all_names = sequence.names
+    values = sequence.sample(times, all_names)
+    velocities = sequence.sample(times, all_names, derivative=True)
+    recorded = np.gradient(trainee, times, axis=0) if times.size > 1 else np.zeros_like(trainee)
+    where = {name: j for j, name in enumerate(all_names)}
+    for name, column in zip(names, columns):
+        values[:, where[name]] = trainee[:, column]
+        velocities[:, where[name]] = recorded[:, column]
+    return Sequence.from_frames(times, all_names, values, velocities, rate=rate or sequence.rate,
+                                meta=dict(sequence.meta))
+
+
+def nearest_distance(points, constraints):
+    """The smallest signed distance (...,) of ``points`` (..., 3) to any of ``constraints``."""
+    return np.min([c.distance(points) for c in constraints], axis=0)
+
+
+def _chains(h, effectors, roots, driven):
+    """One Chain per root, moving the effectors below it; chains must not share or nest joints."""
+    if roots is None:
+        owners = [_default_root(h, h.index(e)) for e in effectors]
+    else:
+        listed = [h.index(r) for r in roots]
+        owners = [_nearest_listed(h, h.index(e), listed) for e in effectors]
+    groups = {}
+    for root, name in zip(owners, effectors):
+        groups.setdefault(root, []).append(name)
+    chains = [Chain(h, root, members) for root, members in groups.items()]
+    owned = {int(d): c.root for c in chains for d in c.dofs}
+    for chain in chains:
+        missing = [h.dofs[d] for d in chain.dofs if h.dofs[d] not in driven]
+        if missing:
+            raise EditError(f"chain {h.nodes[chain.root].name!r}: the sequence has no track for {', '.join(missing)}")
+        node = chain.base
+        while node >= 0:
+            dof = int(h.dof_of_node[node])
+            if dof in owned:
+                raise HierarchyError(f"chain {h.nodes[chain.root].name!r} hangs below chain "
+                                     f"{h.nodes[owned[dof]].name!r}; choose chains side by side")
+            node = int(h.parent[node])
+    return chains
+
+
+def _nearest_listed(h, node, listed):
+    start = node
+    while node >= 0:
+        if node in listed:
+            return node
+        node = int(h.parent[node])
+    raise HierarchyError(f"effector {h.nodes[start].name!r} is below none of the chains "
+                         f"{', '.join(h.nodes[c].name for c in listed)}")
+
+
+def _default_root(h, node):
+    """The joint just below the figure's root joint on the way up from ``node`` (a hip, a shoulder)."""
+    path = []
+    while node >= 0:
+        path.append(node)
+        node = int(h.parent[node])
+    top = {g.nodes[0] for g in h.groups}
+    starts = [n for n in reversed(path) if n in top]
+    if len(starts) < 2:
+        raise HierarchyError(f"cannot choose a chain for {h.nodes[path[0]].name!r}: name one with chains")
+    return starts[1]
+
+
+def _tolerance(chain):
+    """The default penetration left after a correction: 1e-5 of the chain's length."""
+    return 1e-5 * float(np.linalg.norm(chain.offset, axis=1).sum())
+
+
+def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, damping):
+    """The trainee's chain values (F, D) and each effector's activity (F, E)."""
+    base_r, base_t = base
+    frames = coach.shape[0]
+    tolerance = _tolerance(chain) if tolerance is None else tolerance
+    coach_distance = np.stack([c.distance(coach_points) for c in constraints], axis=-1)  # (F, E, K)
+    coach_activity = np.stack([transition(coach_distance[..., k], c.thickness) for k, c in enumerate(constraints)], -1)
+    quiet = ~(coach_activity > 0).any(axis=(1, 2))
+    trainee = np.empty_like(coach)
+    activity = np.zeros((frames, len(chain.effectors)))
+    theta = coach[0].copy()
+    for k in range(frames):
+        target = coach[k]
+        gap = target - theta
+        unclipped = float(np.linalg.norm(gap)) <= max_step
+        if unclipped and quiet[k]:
+            theta = target.copy()
+        else:
+            limits = np.column_stack([np.minimum(chain.limits[:, 0], target),
+                                      np.maximum(chain.limits[:, 1], target)])
+            dz = gap if unclipped else clip_norm(gap, max_step)
+            trial = target.copy() if unclipped else theta + dz
+            if unclipped:
+                predicted, f = coach_distance[k], coach_activity[k]
+            else:
+                predicted = _distances(chain, trial, base_r[k], base_t[k], constraints)
+                f = np.stack([transition(predicted[:, j], c.thickness) for j, c in enumerate(constraints)], -1)
+            if (f > 0).any():
+                trial = trial + _correction(chain, theta, dz, f, predicted, base_r[k], base_t[k], constraints,
+                                            trial, limits, damping)
+                trial = _resolve_penetration(chain, trial, base_r[k], base_t[k], constraints, limits, tolerance,
+                                             damping)
+            theta = trial
+            activity[k] = f.max(axis=1)
+        trainee[k] = theta
+    return trainee, activity
+
+
+def _distances(chain, theta, base_r, base_t, constraints):
+    points = chain.effector_positions(chain.pose(theta, base_r, base_t))
+    return np.stack([c.distance(points) for c in constraints], axis=-1)
+
+
+def _rows(chain, pose, constraints, active):
+    """One Jacobian row per (effector, constraint) in ``active`` (E, K): n^T J, and the distances d."""
+    jacobian = chain.jacobian(pose)
+    points = chain.effector_positions(pose)
+    rows, distances, keys = [], [], []
+    for e, k in zip(*np.nonzero(active)):
+        normal = constraints[k].normal_at(points[e])
+        rows.append(normal @ jacobian[e])
+        distances.append(float(constraints[k].distance(points[e])))
+        keys.append((e, k))
+    return np.array(rows), np.array(distances), keys
+
+
+def _row_set(f, predicted):
+    """Active rows, plus for every effector without any, its nearest boundary (a row with zero residual)."""
+    rows = f > 0
+    idle = ~rows.any(axis=1)
+    rows[np.nonzero(idle)[0], np.argmin(predicted[idle], axis=1)] = True
+    return rows
+
+
+def _correction(chain, theta, dz, f, predicted, base_r, base_t, constraints, trial, limits, damping):
+    """f (dx - J dz), dx = W - d onto the zone's outer edge, by damped least squares at the trainee's posture."""
+    pose = chain.pose(theta, base_r, base_t)
+    rows = _row_set(f, predicted)
+    jacobian, distances, keys = _rows(chain, pose, constraints, rows)
+    weight = np.array([f[e, k] for e, k in keys])
+    edge = np.array([constraints[k].thickness for _, k in keys])
+    residual = weight * (edge - distances - jacobian @ dz)
+    return limited_step(jacobian, residual, None, trial, limits, damping)
+
+
+def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tolerance, damping, rounds=4):
+    """Push effectors still below a boundary (the linearization's remainder) back onto it."""
+    for _ in range(rounds):
+        distance = _distances(chain, theta, base_r, base_t, constraints)
+        inside = distance < -tolerance
+        if not inside.any():
+            break
+        rows = _row_set(inside.astype(float), distance)
+        pose = chain.pose(theta, base_r, base_t)
+        jacobian, distances, keys = _rows(chain, pose, constraints, rows)
+        residual = np.array([-d if inside[e, k] else 0.0 for d, (e, k) in zip(distances, keys)])
+        theta = theta + limited_step(jacobian, residual, None, theta, limits, damping)
+    return theta
+
+
+__all__ = ["Correction", "coach_trainee", "correct", "nearest_distance"]
