@@ -2,6 +2,7 @@
 
 import os
 import re
+import termios
 import time
 
 import pytest
@@ -180,5 +181,36 @@ def test_a_pty_that_disappears_and_comes_back(tmp_path):
             assert time.monotonic() - replugged < 2.0
             device.write(EXAMPLE_1)
             assert events.wait_for(lambda e: e.kind == "motion")[0].device == first.device
+    finally:
+        device.close()
+
+
+def test_link_settings_reach_the_port():
+    spaceball = emulators.spaceball()
+    magellan = emulators.magellan()
+    try:
+        opened_spaceball = open_serial(spaceball.port, "spaceball", FAST)
+        iflag, _, cflag, _, ispeed, _, _ = termios.tcgetattr(spaceball.slave)
+        assert iflag & termios.IXON and iflag & termios.IXOFF
+        assert not cflag & termios.CSTOPB and not cflag & termios.CRTSCTS
+        assert cflag & termios.CSIZE == termios.CS8 and ispeed == termios.B9600
+        opened_magellan = open_serial(magellan.port, "magellan", FAST)
+        iflag, _, cflag, _, ispeed, _, _ = termios.tcgetattr(magellan.slave)
+        assert cflag & termios.CSTOPB and cflag & termios.CRTSCTS and not iflag & termios.IXON
+        assert ispeed == termios.B9600
+        opened_spaceball.close()
+        opened_magellan.close()
+    finally:
+        spaceball.close()
+        magellan.close()
+
+
+def test_a_magellan_found_by_probing_after_the_spaceball_probe_fails():
+    device = emulators.magellan()
+    try:
+        found = open_serial(device.port, None, FAST)
+        assert found.name == "magellan" and bytes(device.received).startswith(b"\r@RESET\r")
+        assert termios.tcgetattr(device.slave)[2] & termios.CSTOPB
+        found.close()
     finally:
         device.close()
