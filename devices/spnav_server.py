@@ -189,14 +189,14 @@ class SpnavServer:
                 return
 
     def current_device(self):
-        """The device spacenavd-style queries describe: the most recently active, else the first open."""
+        """The device spacenavd-style queries describe: the most recently active, else the first by path."""
         devices = self.devices()
         if not devices:
             return None
         active = [d for d in devices if d.device_id in self._last_motion]
         if active:
             return max(active, key=lambda d: self._last_motion[d.device_id])
-        return devices[0]
+        return min(devices, key=lambda d: d.path)
 
     def publish(self, event, identity):
         """Forward one processed event to every client, as spacenavd packets."""
