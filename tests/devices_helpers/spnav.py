@@ -46,7 +46,7 @@ class SpnavClient:
         if lib.spnav_open() != 0:
             raise AssertionError(f"spnav_open failed on {socket_path}")
 
-    def events(self, quiet=0.4, timeout=5.0):
+    def events(self, quiet=0.8, timeout=8.0):
         """Every event until none arrived for ``quiet`` seconds: ("motion", 6 ints) / ("press"|"release", n) / ("dev", op, type)."""
         out = []
         buffer = (ctypes.c_int * 16)()
