@@ -126,6 +126,64 @@ def _record(sequence, times, trainee, names, columns, rate):
                                 meta=dict(sequence.meta))
 
 
+def compressed(correction, hierarchy, tolerance="0.1%"):
+    """The trainee's sequence through the compression filter (position metric; default 0.1% of body height)."""
+    from trackcore.compress import compress, resolve_tolerance
+
+    names = correction.sequence.names
+    bound = resolve_tolerance(hierarchy, names, tolerance, "position")
+    return compress(correction.sequence, bound, metric="position", hierarchy=hierarchy)
+
+
+def write_plots(correction, hierarchy, directory, tolerance="0.1%"):
+    """Coach vs trainee tracks (sampled and compressed) of the first chain's joints, and the
+    coach and trainee effector paths (side view), as PNG files in ``directory``; returns their paths."""
+    from pathlib import Path
+
+    from trackcore.plot import plot_paths, plot_tracks
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    coach = Sequence.from_frames(correction.times, correction.dofs, correction.coach, rate=correction.sequence.rate)
+    trainee = Sequence.from_frames(correction.times, correction.dofs, correction.trainee,
+                                   rate=correction.sequence.rate)
+    shown = _plotted_dofs(correction, hierarchy)
+    tracks = plot_tracks({"coach": coach, "trainee": trainee}, dofs=shown, out=out / "tracks_sampled.png",
+                         keys=False, hierarchy=hierarchy, title="coach vs trainee (sampled)")
+    keys = compressed(correction, hierarchy, tolerance)
+    packed = plot_tracks({"coach": coach, f"trainee, {keys.key_count()} keys": keys}, dofs=shown,
+                         out=out / "tracks_compressed.png", hierarchy=hierarchy,
+                         title="coach vs compressed trainee")
+    h = hierarchy
+    trainee_full = np.zeros((correction.times.size, len(h.dofs)))
+    driven = [d for d in h.dofs if d in correction.sequence.channels]
+    trainee_full[:, h.dof_index(driven)] = correction.sequence.sample(correction.times, driven)
+    coach_full = trainee_full.copy()
+    coach_full[:, h.dof_index(correction.dofs)] = correction.coach
+    paths = {}
+    for label, values in (("coach", coach_full), ("trainee", trainee_full)):
+        world = positions(h, values, correction.effectors)
+        paths.update({f"{label} {name}": world[:, k] for k, name in enumerate(correction.effectors)})
+    feet = plot_paths(paths, out=out / "effector_paths.png", plane="zy", width=1200, height=500,
+                      title="effector paths, side view (z forward, y up)")
+    return [tracks["out"], packed["out"], feet["out"]]
+
+
+def _plotted_dofs(correction, hierarchy):
+    """For each joint of the first chain (hip, knee, ankle, toe), its DOF the correction moved most."""
+    root = next(iter(correction.chains))
+    effector = correction.chains[root][-1]
+    nodes = set(hierarchy.chain(root, effector))
+    deviation = np.abs(correction.trainee - correction.coach).max(axis=0)
+    shown = []
+    for group in hierarchy.groups:
+        members = [hierarchy.nodes[n].name for n in group.nodes if n in nodes]
+        columns = [correction.dofs.index(m) for m in members if m in correction.dofs]
+        if columns:
+            shown.append(correction.dofs[max(columns, key=lambda c: deviation[c])])
+    return shown
+
+
 def nearest_distance(points, constraints):
     """The smallest signed distance (...,) of ``points`` (..., 3) to any of ``constraints``."""
     return np.min([c.distance(points) for c in constraints], axis=0)
@@ -275,4 +333,4 @@ def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tole
     return theta
 
 
-__all__ = ["Correction", "coach_trainee", "correct", "nearest_distance"]
+__all__ = ["Correction", "coach_trainee", "compressed", "correct", "nearest_distance", "write_plots"]

@@ -1,0 +1,113 @@
+"""`track correct`: Coach-Trainee correction of a motion against half-space constraints."""
+
+VERB = "correct"
+HELP = ("correct a motion so chosen end effectors respect half-space constraints (a floor, planes, "
+        "spheres, cylinders), the trainee following the input (the coach) everywhere else; prints, "
+        "before and after, the violating frames, the deepest penetration and the largest joint deviation")
+EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 3 "
+           "--effectors LeftFoot,LeftFoot.end,RightFoot,RightFoot.end --plots ./pictures")
+
+
+def add_arguments(parser):
+    parser.add_argument("input", help="the motion to correct (.bvh, .trk)")
+    parser.add_argument("output", help="where to write the corrected motion (any motion format)")
+    parser.add_argument("--floor", type=float, action="append", default=[], metavar="Y",
+                        help="keep the effectors above the floor y = Y (file units)")
+    parser.add_argument("--plane", action="append", default=[], metavar="PX,PY,PZ,NX,NY,NZ",
+                        help="keep the effectors on the side of the plane through P its normal N points to")
+    parser.add_argument("--sphere", action="append", default=[], metavar="CX,CY,CZ,R[:inside]",
+                        help="keep the effectors outside (or, with :inside, inside) a sphere")
+    parser.add_argument("--cylinder", action="append", default=[], metavar="PX,PY,PZ,AX,AY,AZ,R[:inside]",
+                        help="keep the effectors outside (or inside) the infinite cylinder of axis A through P")
+    parser.add_argument("--effectors", required=True,
+                        help="comma-separated nodes to constrain (e.g. l_heel,l_toe_tip,r_heel,r_toe_tip)")
+    parser.add_argument("--chains", default=None,
+                        help="comma-separated chain roots (default: the joint below the root joint, e.g. hips)")
+    parser.add_argument("--thickness", type=float, default=0.0,
+                        help="transition zone thickness in file units (default 0: hard switching)")
+    parser.add_argument("--rate", type=float, default=None, help="resample at this rate in Hz (default: the file's)")
+    parser.add_argument("--max-step", type=float, default=0.25,
+                        help="largest joint-space step toward the coach per frame, radians (default 0.25)")
+    parser.add_argument("--plots", default=None, metavar="DIR",
+                        help="write coach/trainee track plots and foot paths (PNG) into DIR")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def _numbers(text, option, counts):
+    from trackcore.errors import ParameterError
+
+    body, _, flag = text.partition(":")
+    if flag not in ("", "inside", "outside"):
+        raise ParameterError(f"--{option} {text}: the suffix must be :inside or :outside")
+    try:
+        numbers = [float(x) for x in body.split(",")]
+    except ValueError:
+        raise ParameterError(f"--{option} {text}: expected numbers separated by commas") from None
+    if len(numbers) not in counts:
+        raise ParameterError(f"--{option} {text}: expected {' or '.join(map(str, counts))} numbers")
+    return numbers, flag == "inside"
+
+
+def constraints_from(args):
+    """The constraints the options describe, each with the --thickness zone."""
+    from trackcore.constraints import Cylinder, Plane, Sphere, floor
+    from trackcore.errors import ParameterError
+
+    if args.thickness < 0:
+        raise ParameterError(f"--thickness must be >= 0, not {args.thickness:g}")
+    found = [floor(y, args.thickness) for y in args.floor]
+    for text in args.plane:
+        numbers, _ = _numbers(text, "plane", (6,))
+        found.append(Plane(numbers[:3], numbers[3:], args.thickness))
+    for text in args.sphere:
+        numbers, inside = _numbers(text, "sphere", (4,))
+        found.append(Sphere(numbers[:3], numbers[3], inside, args.thickness))
+    for text in args.cylinder:
+        numbers, inside = _numbers(text, "cylinder", (7,))
+        found.append(Cylinder(numbers[:3], numbers[3:6], numbers[6], inside, args.thickness))
+    if not found:
+        raise ParameterError("give at least one constraint: --floor, --plane, --sphere or --cylinder")
+    return found
+
+
+def _names(text):
+    return [n.strip() for n in text.split(",") if n.strip()]
+
+
+def run(args):
+    import json
+
+    from trackcore import formats
+    from trackcore.correct import coach_trainee, write_plots
+    from trackcore.errors import ParameterError
+    from trackcore.sequence import Motion
+
+    constraints = constraints_from(args)
+    if args.rate is not None and not args.rate > 0:
+        raise ParameterError(f"--rate must be positive, not {args.rate:g}")
+    if not args.max_step > 0:
+        raise ParameterError(f"--max-step must be positive, not {args.max_step:g}")
+    motion = formats.read(args.input)
+    correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
+                               None if args.chains is None else _names(args.chains), rate=args.rate,
+                               max_step=args.max_step)
+    formats.write(args.output, Motion(motion.hierarchy, correction.sequence, motion.source, dict(motion.meta)))
+    figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
+               "effectors": correction.effectors, "chains": correction.chains,
+               "constraints": [c.describe() for c in constraints], **correction.summary()}
+    if args.plots:
+        figures["plots"] = write_plots(correction, motion.hierarchy, args.plots)
+    if args.json:
+        print(json.dumps(figures))
+        return 0
+    print(f"corrected {args.input} -> {args.output}: {figures['frames']} frames, "
+          f"effectors {', '.join(correction.effectors)}")
+    print(f"{'':8}{'violating frames':>18}{'deepest penetration':>21}{'largest deviation':>19}")
+    for label in ("before", "after"):
+        row = figures[label]
+        where = f" ({row['largest_deviation_dof']})" if row["largest_deviation_dof"] else ""
+        print(f"{label:8}{row['violating_frames']:>18}{row['deepest_penetration']:>21.6g}"
+              f"{row['largest_deviation']:>13.4f} rad{where}")
+    for path in figures.get("plots", []):
+        print(f"wrote {path}")
+    return 0
