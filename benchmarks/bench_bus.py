@@ -1,6 +1,6 @@
 """Bus benchmarks: trackcore's broker and helpers against bare pyzmq + msgpack, measured in the same run.
 
-    python benchmarks/bench_bus.py [--seconds S] [--json]
+    python benchmarks/bench_bus.py [--seconds S] [--rounds N] [--json]
 
 Every figure is measured twice on the same path (publisher -> broker -> subscribers, one
 process each, loopback TCP): once with trackcore (``Broker``, ``Publisher``, ``Subscriber``),
@@ -35,10 +35,16 @@ def free_endpoint():
 
 
 def skeleton_fields():
+    """A chain of 60 joints of 3 rotational DOFs each."""
     from trackcore.bus import messages
+    from trackcore.hierarchy import ROTATIONAL, Hierarchy, Node, NodeType
 
-    nodes = [{"name": "root", "type": "NEUTRAL", "parent": None, "offset": [0.0, 0.0, 0.0]}]
-    return messages.skeleton(FIGURE, [f"j{i // 3}.r{i % 3}" for i in range(DOFS)], {"nodes": nodes}, 120.0)
+    nodes = [Node("root")]
+    for i in range(DOFS):
+        axis = np.eye(3)[i % 3]
+        nodes.append(Node(f"j{i // 3}.r{i % 3}", NodeType.JOINT, nodes[-1].name, (0, 0.1 * (i % 3 == 0), 0),
+                          tuple(axis), ROTATIONAL))
+    return messages.skeleton(FIGURE, Hierarchy(nodes, name=FIGURE), 120.0)
 
 
 # -- brokers -----------------------------------------------------------------------------------
@@ -149,7 +155,7 @@ def run(kind, rate, seconds, subscribers):
     pub, sub = free_endpoint(), free_endpoint()
     broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub))
     broker.start()
-    time.sleep(1.0)
+    time.sleep(0.5)
     results, connected, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event()
     readers = [spawn.Process(target=globals()[f"{kind}_subscriber"], args=(sub, results, connected))
                for _ in range(subscribers)]
@@ -159,7 +165,7 @@ def run(kind, rate, seconds, subscribers):
         connected.acquire()
     writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, ready))
     writer.start()
-    time.sleep(1.0)
+    time.sleep(0.5)
     cpu_before, started = cpu_seconds(broker.pid), time.monotonic()
     ready.set()
     writer.join()
@@ -210,30 +216,48 @@ def late_join(samples=20):
     return times
 
 
+def measure(kind, seconds):
+    """One round of the three timed figures for ``kind`` (bare or trackcore)."""
+    figures = {}
+    outcome, _ = run(kind, 120, seconds, 3)
+    figures["p99_ms_120hz"] = latency_p99(outcome)
+    outcome, _ = run(kind, 0, seconds / 2, 1)
+    figures["frames_per_s"] = throughput(outcome)
+    outcome, cpu = run(kind, 1000, seconds, 3)
+    expected = max(max(n for _, n in r["numbers"]) for r in outcome) + 1
+    figures["1khz_missing"] = sum(expected - len(r["numbers"]) for r in outcome)
+    figures["1khz_broker_cpu"] = cpu
+    if kind == "trackcore":
+        figures["1khz_seq_gaps"] = sum(r["lost"] for r in outcome)
+    return figures
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="length of each timed run (default 4)")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="rounds of bare and trackcore runs, interleaved; medians are reported (default 3)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args()
+    rounds = {"bare": [], "trackcore": []}
+    for _ in range(args.rounds):
+        for kind in rounds:
+            rounds[kind].append(measure(kind, args.seconds))
     report = {}
-    for kind in ("bare", "trackcore"):
-        outcome, _ = run(kind, 120, args.seconds, 3)
-        report[f"{kind}_p99_ms_120hz"] = latency_p99(outcome)
-        outcome, _ = run(kind, 0, args.seconds / 2, 1)
-        report[f"{kind}_frames_per_s"] = throughput(outcome)
-        outcome, cpu = run(kind, 1000, args.seconds, 3)
-        expected = max(max(n for _, n in r["numbers"]) for r in outcome) + 1
-        report[f"{kind}_1khz_missing"] = sum(expected - len(r["numbers"]) for r in outcome)
-        report[f"{kind}_1khz_broker_cpu"] = cpu
-        if kind == "trackcore":
-            report["trackcore_1khz_seq_gaps"] = sum(r["lost"] for r in outcome)
+    for kind, results in rounds.items():
+        for key in results[0]:
+            values = [r[key] for r in results]
+            report[f"{kind}_{key}"] = max(values) if key.endswith(("missing", "gaps")) else float(np.median(values))
     joins = late_join()
-    report["late_join_ms_median"], report["late_join_ms_max"] = float(np.median(joins)), float(max(joins))
+    report["late_join_ms_median"] = float(np.median(joins))
+    report["late_join_ms_p90"] = float(np.percentile(joins, 90))
+    report["late_join_ms_max"] = float(max(joins))
     report["latency_p99_ratio"] = report["trackcore_p99_ms_120hz"] / report["bare_p99_ms_120hz"]
     report["throughput_ratio"] = report["trackcore_frames_per_s"] / report["bare_frames_per_s"]
     if args.json:
         print(json.dumps(report))
         return
+    print(f"medians of {args.rounds} interleaved rounds ({args.seconds:g} s runs); losses are the worst round")
     print(f"latency p99 at 120 Hz, 3 subscribers: {report['trackcore_p99_ms_120hz']:.3f} ms vs bare "
           f"{report['bare_p99_ms_120hz']:.3f} ms -> ratio {report['latency_p99_ratio']:.2f} (target <= 1.5)")
     print(f"throughput, 60-joint frames:          {report['trackcore_frames_per_s']:.0f}/s vs bare "
@@ -243,7 +267,8 @@ def main():
           f"of a core (bare proxy: {report['bare_1khz_missing']} missing, "
           f"{report['bare_1khz_broker_cpu']:.1%}) (target: 0 lost, <= 35 %)")
     print(f"late subscriber holds the skeleton:   median {report['late_join_ms_median']:.2f} ms, "
-          f"max {report['late_join_ms_max']:.2f} ms over 20 joins (target <= 2 ms)")
+          f"p90 {report['late_join_ms_p90']:.2f} ms, max {report['late_join_ms_max']:.2f} ms "
+          f"over 20 joins (target <= 2 ms)")
 
 
 if __name__ == "__main__":

@@ -117,7 +117,7 @@ def synthetic_skeleton(figure, dofs):
     for i in range(dofs):
         nodes.append(Node(f"j{i}.t", NodeType.JOINT, nodes[-1].name, (0.1, 0, 0), (1, 0, 0), TRANSLATIONAL))
     hierarchy = Hierarchy(nodes, name=figure)
-    return messages.skeleton(figure, hierarchy.dofs, hierarchy.to_dict(), 100.0)
+    return messages.skeleton(figure, hierarchy, 100.0)
 
 
 def publish_frames(figure, count, rate, dofs, node="synthetic"):

@@ -6,10 +6,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from bus_helpers import synthetic_skeleton
 from trackcore.bus import config, messages, wire
 
-HIERARCHY = {"nodes": [{"name": "root", "type": "FREE", "parent": -1}]}
-SKELETON = messages.skeleton("walker", ["root.tx", "root.ty"], HIERARCHY, 100)
+SKELETON = synthetic_skeleton("walker", 2)
 
 
 def common(seq=0):
@@ -29,14 +29,14 @@ def test_the_frame_is_topic_nul_msgpack_map():
     frame = wire.encode("skeleton/walker", {**common(), **SKELETON})
     head, body = frame.split(b"\0", 1)
     assert head == b"skeleton/walker"
-    assert msgpack.unpackb(body)["dofs"] == ["root.tx", "root.ty"]
+    assert msgpack.unpackb(body)["dofs"] == ["j0.t", "j1.t"]
 
 
-def test_layout_changes_with_dofs_and_hierarchy():
-    other = messages.skeleton("walker", ["root.tx"], HIERARCHY, 100)
-    moved = messages.skeleton("walker", ["root.tx", "root.ty"], {"nodes": []}, 100)
-    assert len({SKELETON["layout"], other["layout"], moved["layout"]}) == 3
-    assert messages.skeleton("walker", ["root.tx", "root.ty"], HIERARCHY, 50)["layout"] == SKELETON["layout"]
+def test_the_skeleton_carries_the_hierarchy_and_its_layout():
+    other = synthetic_skeleton("walker", 3)
+    assert SKELETON["dofs"] == ["j0.t", "j1.t"] and SKELETON["hierarchy"]["dofs"] == SKELETON["dofs"]
+    assert SKELETON["layout"] != other["layout"]
+    assert synthetic_skeleton("runner", 2)["layout"] == SKELETON["layout"]
 
 
 def _body(**fields):

@@ -1,26 +1,12 @@
-"""The fields of each message type, built from plain values (common fields are the publisher's).
+"""The fields of each message type (the common fields are added by the publisher)."""
 
-These builders take arrays and dicts, not model objects, so the bus stays below the
-nodes; ``hierarchy`` is the dict of :meth:`trackcore.hierarchy.Hierarchy.to_dict`.
-"""
-
-import hashlib
-
-import msgpack
 import numpy as np
 
 
-def layout(dofs, hierarchy):
-    """The layout hash of a skeleton: 16 hex digits of SHA-256 over its DOF names and hierarchy."""
-    digest = hashlib.sha256(msgpack.packb([list(dofs), hierarchy], use_bin_type=True))
-    return digest.hexdigest()[:16]
-
-
-def skeleton(figure, dofs, hierarchy, rate):
-    """Fields of ``skeleton/<figure>``: what a subscriber needs to decode that figure's frames."""
-    dofs = [str(name) for name in dofs]
-    return {"figure": figure, "dofs": dofs, "layout": layout(dofs, hierarchy),
-            "hierarchy": hierarchy, "rate": float(rate)}
+def skeleton(figure, hierarchy, rate):
+    """Fields of ``skeleton/<figure>`` for a :class:`~trackcore.hierarchy.Hierarchy`."""
+    return {"figure": figure, "dofs": list(hierarchy.dofs), "layout": hierarchy.layout(),
+            "hierarchy": hierarchy.to_dict(), "rate": float(rate)}
 
 
 def frame(figure, layout_hash, n, t, values, velocities=None):

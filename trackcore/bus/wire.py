@@ -5,7 +5,7 @@ field a message type requires, so a hostile or broken peer can only produce a
 :class:`WireError`, which subscribers count by its ``reason`` and drop.
 """
 
-from dataclasses import dataclass
+import functools
 
 import msgpack
 
@@ -25,6 +25,8 @@ LIMITS = dict(
     max_ext_len=0,
 )
 
+_unpack = functools.partial(msgpack.unpackb, raw=False, strict_map_key=True, **LIMITS)
+_KNOWN = frozenset(KINDS)
 _NUMBER = (int, float)
 _COMMON = {"v": int, "src": str, "seq": int, "stamp": int}
 _FIELDS = {
@@ -39,6 +41,8 @@ _FIELDS = {
 }
 _OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict},
              "input": {"motion": list, "info": dict}}
+_REQUIRED = {kind: tuple({**_COMMON, **table}.items()) for kind, table in _FIELDS.items()}
+_ABSENT = object()
 
 
 class WireError(FormatError):
@@ -49,15 +53,16 @@ class WireError(FormatError):
         self.reason = reason
 
 
-@dataclass(frozen=True)
 class Message:
-    """A decoded message: ``topic`` is ``kind/name``, ``fields`` the msgpack map."""
+    """A decoded message: ``topic`` is ``kind/name``, ``fields`` the msgpack map, ``raw`` the frame."""
 
-    topic: str
-    kind: str
-    name: str
-    fields: dict
-    raw: bytes
+    __slots__ = ("topic", "kind", "name", "fields", "raw")
+
+    def __init__(self, topic, kind, name, fields, raw):
+        self.topic, self.kind, self.name, self.fields, self.raw = topic, kind, name, fields, raw
+
+    def __repr__(self):
+        return f"Message({self.topic!r}, {self.fields!r})"
 
     def __getitem__(self, key):
         return self.fields[key]
@@ -108,12 +113,12 @@ def decode(frame):
     frame = bytes(frame)
     topic, start = split(frame)
     kind, _, name = topic.partition("/")
-    if kind not in KINDS:
+    if kind not in _KNOWN:
         raise WireError("foreign", f"unknown topic {topic!r}")
     if not name:
         raise WireError("bad_topic", f"topic {topic!r} has no name")
     try:
-        fields = msgpack.unpackb(frame[start:], raw=False, strict_map_key=True, **LIMITS)
+        fields = _unpack(frame[start:])
     except (ValueError, TypeError, msgpack.UnpackException) as error:
         raise WireError("bad_msgpack", f"{type(error).__name__}: {error}") from None
     if not isinstance(fields, dict):
@@ -131,15 +136,17 @@ def _check_topic(topic):
 
 
 def _check_fields(kind, fields):
-    for table, required in ((_COMMON, True), (_FIELDS[kind], True), (_OPTIONAL.get(kind, {}), False)):
-        for key, kinds in table.items():
-            if key not in fields:
-                if required:
-                    raise WireError("missing_field", f"{kind} message without {key!r}")
-                continue
+    for key, kinds in _REQUIRED[kind]:
+        try:
             value = fields[key]
-            if not isinstance(value, kinds) or isinstance(value, bool):
-                raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
+        except KeyError:
+            raise WireError("missing_field", f"{kind} message without {key!r}") from None
+        if value.__class__ is bool or not isinstance(value, kinds):
+            raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
+    for key, kinds in _OPTIONAL.get(kind, {}).items():
+        value = fields.get(key, _ABSENT)
+        if value is not _ABSENT and (value.__class__ is bool or not isinstance(value, kinds)):
+            raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
     if fields["seq"] < 0:
         raise WireError("bad_field", "seq < 0")
     if kind == "frame":

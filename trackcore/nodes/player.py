@@ -12,8 +12,7 @@ from trackcore.bus import messages
 
 def skeleton_of(motion, figure):
     """The skeleton fields of a motion's hierarchy under the name ``figure``."""
-    hierarchy = motion.hierarchy
-    return messages.skeleton(figure, hierarchy.dofs, hierarchy.to_dict(), motion.sequence.rate or 0.0)
+    return messages.skeleton(figure, motion.hierarchy, motion.sequence.rate or 0.0)
 
 
 def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: False, progress=None):

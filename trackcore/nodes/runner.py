@@ -81,7 +81,7 @@ class Runner:
         hierarchy = generator.hierarchy
         self.columns = hierarchy.dof_index(list(generator.dofs))
         self.pose = np.array(hierarchy.pose, dtype=float)
-        self.skeleton = messages.skeleton(figure, hierarchy.dofs, hierarchy.to_dict(), rate)
+        self.skeleton = messages.skeleton(figure, hierarchy, rate)
 
     def run(self, stopped, duration=None):
         """Step until ``stopped()`` or ``duration`` seconds; return the number of frames sent."""
