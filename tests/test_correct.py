@@ -1,0 +1,161 @@
+"""The Coach-Trainee correction on a small leg, and `track correct`."""
+
+import json
+
+import numpy as np
+import pytest
+
+from trackcore import formats
+from trackcore.cli import main
+from trackcore.constraints import Sphere, floor
+from trackcore.correct import coach_trainee, correct
+from trackcore.errors import EditError, HierarchyError
+from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
+from trackcore.kinematics import positions
+from trackcore.sequence import Motion, Sequence
+
+
+def leg():
+    """A pelvis sliding up and down, a hip and a knee swinging about X, a foot tip below."""
+    nodes = [
+        Node("pelvis", NodeType.NEUTRAL, None, (0, 1.0, 0)),
+        Node("pelvis.ty", NodeType.JOINT, "pelvis", axis=(0, 1, 0), kind=TRANSLATIONAL),
+        Node("hip", NodeType.NEUTRAL, "pelvis.ty", (0.1, 0, 0)),
+        Node("hip.flexion", NodeType.JOINT, "hip", axis=(1, 0, 0), kind=ROTATIONAL, limits=(-2.0, 2.0)),
+        Node("knee", NodeType.NEUTRAL, "hip.flexion", (0, -0.5, 0)),
+        Node("knee.flexion", NodeType.JOINT, "knee", axis=(1, 0, 0), kind=ROTATIONAL, limits=(-0.1, 2.5)),
+        Node("tip", NodeType.NEUTRAL, "knee.flexion", (0, -0.45, 0)),
+    ]
+    groups = [Group("pelvis", [0, 1], 1), Group("hip", [2, 3], 3), Group("knee", [4, 5], 5)]
+    return Hierarchy(nodes, groups)
+
+
+def bobbing(rate=100.0, seconds=3.0):
+    """The pelvis bobs so the straight-ish leg's tip dips 4 cm below y = 0.05 once a second."""
+    times = np.arange(int(seconds * rate) + 1) / rate
+    ty = -0.02 + 0.05 * np.cos(2 * np.pi * times)
+    hip = 0.2 * np.sin(2 * np.pi * times)
+    knee = 0.3 + 0.1 * np.sin(2 * np.pi * times)
+    return Sequence.from_frames(times, ["pelvis.ty", "hip.flexion", "knee.flexion"],
+                                np.column_stack([ty, hip, knee]), rate=rate)
+
+
+def test_no_penetration_and_coach_elsewhere():
+    h, seq = leg(), bobbing()
+    result = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
+    assert result.coach_distance.min() < -0.02
+    assert result.trainee_distance.min() > -1e-4
+    quiet = result.activity[:, 0] == 0
+    assert quiet.sum() > 50
+    assert np.abs(result.trainee[quiet] - result.coach[quiet]).max() < 1e-9
+    assert np.abs(result.trainee - result.coach).max() > 0.05
+
+
+def test_the_recorded_sequence_holds_trainee_values_and_velocities():
+    h, seq = leg(), bobbing()
+    result = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
+    out = result.sequence
+    assert out.names == seq.names
+    trainee = out.sample(result.times, result.dofs)
+    assert np.allclose(trainee, result.trainee)
+    slopes = np.column_stack([out.channels[n].slopes for n in result.dofs])
+    assert np.allclose(slopes, np.gradient(result.trainee, result.times, axis=0))
+    # the pelvis is not on the chain: it is the coach's, untouched
+    assert np.allclose(out.sample(result.times, ["pelvis.ty"]), seq.sample(result.times, ["pelvis.ty"]))
+
+
+def test_hard_switching_also_keeps_the_tip_above_and_the_zone_starts_earlier():
+    h, seq = leg(), bobbing()
+    hard = coach_trainee(seq, h, [floor(0.05)], ["tip"])
+    soft = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
+    assert hard.trainee_distance.min() > -1e-4
+    assert (soft.activity > 0).sum() > (hard.activity > 0).sum()
+
+
+def test_tracks_back_at_the_step_limit_once_the_constraint_vanishes():
+    h = leg()
+    times = np.arange(201) / 100.0
+    ty = np.where(times < 1.0, -0.12, 0.3)  # deep in the floor, then at once far above it
+    values = np.column_stack([ty, np.full_like(times, 0.1), np.full_like(times, 0.2)])
+    seq = Sequence.from_frames(times, ["pelvis.ty", "hip.flexion", "knee.flexion"], values, rate=100)
+    result = coach_trainee(seq, h, [floor(0.05)], ["tip"], max_step=0.05)
+    deviation = np.linalg.norm(result.trainee - result.coach, axis=1)
+    assert result.trainee_distance[:100].min() > -1e-4
+    after = deviation[100:]
+    assert after[0] > 0.2  # the trainee was far from the coach when the constraint vanished
+    closing = after[after > 1e-12]
+    assert np.allclose(-np.diff(np.concatenate([[deviation[99]], closing])), 0.05, atol=1e-9)
+    assert np.all(after[closing.size:] == 0.0)
+
+
+def test_correcting_again_keeps_the_correction():
+    h, seq = leg(), bobbing()
+    first = correct(seq, h, [floor(0.05, 0.02)], ["tip"])
+    again = coach_trainee(first, h, [floor(0.05, 0.02)], ["tip"])
+    assert again.summary()["before"]["violating_frames"] == 0
+    assert again.trainee_distance.min() > -1e-4
+
+
+def test_joint_limits_are_respected():
+    h, seq = leg(), bobbing()
+    tight = h.limits.copy()
+    result = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
+    low = np.minimum(tight[h.dof_index(result.dofs), 0], result.coach.min(axis=0))
+    high = np.maximum(tight[h.dof_index(result.dofs), 1], result.coach.max(axis=0))
+    assert np.all(result.trainee >= low - 1e-12) and np.all(result.trainee <= high + 1e-12)
+
+
+def test_an_obstacle_sphere_pushes_the_tip_around_it():
+    h, seq = leg(), bobbing()
+    tips = positions(h, seq.sample(seq.times, h.dofs), ["tip"])[:, 0]
+    ball = Sphere(tips[25], 0.03)
+    result = coach_trainee(seq, h, [ball], ["tip"])
+    assert result.coach_distance.min() < -0.02
+    assert result.trainee_distance.min() > -1e-4
+
+
+def test_effector_outside_the_chains_is_refused(humanoid):
+    seq = Sequence.from_frames([0.0, 0.1], humanoid.dofs, np.zeros((2, len(humanoid.dofs))))
+    with pytest.raises(HierarchyError, match="below none"):
+        coach_trainee(seq, humanoid, [floor(0.0)], ["l_heel"], chains=["r_hip"])
+    with pytest.raises(HierarchyError, match="hangs below"):
+        coach_trainee(seq, humanoid, [floor(0.0)], ["l_heel", "l_toe_tip"], chains=["l_hip", "l_toe"])
+    with pytest.raises(EditError, match="at least one constraint"):
+        coach_trainee(seq, humanoid, [], ["l_heel"])
+
+
+def write_leg_file(tmp_path):
+    path = tmp_path / "leg.trk"
+    formats.write(path, Motion(leg(), bobbing(), None, {}))
+    return path
+
+
+def test_cli_prints_before_and_after_as_json(tmp_path, capsys):
+    source = write_leg_file(tmp_path)
+    out = tmp_path / "fixed.trk"
+    code = main(["correct", str(source), str(out), "--floor", "0.05", "--thickness", "0.02",
+                 "--effectors", "tip", "--json"])
+    assert code == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["before"]["violating_frames"] > 0
+    assert figures["after"]["violating_frames"] == 0
+    assert figures["after"]["deepest_penetration"] < 1e-4 < figures["before"]["deepest_penetration"]
+    assert figures["after"]["largest_deviation"] > 0
+    written = formats.read(out)
+    values = written.sequence.sample(written.sequence.times, written.hierarchy.dofs)
+    assert positions(written.hierarchy, values, ["tip"])[:, 0, 1].min() > 0.05 - 1e-4
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--floor", "0", "--effectors", "nowhere"], "no node named"),
+    (["--effectors", "tip"], "at least one constraint"),
+    (["--sphere", "1,2", "--effectors", "tip"], "expected 4 numbers"),
+    (["--floor", "0", "--thickness", "-1", "--effectors", "tip"], "thickness"),
+])
+def test_cli_user_errors_are_one_line_and_exit_2(tmp_path, capsys, options, message):
+    source = write_leg_file(tmp_path)
+    code = main(["correct", str(source), str(tmp_path / "x.trk"), *options])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.trk").exists()
