@@ -55,7 +55,10 @@ class PointerState:
 
 
 class Trackball(Device):
-    """Emulated 6-DOF device fed with pointer events; ``gain`` maps one screen unit (or one radian) to 1.0."""
+    """Emulated 6-DOF device fed with pointer events; ``gain`` maps one screen unit (or one radian) to 1.0.
+
+    Its ``raw`` values are the screen-frame motion in thousandths of a unit (or milliradians).
+    """
 
     name = "trackball"
     full_scale = (1.0,) * 6
