@@ -49,6 +49,8 @@ def _schema():
               help="normalized velocity RV = V / Ht"),
         Param("step_length", float, 1.0, low=0.8, high=1.2, help="step-length factor lambda"),
         Param("path", str, "straight", help="straight, circle:R (R < 0 turns right) or x,z;x,z;... metres"),
+        Param("feet", str, "planted", choices=("planted", "model"),
+              help="planted: stance feet held by leg IK; model: the model's joint curves as they are"),
         Param("smoothing", float, 0.3, low=0, high=5, unit="s",
               help="time constant with which speed and personification changes take effect"),
         *gains, *offsets)
@@ -246,6 +248,25 @@ class Walking(Generator):
             caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight))
         return min([height] + caps)
 
+    def _stance_shift(self):
+        """How far back of the model's footprint a foot lands (m), centring its stance on the model's.
+
+        The model's legs sweep further in a stance than the pelvis travels at the timing
+        laws' speed; landing half the difference nearer makes the planted foot as far from
+        the model's at heel strike as at toe-off.
+        """
+        timing = self.timing()
+        strike_values, _, _ = self._model_values(0.0, np.zeros(2), 0.0)
+        lift_values, _, _ = self._model_values(timing.stance_fraction, np.zeros(2), 0.0)
+        feet = []
+        for values in (strike_values, lift_values):
+            pelvis_r, origin = self._pelvis_frame(values, 0.0)
+            foot = leg.forward(self.geom, "r", pelvis_r, origin, self._leg_angles(values, "r"))
+            feet.append(foot)
+        flat_ball = feet[0]["heel"][2] + (self.geom.ball - self.geom.heel)[2]
+        planted_at_lift = flat_ball - self.speed * timing.support
+        return 0.5 * (planted_at_lift - feet[1]["ball"][2])
+
     def _landing_height(self, side, leg_phase):
         """The pelvis height at this leg's coming heel strike that lets the leg reach the model's footprint.
 
@@ -258,8 +279,9 @@ class Walking(Generator):
         pelvis_r, origin = self._pelvis_frame(values, 0.0)
         foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
         ankle = foot["ankle"] - [0.0, foot["heel"][1], 0.0]
+        ankle = ankle - self._stance_shift() * np.array([np.sin(heading), 0.0, np.cos(heading)])
         landing = self._reach(side, pelvis_r, origin, ankle, self._leg_length(self._curves(0.0)))
-        return landing + self.ht * self._curves(phase)["vertical"] * 0.0
+        return landing
 
     def _roll(self, state, side, pelvis_r, pelvis_p, target, pitch, knee):
         """Adjust how far a foot on its toes has rolled so its leg reaches it with the model's knee.
@@ -312,7 +334,9 @@ class Walking(Generator):
         land = _smoothstep((progress - LANDING) / (1.0 - LANDING))
         yaw, pitch = leg.yaw_pitch(model_foot["foot"])
         foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch + state.pitch_offset * leave)
-        ankle = model_foot["ankle"] + state.lift_offset * leave
+        yaw_now = self.path.at(self.s)[1]
+        back = self._stance_shift() * land * np.array([np.sin(yaw_now), 0.0, np.cos(yaw_now)])
+        ankle = model_foot["ankle"] + state.lift_offset * leave - back
         heel = ankle + foot @ self.geom.heel
         return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
 
@@ -330,6 +354,8 @@ class Walking(Generator):
             self._ease(dt)
             self.phase += dt / self.timing().cycle
             self.s += self.speed * dt
+        if self.values["feet"] == "model":
+            return self._model_pose()
         stance_fraction = self.timing().stance_fraction
         ground, heading = self.path.at(self.s)
         values, right, left = self._model_values(self.phase, ground, heading)
@@ -377,6 +403,17 @@ class Walking(Generator):
             state.pitch = leg.yaw_pitch(reached["foot"])[1]
             if state.stance:
                 state.model_ankle = self._model_ankle(side, pelvis_r, pelvis_p, curves[side])
+        return values
+
+    def _model_pose(self):
+        """The model as it is: its curves, the pelvis at Tv above the height where the heel strikes the floor."""
+        ground, heading = self.path.at(self.s)
+        values, right, _ = self._model_values(self.phase, ground, heading)
+        strike, strike_curves, _ = self._model_values(0.0, np.zeros(2), 0.0)
+        pelvis_r, origin = self._pelvis_frame(strike, 0.0)
+        heel = leg.forward(self.geom, "r", pelvis_r, origin, self._leg_angles(strike, "r"))["heel"]
+        base = -heel[1] - strike_curves["vertical"] * self.ht
+        values[self.columns["pelvis.ty"]] = base + right["vertical"] * self.ht - self.pelvis_rest[1]
         return values
 
     def _model_ankle(self, side, pelvis_r, pelvis_p, curve):

@@ -104,7 +104,7 @@ class Param:
                 self._fail(value, "expected a number")
             value = float(value)
             if not math.isfinite(value):
-                self._fail(value, "expected a finite number")
+                self._fail(value, "expected a finite number" + (f" in {self.range_text()}" if self.range_text() else ""))
         elif not isinstance(value, str):
             self._fail(value, "expected text")
         return self._check(value)
