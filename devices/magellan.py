@@ -18,7 +18,7 @@ def to_spaceball_frame(axes):
 
 
 class Magellan(Device):
-    """A Magellan-protocol device (SpaceMouse Classic/Plus/XT, serial Spaceball 5000, CadMan)."""
+    """Serial Magellan protocol: SpaceMouse Classic/Plus/XT, serial Spaceball 5000, CadMan (9600 8N2 RTS/CTS)."""
 
     name = "magellan"
     #: Device units mapped to 1.0; the real range follows the device's own ``q`` sensitivity.

@@ -17,7 +17,7 @@ def serial_device_id(kind, path):
 
 
 class Spaceball(Device):
-    """A Spaceball on a serial port.
+    """Serial Spaceball 1003/2003/3003/4000 FLX (9600 8N1 XON/XOFF).
 
     The host waits ``startup_delay`` (some units need about a second after open), sends
     ``@RESET`` and listens up to ``reply_timeout`` for the ``@1``/``@2`` lines; an ``@1``

@@ -38,7 +38,10 @@ def device_ids(infos):
 
 
 class SpaceMouse(Device):
-    """A 3Dconnexion HID device opened by path; ``read`` blocks at most ``timeout`` seconds."""
+    """3Dconnexion USB/Bluetooth devices (SpaceNavigator, SpaceMouse, SpacePilot...) through hidapi.
+
+    Opened by path; ``read`` waits at most ``timeout`` seconds.
+    """
 
     name = "spacemouse"
     full_scale = (hid_reports.FULL_SCALE,) * 6

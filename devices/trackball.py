@@ -55,7 +55,9 @@ class PointerState:
 
 
 class Trackball(Device):
-    """Emulated 6-DOF device fed with pointer events; ``gain`` maps one screen unit (or one radian) to 1.0.
+    """Trackball emulation: pointer drags from a viewer or an input device become 6-DOF motion.
+
+    ``gain`` maps one screen unit (or one radian) to 1.0.
 
     Its ``raw`` values are the screen-frame motion in thousandths of a unit (or milliradians).
     """
