@@ -1,0 +1,53 @@
+"""`track view`: the web viewer, a page on 127.0.0.1 fed by the bus over a WebSocket."""
+
+VERB = "view"
+HELP = ("serve the live 3D viewer on 127.0.0.1: every figure, mesh and chosen track curve on the bus, "
+        "in a web page; Ctrl-drags in the page send input/trackball events")
+EXAMPLE = "track view --port 8765   (then open http://127.0.0.1:8765/)"
+
+
+def port(text):
+    """argparse type: a TCP port, 0 to 65535."""
+    port = int(text)
+    if not 0 <= port <= 65535:
+        raise ValueError(text)
+    return port
+
+
+def add_arguments(parser):
+    parser.add_argument("--port", type=port, default=8765,
+                        help="TCP port on 127.0.0.1 for the page (default 8765; 0: any free port)")
+    parser.add_argument("--sub", help="bus endpoint to subscribe to (default: $TRACK_BUS_SUB or configs/bus.toml)")
+    parser.add_argument("--pub", help="bus endpoint to publish input/trackball to (default: $TRACK_BUS_PUB)")
+    parser.add_argument("--open", action="store_true", help="open the page in the default web browser")
+    parser.add_argument("--json", action="store_true", help="print a JSON line when ready and when stopped")
+
+
+def run(args):
+    import asyncio
+    import signal
+    import webbrowser
+
+    from trackcore.bus import config as bus_config
+    from trackcore.nodes.lifecycle import event, status
+    from trackcore.nodes.viewer.server import serve
+
+    config = bus_config.load(args.pub, args.sub)
+
+    def ready(url):
+        event(args.json, event="ready", url=url, sub=config.sub, pub=config.pub)
+        status(f"view: {url} (bus {config.sub}; Ctrl-C stops)")
+        if args.open:
+            webbrowser.open(url)
+
+    async def main():
+        stopping = asyncio.Event()
+        loop = asyncio.get_running_loop()
+        for number in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(number, stopping.set)
+        relay = await serve(config, args.port, stopping, ready)
+        event(args.json, event="stopped", pages=relay.pages, received=dict(relay.feed.received),
+              dropped=dict(relay.feed.dropped), input_sent=relay.input_sent)
+
+    asyncio.run(main())
+    return 0

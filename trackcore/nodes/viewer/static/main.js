@@ -1,0 +1,338 @@
+// The viewer page: figures from the bus, drawn at the display's pace from the newest frame only.
+// window.trackViewer exposes stats and a few probes for tests and for people debugging a setup.
+
+import { attachControls, Camera } from "./camera.js";
+import { Connection } from "./connection.js";
+import { Figure } from "./figure.js";
+import { grid, niceStep } from "./geometry.js";
+import { fromRigid, transform } from "./mat.js";
+import { attachTrackball, isTrackballEvent } from "./pointer.js";
+import { INSTANCE, Renderer } from "./renderer.js";
+import { Rates } from "./status.js";
+import { TrackPanel, liveliest } from "./tracks.js";
+import { float32s, parse, uint32s } from "./wire.js";
+
+const $ = (id) => document.getElementById(id);
+const TRACKS_PERIOD = 33;
+const PALETTE = [[0.78, 0.82, 0.88], [0.95, 0.75, 0.55], [0.62, 0.86, 0.68], [0.85, 0.68, 0.9]];
+const JOINT = [0.98, 0.72, 0.25], FOOT = [1.0, 0.42, 0.2], EFFECTOR = [0.35, 0.8, 0.85], SKIN = [0.76, 0.66, 0.6];
+
+const canvas = $("scene");
+const renderer = new Renderer(canvas);
+const camera = new Camera();
+const panel = new TrackPanel($("tracks"));
+const figures = new Map();
+const rates = new Rates();
+const state = { paused: false, follow: "", chosen: null, userChose: false, relay: null, viewProjection: null,
+  fitted: false, skeleton: true, mesh: true, tracksDrawn: 0 };
+const stats = {
+  figures: [], framesReceived: 0, framesDrawn: 0, dropped: 0, meshesReceived: 0, meshesDrawn: 0,
+  receivedPerSecond: 0, drawnPerSecond: 0, latencyMs: null, relay: "connecting", bus: "unknown",
+  connections: 0, inputSent: 0, rejected: 0, lastFrame: {},
+};
+
+function onFrame(buffer) {
+  let message;
+  try {
+    message = parse(buffer);
+  } catch (error) {
+    stats.rejected++;
+    return;
+  }
+  const { kind, name, fields } = message;
+  if (kind === "skeleton") addSkeleton(fields);
+  else if (kind === "frame") {
+    const figure = figures.get(name);
+    if (!figure || !figure.receive(fields)) { stats.rejected++; return; }
+    stats.framesReceived++;
+    rates.count("received");
+  } else if (kind === "meshdef") addMeshdef(name, fields);
+  else if (kind === "mesh") {
+    const figure = figures.get(name);
+    if (!figure || !figure.skin || fields.vertices.length !== figure.skin.bytes) { stats.rejected++; return; }
+    figure.skin.pending = float32s(fields.vertices);
+    stats.meshesReceived++;
+  }
+}
+
+function addSkeleton(fields) {
+  const held = figures.get(fields.figure);
+  if (held && held.layout === fields.layout) return;
+  const figure = new Figure(fields);
+  figure.color = PALETTE[[...figures.keys()].filter((n) => n !== fields.figure).length % PALETTE.length];
+  figure.rigid = figure.rigidMeshes.map(([node, i]) => ({
+    node: i, mesh: renderer.createMesh(new Uint32Array(node.mesh.faces.flat()), node.mesh.vertices.length),
+  }));
+  figure.rigid.forEach((part, k) => renderer.updateMesh(part.mesh, new Float32Array(figure.rigidMeshes[k][0].mesh.vertices.flat())));
+  if (held && held.skin) figure.skin = held.skin;
+  figures.set(fields.figure, figure);
+  if (!held) state.fitted = false;
+  if (state.chosen && state.chosen.figure === fields.figure) state.chosen = null;
+  refreshLists();
+}
+
+function addMeshdef(name, fields) {
+  const figure = figures.get(name);
+  if (!figure) return;
+  const mesh = renderer.createMesh(uint32s(fields.faces), fields.vertices.length / 12);
+  renderer.updateMesh(mesh, float32s(fields.vertices));
+  figure.skin = { mesh, bytes: fields.vertices.length, pending: null };
+}
+
+function onJson(message) {
+  if (message.type !== "status") return;
+  state.relay = message;
+  stats.bus = message.bus.alive ? "connected" : "down";
+}
+
+const connection = new Connection(`ws://${location.host}/ws`, {
+  onFrame, onJson,
+  onState(open) {
+    stats.relay = open ? "connected" : "reconnecting";
+    if (open) stats.connections = connection.opened;
+    else stats.bus = "unknown";
+  },
+});
+
+attachControls(canvas, camera, isTrackballEvent);
+attachTrackball(canvas, (object) => connection.send(object), () => { stats.inputSent++; });
+
+// -- the scene ------------------------------------------------------------------------------------
+
+function sceneSize() {
+  let size = 0;
+  for (const figure of figures.values()) size = Math.max(size, figure.size);
+  return size || 2;
+}
+
+function fit() {
+  const list = [...figures.values()];
+  if (!list.length) return camera.reset([0, 1, 0], 2);
+  const centre = [0, 0, 0];
+  for (const figure of list) figure.position(figure.root).forEach((v, k) => { centre[k] += v / list.length; });
+  camera.reset(centre, sceneSize());
+  state.fitted = true;
+}
+
+function instances(list, point) {
+  const out = new Float32Array(list.length * INSTANCE);
+  list.forEach((item, k) => out.set(point(item), k * INSTANCE));
+  return out;
+}
+
+function buildScene() {
+  const joints = [], bones = [], meshes = [], lines = [];
+  const size = sceneSize(), step = niceStep(size / 4);
+  const centre = camera.target;
+  lines.push(grid(centre[0], centre[2], step, 12));
+  for (const figure of figures.values()) {
+    const r = figure.size;
+    if (state.skeleton) {
+      joints.push(instances(figure.joints, (i) => [...figure.position(i), 0, 0, 0, 0.014 * r, ...JOINT]));
+      joints.push(instances(figure.effectors, (i) => [...figure.position(i), 0, 0, 0, 0.011 * r,
+        ...(figure.feet.has(i) ? FOOT : EFFECTOR)]));
+      bones.push(instances(figure.segments, ([p, c]) => {
+        const a = figure.position(p), b = figure.position(c);
+        const length = Math.hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+        return [...a, ...b, Math.min(0.1 * length, 0.02 * r), ...figure.color];
+      }));
+    }
+    const axis = 0.08 * r;
+    for (const i of figure.free) {
+      const w = figure.world, o = 12 * i, p = figure.position(i);
+      for (let k = 0; k < 3; k++) {
+        const color = [0, 0, 0];
+        color[k] = 1;
+        lines.push(new Float32Array([...p, ...color, p[0] + axis * w[o + k], p[1] + axis * w[o + 3 + k],
+          p[2] + axis * w[o + 6 + k], ...color]));
+      }
+    }
+    for (const part of figure.rigid) meshes.push({ mesh: part.mesh, model: fromRigid(figure.world, 12 * part.node), color: figure.color });
+    if (state.mesh && figure.skin) meshes.push({ mesh: figure.skin.mesh, model: fromRigid([1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0]), color: SKIN });
+  }
+  const join = (parts) => {
+    const out = new Float32Array(parts.reduce((n, p) => n + p.length, 0));
+    let at = 0;
+    for (const p of parts) { out.set(p, at); at += p.length; }
+    return out;
+  };
+  return { joints: join(joints), bones: join(bones), meshes, lines: join(lines) };
+}
+
+// -- the loop: draw when something changed, from the newest frame of each figure ------------------
+
+function tick(now) {
+  requestAnimationFrame(tick);
+  let changed = renderer.resize() || camera.changed;
+  if (!state.paused) {
+    const wall = Date.now();
+    for (const figure of figures.values()) {
+      if (figure.update()) {
+        changed = true;
+        stats.framesDrawn++;
+        rates.count("drawn");
+        rates.latency(wall - figure.frame.stamp / 1e6);
+        stats.lastFrame[figure.name] = { n: figure.frame.n, t: figure.frame.t, drawn: figure.drawn, received: figure.received };
+      }
+      if (figure.skin && figure.skin.pending) {
+        renderer.updateMesh(figure.skin.mesh, figure.skin.pending);
+        figure.skin.pending = null;
+        stats.meshesDrawn++;
+        changed = true;
+      }
+    }
+  }
+  if (!state.fitted && [...figures.values()].some((f) => f.drawn)) fit();
+  const followed = figures.get(state.follow);
+  if (followed) camera.follow(followed.position(followed.root));
+  if (changed) {
+    const started = performance.now();
+    const viewProjection = camera.matrix(canvas.width / canvas.height);
+    renderer.draw(viewProjection, camera.light(), buildScene());
+    state.viewProjection = viewProjection;
+    camera.changed = false;
+    rates.work(performance.now() - started);
+  }
+  if (changed) state.tracksStale = true;
+  if (panel.changed || (state.tracksStale && now - state.tracksDrawn > TRACKS_PERIOD)) {
+    drawTracks();
+    panel.changed = state.tracksStale = false;
+    state.tracksDrawn = now;
+  }
+  rates.update(now, stats);
+  stats.figures = [...figures.keys()];
+  stats.dropped = [...figures.values()].reduce((n, f) => n + f.dropped, 0);
+  showStatus(now);
+}
+
+function drawTracks() {
+  const figure = figures.get($("track-figure").value) || figures.values().next().value;
+  if (!figure) return panel.draw(null, []);
+  if (!state.userChose && (!state.chosen || state.chosen.figure !== figure.name || !state.chosen.dofs.length)
+      && figure.history.count > 60) {
+    state.chosen = { figure: figure.name, dofs: liveliest(figure) };
+    selectDofs(state.chosen.dofs);
+  }
+  panel.draw(figure, state.chosen && state.chosen.figure === figure.name ? state.chosen.dofs : []);
+}
+
+// -- controls and status ------------------------------------------------------------------------------
+
+function refreshLists() {
+  for (const [id, first] of [["follow", "(none)"], ["track-figure", null]]) {
+    const select = $(id), value = select.value;
+    select.replaceChildren(...(first ? [new Option(first, "")] : []), ...[...figures.keys()].map((n) => new Option(n, n)));
+    select.value = figures.has(value) || (first && value === "") ? value : select.options[0] ? select.options[0].value : "";
+  }
+  fillDofs();
+}
+
+function fillDofs() {
+  const figure = figures.get($("track-figure").value);
+  $("dofs").replaceChildren(...(figure ? figure.dofs.map((name, d) => new Option(name, String(d))) : []));
+  if (state.chosen && figure && state.chosen.figure === figure.name) selectDofs(state.chosen.dofs);
+}
+
+function selectDofs(dofs) {
+  for (const option of $("dofs").options) option.selected = dofs.includes(Number(option.value));
+}
+
+$("follow").addEventListener("change", (event) => { state.follow = event.target.value; });
+$("track-figure").addEventListener("change", () => {
+  state.userChose = false;
+  state.chosen = null;
+  fillDofs();
+  panel.changed = true;
+});
+$("dofs").addEventListener("change", (event) => {
+  const dofs = [...event.target.selectedOptions].map((o) => Number(o.value)).slice(0, 6);
+  state.userChose = true;
+  state.chosen = { figure: $("track-figure").value, dofs };
+  panel.changed = true;
+});
+$("reset").addEventListener("click", fit);
+$("pause").addEventListener("click", () => setPaused(!state.paused));
+$("show-skeleton").addEventListener("change", (event) => { state.skeleton = event.target.checked; camera.changed = true; });
+$("show-mesh").addEventListener("change", (event) => { state.mesh = event.target.checked; camera.changed = true; });
+window.addEventListener("resize", () => { panel.changed = camera.changed = true; });
+window.addEventListener("keydown", (event) => {
+  if (event.target.tagName === "SELECT" || event.ctrlKey || event.altKey || event.metaKey) return;
+  if (event.key === "r") fit();
+  if (event.key === "p") setPaused(!state.paused);
+});
+
+function setPaused(paused) {
+  state.paused = paused;
+  $("pause").textContent = paused ? "resume" : "pause";
+}
+
+let lastStatus = 0;
+function showStatus(now) {
+  if (now - lastStatus < 250) return;
+  lastStatus = now;
+  const latency = stats.latencyMs === null ? "-" : `${stats.latencyMs.toFixed(1)} ms`;
+  const items = [
+    ["figures", `${figures.size}`],
+    ["received", `${stats.receivedPerSecond.toFixed(0)}/s`],
+    ["drawn", `${stats.drawnPerSecond.toFixed(0)}/s`],
+    ["latency", latency],
+    ["dropped", `${stats.dropped}`],
+    ["bus", stats.bus, stats.bus === "connected" ? "ok" : "bad"],
+    ["viewer", stats.relay, stats.relay === "connected" ? "ok" : "bad"],
+  ];
+  if (state.paused) items.push(["display", "paused", "bad"]);
+  if (stats.inputSent) items.push(["trackball", `${stats.inputSent} events`]);
+  const nodes = state.relay ? Object.keys(state.relay.nodes).filter((n) => state.relay.nodes[n].age < 3).join(", ") : "";
+  if (nodes) items.push(["nodes", nodes]);
+  $("status").replaceChildren(...items.map(([label, value, tone]) => {
+    const span = document.createElement("span");
+    span.className = tone ? `item ${tone}` : "item";
+    span.innerHTML = `<b></b> `;
+    span.firstChild.textContent = label;
+    span.append(value);
+    return span;
+  }));
+}
+
+/** Screen position (CSS pixels from the canvas's top left) of a node of a figure, as last drawn. */
+function screenPosition(figureName, nodeName) {
+  const figure = figures.get(figureName);
+  if (!figure || !state.viewProjection) return null;
+  const i = figure.node(nodeName);
+  if (i < 0) return null;
+  const [x, y, , w] = transform(state.viewProjection, figure.position(i));
+  return { x: ((x / w + 1) / 2) * canvas.clientWidth, y: ((1 - y / w) / 2) * canvas.clientHeight };
+}
+
+window.trackViewer = {
+  stats,
+  screenPosition,
+  worldPositions: (name) => {
+    const figure = figures.get(name);
+    return figure ? figure.model.names.map((_, i) => figure.position(i)) : null;
+  },
+  nodeNames: (name) => (figures.has(name) ? [...figures.get(name).model.names] : null),
+  chooseDofs: (figureName, names) => {
+    const figure = figures.get(figureName);
+    $("track-figure").value = figureName;
+    fillDofs();
+    state.userChose = true;
+    state.chosen = { figure: figureName, dofs: names.map((n) => figure.dofs.indexOf(n)).filter((d) => d >= 0) };
+    selectDofs(state.chosen.dofs);
+    panel.changed = true;
+  },
+  keysShown: (figureName) => {
+    const figure = figures.get(figureName);
+    if (!figure) return 0;
+    let count = 0;
+    for (let age = 0; age < figure.history.count; age++) {
+      const s = figure.history.slot(age);
+      for (let d = 0; d < figure.dofs.length; d++) count += figure.history.keyed[s * figure.dofs.length + d];
+    }
+    return count;
+  },
+  setPaused,
+  fit,
+};
+
+requestAnimationFrame(tick);
