@@ -184,6 +184,19 @@ def _plotted_dofs(correction, hierarchy):
     return shown
 
 
+def velocity_jumps(times, values):
+    """The largest change of any joint's velocity from one frame to the next (F - 1,), velocities by central differences."""
+    velocity = np.gradient(values, times, axis=0)
+    return np.abs(np.diff(velocity, axis=0)).max(axis=1)
+
+
+def boundary_frames(distance, window=2):
+    """Frames within ``window`` of a frame where a distance (F, E) changes sign: where the coach crosses a boundary."""
+    crossing = np.nonzero((np.sign(distance[1:]) != np.sign(distance[:-1])).any(axis=1))[0]
+    near = crossing[:, None] + np.arange(-window, window + 1)[None]
+    return np.unique(np.clip(near, 0, max(distance.shape[0] - 2, 0)))
+
+
 def nearest_distance(points, constraints):
     """The smallest signed distance (...,) of ``points`` (..., 3) to any of ``constraints``."""
     return np.min([c.distance(points) for c in constraints], axis=0)
@@ -333,4 +346,5 @@ def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tole
     return theta
 
 
-__all__ = ["Correction", "coach_trainee", "compressed", "correct", "nearest_distance", "write_plots"]
+__all__ = ["Correction", "coach_trainee", "compressed", "correct", "nearest_distance", "velocity_jumps", "boundary_frames",
+           "write_plots"]

@@ -1,0 +1,118 @@
+"""The paper's walking example: heel and toe of both legs kept above a raised floor.
+
+Two inputs: a walk of the built-in humanoid (metres) with the floor raised 1 cm, and the
+real walking file walk01_zxy.bvh (centimetres) with the floor at y = 9, which its feet
+go below by up to 3 cm. 1 mm is 0.001 in the first and 0.1 in the second.
+"""
+
+import numpy as np
+import pytest
+
+from trackcore import formats
+from trackcore.constraints import floor
+from trackcore.correct import boundary_frames, coach_trainee, compressed, velocity_jumps, write_plots
+from trackcore.kinematics import positions
+
+HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
+BVH_FEET = ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"]
+
+
+@pytest.fixture(scope="module")
+def humanoid_walk(humanoid):
+    walking = pytest.importorskip("generators.walking")
+    from trackcore.sequence import record
+
+    return humanoid, record(walking.Walking(humanoid), 3.0, 100.0)
+
+
+@pytest.fixture(scope="module")
+def bvh_walk(bvh_dir):
+    motion = formats.read(bvh_dir / "walk01_zxy.bvh")
+    return motion.hierarchy, motion.sequence
+
+
+@pytest.fixture(scope="module")
+def cases(humanoid_walk, bvh_walk):
+    h1, walk = humanoid_walk
+    h2, mocap = bvh_walk
+    return {
+        "humanoid": (h1, coach_trainee(walk, h1, [floor(0.01, 0.01)], HUMANOID_FEET), 0.001, 0.01),
+        "bvh": (h2, coach_trainee(mocap, h2, [floor(9.0, 3.0)], BVH_FEET, rate=100.0), 0.1, 9.0),
+    }
+
+
+@pytest.mark.parametrize("name", ["humanoid", "bvh"])
+def test_no_effector_below_the_floor_by_more_than_a_millimetre(cases, name):
+    h, result, millimetre, _ = cases[name]
+    assert result.coach_distance.min() < -5 * millimetre  # the input does go through the floor
+    assert result.trainee_distance.min() > -millimetre
+    summary = result.summary()
+    assert summary["before"]["violating_frames"] > 0 and summary["after"]["violating_frames"] == 0
+
+
+@pytest.mark.parametrize("name", ["humanoid", "bvh"])
+def test_trainee_is_the_coach_wherever_no_constraint_or_zone_is_active(cases, name):
+    h, result, _, _ = cases[name]
+    for root, members in result.chains.items():
+        feet = [result.effectors.index(m) for m in members]
+        joints = [result.dofs.index(h.dofs[d]) for d in h.chain_dofs(root, members[0])]
+        quiet = (result.activity[:, feet] == 0).all(axis=1)
+        assert quiet.sum() >= 10, f"{root}: too few frames free of the floor to check"
+        assert np.abs(result.trainee[quiet][:, joints] - result.coach[quiet][:, joints]).max() < 1e-9
+        assert np.abs(result.trainee[:, joints] - result.coach[:, joints]).max() > 0.01
+        # and it is back on the coach at the first free frame after every contact
+        released = np.nonzero(~quiet[:-1] & quiet[1:])[0] + 1
+        assert released.size >= 1
+        assert np.abs(result.trainee[released][:, joints] - result.coach[released][:, joints]).max() < 1e-9
+
+
+def test_the_trainee_path_is_the_coach_path_outside_the_zone(cases):
+    h, result, _, level = cases["bvh"]
+    far = result.coach_distance > 3.0 + 1e-9
+    values = result.sequence.sample(result.times, h.dofs)
+    trainee_feet = positions(h, values, result.effectors)
+    coach_values = values.copy()
+    coach_values[:, h.dof_index(result.dofs)] = result.coach
+    coach_feet = positions(h, coach_values, result.effectors)
+    chain_quiet = np.ones_like(far)
+    for members in result.chains.values():
+        feet = [result.effectors.index(m) for m in members]
+        chain_quiet[:, feet] = (result.activity[:, feet] == 0).all(axis=1, keepdims=True)
+    assert np.abs(trainee_feet - coach_feet)[chain_quiet].max() < 1e-9
+    assert (trainee_feet[..., 1] - level).min() > -0.1
+
+
+def jumps_at_boundaries(hierarchy, sequence, thickness, rate):
+    result = coach_trainee(sequence, hierarchy, [floor(9.0, thickness)], BVH_FEET, rate=rate)
+    jumps = velocity_jumps(result.times, result.trainee)
+    return jumps[boundary_frames(result.coach_distance)].max()
+
+
+def test_the_transition_zone_removes_the_velocity_jump_of_hard_switching(bvh_walk):
+    """Hard switching is a velocity discontinuity: its jump stays as the sampling gets finer;
+    the zone's is a bounded acceleration: its jump shrinks with the frame time. At 400 Hz
+    (the input resampled) the zone's jump at the boundary is 10x smaller."""
+    h, mocap = bvh_walk
+    zone = {rate: jumps_at_boundaries(h, mocap, 3.0, rate) for rate in (200.0, 400.0)}
+    hard = {rate: jumps_at_boundaries(h, mocap, 0.0, rate) for rate in (200.0, 400.0)}
+    assert hard[400.0] > 0.8 * hard[200.0]
+    assert zone[400.0] < 0.65 * zone[200.0]
+    assert hard[400.0] >= 10 * zone[400.0]
+
+
+def test_the_corrected_walk_compresses_to_few_keys(cases):
+    h, result, millimetre, level = cases["humanoid"]
+    keys = compressed(result, h)
+    assert keys.key_count() < 0.25 * result.sequence.key_count()
+    values = keys.sample(result.times, h.dofs)
+    feet = positions(h, values, result.effectors)
+    assert (feet[..., 1] - level).min() > -3 * millimetre  # within the 0.1 % (1.75 mm) position bound
+
+
+def test_pictures_are_written(cases, tmp_path):
+    h, result, _, _ = cases["bvh"]
+    written = write_plots(result, h, tmp_path / "pictures")
+    assert len(written) == 3
+    for path in written:
+        with open(path, "rb") as handle:
+            assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
