@@ -37,6 +37,26 @@ def test_a_played_bvh_file_is_recorded_exactly(tmp_path, broker, processes):
     assert not list(tmp_path.glob("*.journal"))
 
 
+def test_takes_can_be_compressed_within_a_position_tolerance(tmp_path, broker, processes):
+    from trackcore.compress import body_height
+    from trackcore.kinematics import positions
+
+    source = SHARED_BVH / "walk01_zxy.bvh"
+    recorder = processes.start("record", "--out", tmp_path, "--compress", "1%", "--json")
+    json_line(recorder)
+    player = processes.start("play", source, "--figure", "walker", "--speed", "4", "--wait", "10", "--json")
+    json_line(player)
+    assert json_line(player, timeout=20)["sent"] == 101
+    time.sleep(0.3)
+    assert processes.stop(recorder) == 0
+    take, original = take_of(json_line(recorder)), formats.read(source)
+    times, values = original.sequence.frames()
+    assert take.sequence.key_count() < original.sequence.key_count() / 2
+    error = np.linalg.norm(positions(take.hierarchy, take.sequence.sample(times))
+                           - positions(original.hierarchy, values), axis=2)
+    assert error.max() <= 0.01 * body_height(original.hierarchy) * (1 + 1e-9)
+
+
 def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, broker, processes, bus_config):
     recorder = processes.start("record", "--out", tmp_path, "--figure", "arm", "--json")
     json_line(recorder)

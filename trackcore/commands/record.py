@@ -10,8 +10,9 @@ def add_arguments(parser):
     parser.add_argument("--out", required=True, help="directory for journals and takes")
     parser.add_argument("--figure", help="record only this figure (default: every figure)")
     parser.add_argument("--bvh", action="store_true", help="also write each take as .bvh")
-    parser.add_argument("--compress", type=float, metavar="TOLERANCE",
-                        help="compress each take, keeping every value within TOLERANCE")
+    parser.add_argument("--compress", metavar="TOLERANCE",
+                        help="compress each take, keeping every joint within TOLERANCE of its recorded "
+                             "position: a length in the figure's units, or a share of its height like 1%%")
     parser.add_argument("--name", help="node id on the bus (default: record-<pid>)")
     parser.add_argument("--json", action="store_true", help="print JSON lines: ready, each take, stopped")
 
@@ -47,13 +48,14 @@ def run(args):
     return 0
 
 
-def _compressor(tolerance):
-    from trackcore.errors import ParameterError
+def _compressor(spec):
+    from trackcore.compress import compress_motion, resolve_tolerance
+    from trackcore.figure import humanoid
 
-    if not tolerance > 0:
-        raise ParameterError(f"--compress {tolerance}: the tolerance must be positive")
-    try:
-        from trackcore.compress import compress
-    except ImportError:
-        raise ParameterError("--compress: this trackcore has no compression filter yet") from None
-    return lambda sequence: compress(sequence, tolerance)
+    resolve_tolerance(humanoid(), [], spec, "position")  # refuse a malformed tolerance now, not at the first take
+
+    def apply(motion):
+        tolerance = resolve_tolerance(motion.hierarchy, motion.sequence.names, spec, "position")
+        return compress_motion(motion, tolerance, metric="position")[0]
+
+    return apply

@@ -89,12 +89,12 @@ class Recorder:
 def write_take(journal_path, out, also_bvh=False, compress=None):
     """Turn a journal into a motion file ``out`` (any writable format), plus a .bvh if asked.
 
-    Returns the paths written and the motion.
+    ``compress`` (Motion -> Motion) is applied first. Returns the paths written and the motion.
     """
     skeleton, frames, clean = journal.read(journal_path)
     motion = journal.motion(skeleton, frames, {"journal_clean": clean})
     if compress is not None:
-        motion.sequence = compress(motion.sequence)
+        motion = compress(motion)
     out = Path(out)
     formats.write(out, motion)
     paths = [out]
