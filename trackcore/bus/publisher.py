@@ -40,11 +40,14 @@ class Publisher:
         security.connect(self._socket, config.pub, config.keys)
 
     def send(self, topic, fields, retain=False):
-        """Publish ``fields`` on ``topic``; True if queued, False if dropped (queue full)."""
+        """Publish ``fields`` on ``topic``; True if queued, False if dropped (queue full).
+
+        ``stamp`` is the sending time unless ``fields`` has one (the time an event was read).
+        """
         seq = self._seq.get(topic, 0)
         self._seq[topic] = seq + 1
-        frame = wire.encode(topic, {"v": wire.VERSION, "src": self.src, "seq": seq,
-                                    "stamp": time.time_ns(), **fields})
+        message = {"stamp": time.time_ns(), **fields, "v": wire.VERSION, "src": self.src, "seq": seq}
+        frame = wire.encode(topic, message)
         if retain:
             self._retained[topic] = frame
         self.serve()
