@@ -1,53 +1,51 @@
-"""`track demo`: the built-in humanoid doing a key-framed reach and wave, as BVH and .trk."""
+"""`track demo`: the paper's case study on the built-in humanoid, headless, into ./track-demo/."""
 
-from pathlib import Path
-
-import numpy as np
-
-from trackcore import formats
-from trackcore.figure import humanoid
-from trackcore.sequence import Motion, Sequence
-from trackcore.track import Track
+from trackcore.commands._common import positive
 
 VERB = "demo"
-HELP = "write the built-in humanoid doing a key-framed reach and wave into ./track-demo/"
-EXAMPLE = "track demo --out ./track-demo"
-
-# key poses: DOF -> [(time s, degrees), ...]
-REACH_AND_WAVE = {
-    "r_shoulder.flexion": [(0, 0), (1, 80), (2, 80), (2.6, 20), (5.5, 20), (6.2, 0)],
-    "r_elbow.flexion": [(0, 5), (1, 20), (2, 20), (2.6, 60), (5.5, 60), (6.2, 5)],
-    "r_shoulder.abduction": [(0, 0), (2, 0), (2.6, 150), (5.5, 150), (6.2, 0)],
-    "r_wrist.flexion": [(0, 0), (2.6, 0)] + [(2.9 + 0.5 * k, 35 if k % 2 else -35) for k in range(6)]
-                       + [(6.2, 0)],
-    "thorax.torsion": [(0, 0), (1, -12), (2, -12), (2.6, 0), (6.2, 0)],
-    "head.lateral": [(0, 0), (2.6, 0), (3.4, 8), (5.5, 8), (6.2, 0)],
-    "l_shoulder.abduction": [(0, 0), (1, 6), (6.2, 0)],
-}
-
-
-def reach_and_wave(rate=100.0):
-    """The demo motion: a Motion of the humanoid, sampled at ``rate``."""
-    figure = humanoid()
-    tracks = {dof: Track([t for t, _ in keys], np.radians([v for _, v in keys]), modes="clamped")
-              for dof, keys in REACH_AND_WAVE.items()}
-    keyed = Sequence.from_tracks(tracks, rate=rate)
-    times = keyed.frame_times(rate)
-    values = np.zeros((times.size, len(figure.dofs)))
-    values[:, figure.dof_index(list(tracks))] = keyed.sample(times, list(tracks))
-    sampled = Sequence.from_frames(times, figure.dofs, values, rate=rate)
-    return Motion(figure, sampled, meta={"frame_time": 1.0 / rate})
+HELP = ("the TRACK case study end to end: a walk (the model's curves, the coach), its Coach-Trainee "
+        "correction of heels and toes against the floor (the trainee), the compression filter; writes "
+        "BVH and .trk files, PNG plots and report.json into ./track-demo/ (or --out), plus a "
+        "key-framed reach and wave")
+EXAMPLE = "track demo --out ./track-demo --speed 1.3"
 
 
 def add_arguments(parser):
     parser.add_argument("--out", default="track-demo", help="output folder (default: ./track-demo)")
+    parser.add_argument("--speed", type=positive, default=1.2, help="walking speed in m/s (default: 1.2)")
+    parser.add_argument("--duration", type=positive, default=4.0, help="seconds of walking (default: 4)")
+    parser.add_argument("--rate", type=positive, default=100.0, help="frames per second (default: 100)")
+    parser.add_argument("--json", action="store_true", help="print the report and the files as JSON")
 
 
 def run(args):
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    motion = reach_and_wave()
-    for name in ("reach_wave.bvh", "reach_wave.trk"):
-        formats.write(out / name, motion)
-        print(f"wrote {out / name}")
+    import sys
+
+    from trackcore import demo
+    from trackcore.commands._common import print_json
+
+    def progress(text):
+        if sys.stderr.isatty() and not args.json:
+            print(f"demo: {text}...", file=sys.stderr, flush=True)
+
+    result = demo.run(args.out, speed=args.speed, duration=args.duration, rate=args.rate, progress=progress)
+    if args.json:
+        print_json({"files": result.files, "report": result.report})
+        return 0
+    width = max(len(role) for role in result.files)
+    for role, path in result.files.items():
+        print(f"{role:<{width}}  {path}")
+    report = result.report
+    correction = report["correction"]
+    if "before" in correction:
+        print(f"floor penetration of heels and toes: {report['coach']['deepest_penetration_m'] * 1000:.1f} mm "
+              f"before, {report['trainee']['deepest_penetration_m'] * 1000:.1f} mm after the correction")
+    else:
+        print(f"correction: {correction['why']}")
+    compression = report["compression"]
+    if "keys_before" in compression:
+        print(f"keys: {compression['keys_before']} before, {compression['keys_after']} after the compression")
+    else:
+        print(f"compression: {compression['why']}")
+    print(f"done in {report['seconds']['total']:.1f} s")
     return 0
