@@ -31,9 +31,9 @@ from trackcore.track import SlopeMode
 
 METHODS = ("refit", "track1994")
 METRICS = ("max", "area", "position")
-DEBUG=0
-CUT_POWER=0.25
-SHARE_POWER=0.0
+_CUT_POWER = 0.25  # a cubic's error falls as the fourth power of its length
+_LEVER_STRIDE = 4  # frames apart at which lever arms are measured
+_ROUNDS = 8  # rounds of tightening of the position metric before the last resort
 _REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
 
 
@@ -121,8 +121,8 @@ class _Layout:
 
 
 def _group_error(problem, deviation):
-    """(G, N) group errors: the weighted sum of its tracks' absolute deviations."""
-    return np.add.reduceat(np.abs(deviation) * problem.weight[:, None], problem.first, axis=0)
+    """(G, N) group errors: the largest weighted absolute deviation among the group's tracks."""
+    return np.maximum.reduceat(np.abs(deviation) * problem.weight[:, None], problem.first, axis=0)
 
 
 def _segments(mask):
@@ -207,7 +207,6 @@ def _refine(problem, method, criterion, pin_ends=False, mask=None, active=None):
         sub_mask = mask[active]
         fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pin_ends)
         slopes[rows], linear[rows], approx[rows] = fitted, lines, curve
-        if DEBUG: print("pass", int(mask.sum()), split.size)
         groups = np.flatnonzero(active)
         sub_mask.ravel()[split] = True
         mask[active] = sub_mask
@@ -248,7 +247,7 @@ def _pass(problem, mask, method, criterion, pin_ends):
         split = np.zeros(0, dtype=np.int64)
     elif method == "refit":
         split = np.concatenate([_worst_samples(error, mask, problem.tolerance, failing),
-                                _even_cuts(starts, ends, score / bound, failing)])
+                                _even_cuts(starts, ends, score / np.maximum(bound, 1e-300), failing)])
     else:
         split = (starts[failing] + ends[failing]) // 2
     return slopes, linear, approx, split
@@ -268,7 +267,7 @@ def _even_cuts(starts, ends, ratio, failing):
     ``ratio`` times over its bound needs at least that many pieces; cutting them at once
     saves refinement passes.
     """
-    pieces = np.floor(np.where(failing, ratio, 0.0) ** CUT_POWER).astype(np.int64)
+    pieces = np.floor(np.minimum(np.where(failing, ratio, 0.0) ** _CUT_POWER, ends - starts)).astype(np.int64)
     which = np.flatnonzero(pieces >= 2)
     if which.size == 0:
         return np.zeros(0, dtype=np.int64)
@@ -355,8 +354,7 @@ def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, 
     times = sample_times(sequence)
     if times.size < 3 or not names:
         return sequence.copy()
-    values = sequence.sample(times, names).T
-    slopes = sequence.sample(times, names, derivative=True).T
+    values, slopes = _samples(sequence, names, times)
     if metric == "position":
         if hierarchy is None:
             raise ParameterError("the position metric needs the figure's hierarchy")
@@ -365,6 +363,18 @@ def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, 
     problem = _value_problem(names, times, values, slopes, tolerance)
     mask, fitted, linear, _ = _refine(problem, method, metric, pin_ends)
     return _build(sequence, names, problem, mask, fitted, linear)
+
+
+def _samples(sequence, names, times):
+    """Values and derivatives (D, N) of tracks at ``times``; a key's own slope where keyed everywhere."""
+    keyed = np.array_equal(times, sequence.times) and all(
+        sequence.channels[n].index.size == times.size for n in names)
+    if keyed:
+        modes = np.stack([sequence.channels[n].modes for n in names])
+        if not np.isin(modes, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any():
+            return (np.stack([sequence.channels[n].values for n in names]),
+                    np.stack([sequence.channels[n].slopes for n in names]))
+    return sequence.sample(times, names).T, sequence.sample(times, names, derivative=True).T
 
 
 def _value_problem(names, times, values, slopes, tolerance):
@@ -438,31 +448,32 @@ def _dof_groups(hierarchy, names):
 
 
 def position_weights(hierarchy, names, values):
-    """Per track: the largest distance its DOF can move a point by unit of value error.
+    """Per track: the farthest distance its DOF moves a point, per unit of value error.
 
-    A rotation moves a point below it by at most (angle) x (distance to its axis), a
-    translation by the translation itself; tracks that are not DOFs get 0.
+    A rotation moves a point below it by at most (angle) x (distance from its pivot,
+    the largest over the frames), a translation by the translation itself; tracks that
+    move no point get 0. Also returns the points, the ancestors of each point and the
+    points' world positions at ``values`` (F, D).
     """
     points = _points(hierarchy)
     world = positions(hierarchy, values, nodes=np.arange(len(hierarchy)))
-    weights = np.zeros(len(names))
-    reach = {}  # DOFs of one joint share a pivot and the points below it
-    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
+    some = world[::_LEVER_STRIDE]
     chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
               for p in points}
+    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
+    weights = np.zeros(len(names))
+    reach = {}  # the DOFs of one joint share a pivot and the points below it
     for j, name in enumerate(names):
         if name not in dof_position:
             continue
         node = int(hierarchy.node_of_dof[dof_position[name]])
-        below = [int(p) for p in points if node in chains[int(p)] or int(p) == node]
+        below = tuple(int(p) for p in points if node in chains[int(p)])
         if hierarchy.translational[node]:
-            weights[j] = 1.0 if below else 0.0
-            continue
-        below = tuple(p for p in below if p != node)
-        if below:
-            key = (below, world[:, node].tobytes())
+            weights[j] = 1.0 if below or node in points else 0.0
+        elif below:
+            key = (below, some[:, node].tobytes())
             if key not in reach:
-                reach[key] = float(np.sqrt(((world[:, below] - world[:, [node]]) ** 2).sum(axis=2).max()))
+                reach[key] = float(np.sqrt(((some[:, below] - some[:, [node]]) ** 2).sum(axis=2).max()))
             weights[j] = reach[key]
     return weights, points, chains, world[:, points]
 
@@ -486,10 +497,12 @@ def position_error(hierarchy, reference, values):
 def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound, method, pin_ends):
     """Joint-wise keys such that no joint or bone tip moves more than ``bound``.
 
-    Each joint starts with a share of the bound (the bound over the square root of the
-    number of joints above its deepest point); the result is checked by forward
-    kinematics and the joints above any point still out of bound are tightened, the
-    refinement going on from the keys already chosen.
+    A joint's error is the largest of its tracks' value errors, each weighted by the
+    farthest distance it can move a point (its lever arm). Every joint starts with the
+    whole bound; the result is checked by forward kinematics, and the joints above any
+    point still out of bound are tightened in proportion, the refinement going on from
+    the keys already chosen. After a few rounds they are held to zero error (every
+    sample kept), so the bound is always met at the samples.
     """
     if not bound > 0:
         raise ParameterError("a position tolerance must be a positive length")
@@ -500,10 +513,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     weights, points, chains, reference = position_weights(hierarchy, names, frames)
     movers = _movers(hierarchy, member, names, points, chains, weights)
     groups = int(member.max()) + 1
-    counts = np.ones(groups)
-    for moving in movers:
-        counts[moving] = np.maximum(counts[moving], len(moving))
-    tolerance = bound / counts ** SHARE_POWER
+    tolerance = np.full(groups, bound)
     moves = np.zeros(groups, dtype=bool)
     moves[[g for moving in movers for g in moving]] = True
     tolerance[~moves] = np.inf  # moves no point: two keys are enough
@@ -516,7 +526,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     rows = [j for j, n in enumerate(names) if n in dofs]
     mask, active = None, None
     slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
-    for attempt in range(16):
+    for attempt in range(_ROUNDS + 1):
         problem = _Problem(times, values, slopes, member, weights, tolerance)
         mask, fitted, linear, approx = _refine(problem, method, "max", pin_ends, mask, active)
         rows_done = np.ones(member.size, bool) if active is None else active[member]
@@ -525,13 +535,12 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
         pose = frames.copy()
         pose[:, columns] = approx_out[rows].T
         error = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2).max(axis=0))
-        if DEBUG: print("attempt", attempt, int(mask.sum()), error.max() / bound)
         if np.all(error <= bound):
             break
         factor = np.ones(groups)
         for k in np.flatnonzero(error > bound):
-            factor[movers[k]] = np.minimum(factor[movers[k]], 0.9 * bound / error[k])
-        tolerance = tolerance * factor * (0.5 if attempt >= 8 else 1.0)
+            factor[movers[k]] = np.minimum(factor[movers[k]], 0.8 * bound / error[k])
+        tolerance = tolerance * factor if attempt < _ROUNDS - 1 else np.where(factor < 1.0, 0.0, tolerance)
         active = factor < 1.0
     return _build(sequence, names, problem, mask, slopes_out, linear_out)
 
