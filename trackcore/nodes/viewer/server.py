@@ -141,6 +141,7 @@ def application(relay):
 
 def _listen(port):
     listener = socket.socket()
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a restarted viewer gets its port back at once
     try:
         listener.bind((HOST, port))
     except OSError as error:

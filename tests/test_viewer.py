@@ -1,0 +1,259 @@
+"""The viewer end to end: broker, `track play` of a shared BVH file, `track view`, and the page in headless Chromium.
+
+Everything runs on loopback, started by this module and stopped at its end. The page is
+driven with Playwright for Python using Debian's Chromium (never a downloaded browser).
+"""
+
+import io
+import math
+import os
+import shutil
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from bus_helpers import Processes, free_endpoint, json_line, wait_until
+from conftest import require
+from trackcore import kinematics
+from trackcore.bus import Publisher, Subscriber, messages
+from trackcore.bus import config as bus_config
+from trackcore.formats import bvh
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+CLIP = "cmu_01_01.bvh"
+FIGURE = "walker"
+BACKGROUND = np.array([0.105, 0.118, 0.137])  # renderer.js clear colour
+JOINT = np.array([0.98, 0.72, 0.25])  # main.js joint colour
+
+
+class Session:
+    """The processes of one viewer setup and the page looking at it."""
+
+    def __init__(self, processes, env, motion):
+        self.processes = processes
+        self.env = env
+        self.config = bus_config.load(env["TRACK_BUS_PUB"], env["TRACK_BUS_SUB"])
+        self.motion = motion
+        self.broker = self.viewer = self.page = None
+        self.url = None
+
+    def start_broker(self):
+        self.broker = self.processes.start("bus", "--json")
+        assert json_line(self.broker)["event"] == "ready"
+
+    def start_viewer(self, port=0):
+        self.viewer = self.processes.start("view", "--port", port, "--json")
+        ready = json_line(self.viewer)
+        assert ready["event"] == "ready" and ready["url"].startswith("http://127.0.0.1:")
+        self.url = ready["url"]
+        return ready
+
+    @property
+    def port(self):
+        return int(self.url.rstrip("/").rsplit(":", 1)[1])
+
+    def stats(self):
+        return self.page.evaluate("window.trackViewer.stats")
+
+    def wait(self, expression, timeout=15):
+        """Wait until a JavaScript expression is truthy in the page."""
+        self.page.wait_for_function(expression, timeout=timeout * 1000)
+
+    def frames_after(self, n, timeout=10):
+        """Wait for a drawn frame of the walker numbered beyond ``n``; return its record."""
+        self.wait(f"(window.trackViewer.stats.lastFrame['{FIGURE}'] || {{n: -1}}).n > {n}", timeout)
+        return self.stats()["lastFrame"][FIGURE]
+
+
+@pytest.fixture(scope="module")
+def session(bvh_dir):
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        sync_playwright = None
+    require(sync_playwright is not None, "the playwright package is not installed (pip install -e '.[test]')")
+    require(os.access(CHROMIUM, os.X_OK), f"no Chromium at {CHROMIUM} (apt-get install chromium)")
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "TRACK_BUS_PUB": free_endpoint(), "TRACK_BUS_SUB": free_endpoint()}
+    processes = Processes(env)
+    clip = bvh_dir / CLIP
+    running = Session(processes, env, bvh.read(clip))
+    try:
+        running.start_broker()
+        running.start_viewer()
+        player = processes.start("play", clip, "--loop", "--figure", FIGURE, "--json")
+        assert json_line(player)["event"] == "ready"
+        with sync_playwright() as playwright:
+            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
+            try:
+                running.page = browser.new_page(viewport={"width": 1000, "height": 640})
+                errors = []
+                running.page.on("pageerror", errors.append)
+                running.page.goto(running.url)
+                running.errors = errors
+                yield running
+            finally:
+                browser.close()
+    finally:
+        processes.cleanup()
+
+
+def decode_png(data):
+    from matplotlib import image
+
+    return image.imread(io.BytesIO(data), format="png")[..., :3]
+
+
+def test_frames_arrive_and_are_drawn_with_the_newest_frame(session):
+    first = session.frames_after(-1, timeout=20)
+    before = session.stats()
+    time.sleep(1.0)
+    after = session.stats()
+    assert FIGURE in after["figures"]
+    assert after["framesReceived"] - before["framesReceived"] >= 20
+    assert after["framesDrawn"] - before["framesDrawn"] >= 5
+    assert after["lastFrame"][FIGURE]["n"] > first["n"]
+    assert after["framesDrawn"] <= after["framesReceived"]
+    assert after["bus"] == "connected" and after["relay"] == "connected"
+    assert after["rejected"] == 0 and session.errors == []
+
+
+def test_the_page_poses_the_figure_like_python_kinematics(session):
+    session.frames_after(-1, timeout=20)
+    session.page.evaluate("window.trackViewer.setPaused(true)")
+    try:
+        time.sleep(0.1)
+        frame = session.stats()["lastFrame"][FIGURE]
+        drawn = np.array(session.page.evaluate(f"window.trackViewer.worldPositions('{FIGURE}')"))
+    finally:
+        session.page.evaluate("window.trackViewer.setPaused(false)")
+    hierarchy = session.motion.hierarchy
+    _, values = session.motion.sequence.frames()
+    expected = kinematics.positions(hierarchy, values[frame["n"] % len(values)], nodes=range(len(hierarchy)))[0]
+    assert drawn.shape == expected.shape
+    np.testing.assert_allclose(drawn, expected, atol=1e-6 * np.abs(expected).max())
+
+
+def test_a_joint_moves_on_screen_between_two_frames(session):
+    width, height = session.page.evaluate("[document.getElementById('scene').clientWidth, "
+                                          "document.getElementById('scene').clientHeight]")
+    first = session.frames_after(-1, timeout=20)
+    hand = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'LeftHand')")
+    later = session.frames_after(first["n"] + 40)
+    moved = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'LeftHand')")
+    for point in (hand, moved):
+        assert 0 <= point["x"] <= width and 0 <= point["y"] <= height
+    assert later["n"] >= first["n"] + 40
+    assert math.hypot(moved["x"] - hand["x"], moved["y"] - hand["y"]) > 1.0
+
+
+def test_the_canvas_shows_the_figure_where_its_joints_project(session):
+    session.frames_after(-1, timeout=20)
+    session.page.evaluate("window.trackViewer.setPaused(true)")
+    try:
+        time.sleep(0.2)
+        canvas = session.page.locator("#scene")
+        pixels = decode_png(canvas.screenshot())
+        head = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
+    finally:
+        session.page.evaluate("window.trackViewer.setPaused(false)")
+    background = np.all(np.abs(pixels - BACKGROUND) < 0.02, axis=-1)
+    assert 0.02 < 1 - background.mean() < 0.9  # grid and figure drawn, yet not a full-screen smear
+    ratio = pixels.shape[1] / session.page.evaluate("document.getElementById('scene').clientWidth")
+    x, y = int(head["x"] * ratio), int(head["y"] * ratio)
+    around = pixels[max(0, y - 2):y + 3, max(0, x - 2):x + 3].reshape(-1, 3)
+    hue = around / np.maximum(around.sum(axis=-1, keepdims=True), 1e-6)  # shading changes brightness only
+    joint = JOINT / JOINT.sum()
+    assert np.abs(hue - joint).sum(axis=-1).min() < 0.05
+    assert np.abs(BACKGROUND / BACKGROUND.sum() - joint).sum() > 0.2
+
+
+def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(session):
+    session.frames_after(-1, timeout=20)
+    box = session.page.locator("#scene").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    mouse, keyboard = session.page.mouse, session.page.keyboard
+    with Subscriber(["input/trackball"], session.config) as listener:
+        time.sleep(0.3)  # the subscription reaches the broker
+        keyboard.down("Control")
+        mouse.move(cx, cy)
+        mouse.down()
+        mouse.move(cx + 120, cy - 60, steps=8)
+        mouse.up()
+        keyboard.up("Control")
+        got = [m for m in listener.messages(2.0) if m.kind == "input"]
+        assert got, "no input/trackball message on the bus after a Ctrl-drag"
+        assert all(m["device"] == "trackball" and len(m["axes"]) == 6 for m in got)
+        turned = np.array([m["axes"][3:] for m in got if m["kind"] == "motion"])
+        assert np.abs(turned).sum() > 0
+        assert session.stats()["inputSent"] >= len(got)
+
+        session.page.evaluate("window.trackViewer.setPaused(true)")
+        try:
+            time.sleep(0.1)
+            before = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
+            mouse.move(cx, cy)
+            mouse.down()
+            mouse.move(cx - 150, cy, steps=6)
+            mouse.up()
+            time.sleep(0.2)
+            after = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
+        finally:
+            session.page.evaluate("window.trackViewer.setPaused(false)")
+        assert math.hypot(after["x"] - before["x"], after["y"] - before["y"]) > 5
+        assert [m for m in listener.messages(0.5) if m.kind == "input"] == []
+
+
+def test_a_second_figure_with_published_keys_and_a_mesh(session):
+    from bus_helpers import synthetic_skeleton
+
+    skeleton = synthetic_skeleton("probe", 2)
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    faces = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]])
+    with Publisher("probe", session.config) as publisher:
+        assert publisher.wait_for_subscriber("skeleton/probe", 10)
+        publisher.send("skeleton/probe", skeleton, retain=True)
+        assert publisher.wait_for_subscriber("frame/probe", 10)
+        publisher.send("meshdef/probe", messages.meshdef("probe", skeleton["layout"], vertices, faces), retain=True)
+        assert publisher.wait_for_subscriber("mesh/probe", 10)
+        session.wait("window.trackViewer.stats.figures.includes('probe')")
+        for n in range(10):
+            fields = messages.frame("probe", skeleton["layout"], n, n / 10, [n / 10, -n / 10])
+            fields["keyed"] = bytes([n % 2 == 0, 0])
+            publisher.send("frame/probe", fields)
+            publisher.send("mesh/probe", messages.mesh("probe", n, n / 10, vertices * (1 + n / 10)))
+            time.sleep(0.1)
+        session.wait("(window.trackViewer.stats.lastFrame.probe || {n: -1}).n === 9")
+        session.wait("window.trackViewer.stats.meshesDrawn > 0")
+    assert session.page.evaluate("window.trackViewer.keysShown('probe')") == 5
+    stats = session.stats()
+    assert set(stats["figures"]) == {FIGURE, "probe"}
+    assert stats["meshesReceived"] >= stats["meshesDrawn"] > 0
+    assert stats["rejected"] == 0
+
+
+def test_the_page_reconnects_when_the_viewer_restarts(session):
+    session.frames_after(-1, timeout=20)
+    port = session.port
+    assert session.processes.stop(session.viewer, signal.SIGTERM) == 0
+    assert json_line(session.viewer)["event"] == "stopped"
+    session.wait("window.trackViewer.stats.relay === 'reconnecting'", 5)
+    session.start_viewer(port)
+    session.wait("window.trackViewer.stats.relay === 'connected' && window.trackViewer.stats.connections >= 2")
+    resumed = session.stats()["lastFrame"][FIGURE]["n"]
+    assert session.frames_after(resumed + 10)["n"] > resumed
+
+
+def test_the_page_keeps_going_when_the_broker_restarts(session):
+    last = session.frames_after(-1, timeout=20)["n"]
+    assert session.processes.stop(session.broker, signal.SIGTERM) == 0
+    session.wait("window.trackViewer.stats.bus === 'down'", 10)
+    stalled = session.stats()["lastFrame"][FIGURE]["n"]
+    assert stalled >= last
+    session.start_broker()
+    session.wait("window.trackViewer.stats.bus === 'connected'", 15)
+    assert session.frames_after(stalled + 10, timeout=15)["n"] > stalled
+    assert wait_until(lambda: session.stats()["relay"] == "connected", 1)
