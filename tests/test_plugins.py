@@ -1,0 +1,145 @@
+"""Plugins: what `track plugins` lists, a broken plugin, `track sample`, and a third-party package in a venv."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import venv
+from importlib.metadata import EntryPoint
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trackcore import cli, formats, plugins
+
+THIRD_PARTY = Path(__file__).parent / "data" / "thirdparty_generator"
+
+
+def run_json(capsys, *argv):
+    assert cli.main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_track_plugins_lists_the_built_ins_with_modules_and_parameters(capsys):
+    found = run_json(capsys, "plugins", "--json")
+    generators = {g["name"]: g for g in found["generators"]}
+    assert generators["walking"]["module"] == "generators.walking"
+    assert generators["keyframe"]["module"] == "generators.keyframe"
+    rv = {p["name"]: p for p in generators["walking"]["params"]}["rv"]
+    assert (rv["type"], rv["range"], rv["unit"], rv["default"]) == ("float", "(0, 3]", "1/s", 1.0)
+    formats_by_name = {f["name"]: f for f in found["formats"]}
+    assert ".bvh" in formats_by_name["bvh"]["extensions"] and formats_by_name["bvh"]["read"]
+    assert all({"name", "module", "error"} <= set(f) for f in found["failed"])
+
+
+def test_track_plugins_text_shows_each_generator_and_its_parameters(capsys):
+    assert cli.main(["plugins"]) == 0
+    text = capsys.readouterr().out
+    assert "walking  (generators.walking)" in text
+    assert "rv = 1.0 (float, (0, 3], 1/s)" in text
+    assert "formats:" in text and ".trk" in text
+
+
+@pytest.fixture
+def broken_entry_point(monkeypatch):
+    real = plugins.entry_points
+
+    def with_a_broken_one(group):
+        return list(real(group=group)) + [EntryPoint("broken_one", "no_such_module_for_trackcore", group)]
+
+    monkeypatch.setattr(plugins, "entry_points", with_a_broken_one)
+    plugins.reload()
+    yield
+    monkeypatch.setattr(plugins, "entry_points", real)
+    plugins.reload()
+
+
+def test_a_plugin_that_fails_to_import_is_listed_and_the_host_keeps_working(broken_entry_point, capsys):
+    failed = {f.name: f for f in plugins.failures()}
+    assert "ModuleNotFoundError" in failed["broken_one"].error
+    assert "walking" in plugins.generators()
+    assert cli.main(["plugins"]) == 0
+    text = capsys.readouterr().out
+    assert "failed to load:" in text and "broken_one" in text and "no_such_module_for_trackcore" in text
+
+
+def test_track_sample_records_a_generator_into_a_file(tmp_path, capsys):
+    keys = tmp_path / "keys.toml"
+    keys.write_text('[keys]\n"r_elbow.flexion" = [[0, 0], [1, 90], [2, 30]]\n')
+    out = tmp_path / "elbow.trk"
+    summary = run_json(capsys, "sample", "keyframe", str(out), "--duration", "2", "--rate", "50",
+                       "--param", f"keys={keys}", "--json")
+    assert summary["frames"] == 101
+    motion = formats.read(out)
+    sampled = motion.sequence.sample([0.0, 1.0, 2.0], ["r_elbow.flexion"])[:, 0]
+    assert np.degrees(sampled) == pytest.approx([0, 90, 30], abs=1e-6)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["sample", "no_such_generator", "x.trk"], ["no generator named", "walking"]),
+    (["sample", "walking", "x.trk", "--param", "rv=9"], ["rv", "(0, 3]"]),
+    (["sample", "walking", "x.trk", "--param", "spede=1"], ["unknown parameter", "speed"]),
+    (["sample", "walking", "x.xyz", "--duration", "0.1"], ["unknown file type"]),
+])
+def test_track_sample_user_errors_are_one_line(tmp_path, capsys, argv, words):
+    argv = [a if not a.startswith("x.") else str(tmp_path / a) for a in argv]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("track: error:")
+    for word in words:
+        assert word in err[0]
+
+
+@pytest.mark.parametrize("verb", ["plugins", "sample", "walk", "demo"])
+def test_every_verb_has_help_with_an_example(verb, capsys):
+    with pytest.raises(SystemExit) as leaving:
+        cli.main([verb, "--help"])
+    assert leaving.value.code == 0
+    assert "example: track " + verb in capsys.readouterr().out
+
+
+def _install_into_a_venv(root):
+    """A venv seeing the system's packages (trackcore among them) with the third-party package added."""
+    venv.create(root / "venv", system_site_packages=True, with_pip=False)
+    python = root / "venv" / "bin" / "python"
+    source = shutil.copytree(THIRD_PARTY, root / "src")
+    environment = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"}
+    try:
+        import wheel  # noqa: F401  (pip builds the package with it)
+        command = [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
+                   "--no-build-isolation", "--no-index", str(source)]
+    except ImportError:  # without the wheel package setuptools cannot build one: install it in place
+        command = [str(python), "setup.py", "--quiet", "develop", "--no-deps"]
+    subprocess.run(command, cwd=source, env=environment, check=True, timeout=120, capture_output=True)
+    return python
+
+
+def test_a_third_party_generator_installed_in_a_venv_is_listed_and_records(tmp_path):
+    python = _install_into_a_venv(tmp_path)
+
+    def track(*argv):
+        return subprocess.run([str(python), "-m", "trackcore.cli", *argv], capture_output=True, text=True,
+                              timeout=120, cwd=tmp_path)
+
+    listed = track("plugins", "--json")
+    assert listed.returncode == 0, listed.stderr
+    found = json.loads(listed.stdout)
+    sway = {g["name"]: g for g in found["generators"]}["sway"]
+    assert sway["module"] == "trackcore_sway"
+    assert {p["name"] for p in sway["params"]} == {"amplitude", "frequency"}
+    assert {f["name"]: f for f in found["failed"]}["sway_broken"]["error"].startswith("ImportError")
+    assert "walking" in {g["name"] for g in found["generators"]}
+
+    recorded = track("sample", "sway", "sway.trk", "--duration", "2", "--param", "amplitude=0.1",
+                     "--param", "frequency=1")
+    assert recorded.returncode == 0, recorded.stderr
+    motion = formats.read(tmp_path / "sway.trk")
+    times = np.linspace(0, 2, 201)
+    sway_x = motion.sequence.sample(times, ["pelvis.tx"])[:, 0]
+    assert sway_x == pytest.approx(0.1 * np.sin(2 * np.pi * times), abs=1e-6)
+
+    refused = track("sample", "sway", "sway.trk", "--param", "amplitude=2")
+    assert refused.returncode == 2 and "amplitude" in refused.stderr and "Traceback" not in refused.stderr
+    assert "sway" not in plugins.generators()  # this interpreter never saw the package
