@@ -1,0 +1,187 @@
+"""The viewer's relay without a browser: its WebSocket contract, latest-only delivery, and the `track view` CLI."""
+
+import asyncio
+import json
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import zmq
+
+from bus_helpers import (ROOT, broker, bus_config, json_line, processes,  # noqa: F401
+                         synthetic_skeleton)
+from trackcore.bus import Publisher, messages, wire
+from trackcore.nodes.viewer.outbox import Outbox
+
+
+def test_an_outbox_keeps_the_newest_message_of_each_topic_in_the_order_last_put():
+    async def scenario():
+        outbox = Outbox()
+        for n in range(100):
+            outbox.put("frame/a", b"a%d" % n)
+        outbox.put("skeleton/b", b"skeleton")
+        outbox.put("frame/b", b"b0")
+        outbox.put("frame/a", b"a-last")
+        first = await outbox.take()
+        outbox.put("status", "{}")
+        second = await asyncio.wait_for(outbox.take(), 1)
+        return outbox, first, second
+
+    outbox, first, second = asyncio.run(scenario())
+    assert first == [b"skeleton", b"b0", b"a-last"]
+    assert second == ["{}"]
+    assert outbox.replaced == 100
+
+
+class Page:
+    """A WebSocket client of the relay standing in for a page; collects what it is sent."""
+
+    def __init__(self, url):
+        self.url = url.replace("http://", "ws://") + "ws"
+        self.frames, self.texts = [], []
+
+    async def read(self, until, timeout=10.0, pause=None):
+        """Read until ``until(self)`` is true; with ``pause=(after, seconds)``, stop reading a while."""
+        import aiohttp
+
+        async with aiohttp.ClientSession() as client, client.ws_connect(self.url, max_msg_size=0) as socket:
+            deadline = time.monotonic() + timeout
+            while not until(self):
+                if pause and pause[0](self):
+                    await asyncio.sleep(pause[1])
+                    pause = None
+                message = await socket.receive(timeout=max(0.01, deadline - time.monotonic()))
+                if message.type.name == "BINARY":
+                    self.frames.append(wire.decode(message.data))
+                elif message.type.name == "TEXT":
+                    self.texts.append(json.loads(message.data))
+                else:
+                    raise AssertionError(f"relay closed the WebSocket: {message}")
+
+    def of(self, kind):
+        return [m for m in self.frames if m.kind == kind]
+
+
+def start_viewer(processes):
+    viewer = processes.start("view", "--port", "0", "--json")
+    ready = json_line(viewer)
+    assert ready["event"] == "ready"
+    return viewer, ready["url"]
+
+
+def status(url):
+    import urllib.request
+
+    with urllib.request.urlopen(url + "status", timeout=5) as response:
+        return json.load(response)
+
+
+def test_the_relay_forwards_checked_bus_frames_definitions_first(broker, bus_config, processes):
+    _, url = start_viewer(processes)
+    skeleton = synthetic_skeleton("walker", 3)
+    broken = {**synthetic_skeleton("broken", 2), "hierarchy": {"nodes": [{"name": "x", "parent": "nowhere"}]}}
+    raw = zmq.Context.instance().socket(zmq.PUB)
+    raw.setsockopt(zmq.LINGER, 0)
+    raw.connect(bus_config.pub)
+    page = Page(url)
+    with Publisher("test", bus_config) as publisher:
+        assert publisher.wait_for_subscriber("skeleton/walker", 10)
+        publisher.send("skeleton/broken", broken, retain=True)
+        publisher.send("skeleton/walker", skeleton, retain=True)
+        assert publisher.wait_for_subscriber("frame/walker", 10)
+        time.sleep(0.2)
+        common = {"v": 1, "src": "raw", "seq": 0, "stamp": 0}
+        raw.send(wire.encode("frame/walker", {**common, **messages.frame("walker", "0" * 16, 1, 0.0, [1, 2, 3])}))
+        time.sleep(0.2)  # the frame socket conflates: one at a time, or only the second is read
+        raw.send(wire.encode("frame/walker", {**common, **messages.frame("walker", skeleton["layout"], 2, 0.0, [1, 2])}))
+        time.sleep(0.2)
+
+        async def publish_and_read():
+            async def publish():
+                await asyncio.sleep(0.5)
+                for n in range(3, 8):
+                    publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, n / 100, [n, 0, -n]))
+                    await asyncio.sleep(0.05)
+            await asyncio.gather(publish(), page.read(lambda p: any(f["n"] == 7 for f in p.of("frame"))))
+
+        asyncio.run(publish_and_read())
+        raw.close()
+    assert page.texts[0]["type"] == "status" and page.texts[0]["trackball"] is True
+    kinds = [m.kind for m in page.frames if m.kind != "heartbeat"]
+    assert kinds[0] == "skeleton" and set(kinds[1:]) == {"frame"}
+    assert [m.name for m in page.of("skeleton")] == ["walker"]
+    assert page.of("skeleton")[0]["layout"] == skeleton["layout"]
+    numbers = [f["n"] for f in page.of("frame")]
+    assert numbers == sorted(numbers) and 1 not in numbers and 2 not in numbers and numbers[-1] == 7
+    assert messages.values_of(page.of("frame")[-1]).tolist() == [7, 0, -7]
+    dropped = status(url)["dropped"]
+    assert dropped.get("no_skeleton", 0) >= 1 and dropped.get("bad_length", 0) >= 1 and dropped.get("bad_field", 0) >= 1
+
+
+def test_a_page_that_stops_reading_gets_the_newest_frame_never_a_backlog(broker, bus_config, processes):
+    _, url = start_viewer(processes)
+    dofs, count = 16000, 300  # 128 KB frames: far more than the socket buffers between relay and page
+    skeleton = synthetic_skeleton("heavy", dofs)
+    page = Page(url)
+    with Publisher("heavy", bus_config) as publisher:
+        assert publisher.wait_for_subscriber("skeleton/heavy", 10)
+        publisher.send("skeleton/heavy", skeleton, retain=True)
+        assert publisher.wait_for_subscriber("frame/heavy", 20)
+        values = np.zeros(dofs)
+
+        async def publish_and_read():
+            async def publish():
+                while not page.of("frame"):
+                    await asyncio.sleep(0.01)
+                for n in range(1, count):
+                    values[0] = n
+                    publisher.send("frame/heavy", messages.frame("heavy", skeleton["layout"], n, n / 100, values))
+                    await asyncio.sleep(0.005)
+            publisher.send("frame/heavy", messages.frame("heavy", skeleton["layout"], 0, 0.0, values))
+            await asyncio.gather(publish(), page.read(
+                lambda p: any(f["n"] == count - 1 for f in p.of("frame")), timeout=30,
+                pause=(lambda p: bool(p.of("frame")), 2.0)))
+
+        asyncio.run(publish_and_read())
+    numbers = [f["n"] for f in page.of("frame")]
+    assert numbers == sorted(numbers) and numbers[-1] == count - 1
+    assert len(numbers) < count * 2 / 3, f"{len(numbers)} of {count} frames: the relay queued a backlog"
+    assert messages.values_of(page.of("frame")[-1])[0] == count - 1
+
+
+def run_track(*args, timeout=20):
+    return subprocess.run([sys.executable, "-m", "trackcore.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def test_view_help_has_an_example():
+    result = run_track("view", "--help")
+    assert result.returncode == 0
+    assert "example: track view --port" in result.stdout and "--port" in result.stdout
+
+
+def test_a_port_in_use_is_a_one_line_error(bus_config):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        result = run_track("view", "--port", str(port))
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        f"track: error: cannot serve on 127.0.0.1:{port}: Address already in use"]
+
+
+def test_a_bad_port_is_refused():
+    result = run_track("view", "--port", "70000")
+    assert result.returncode == 2 and "track: error: argument --port" in result.stderr
+
+
+def test_sigint_stops_the_viewer_cleanly(processes):
+    viewer, url = start_viewer(processes)
+    assert status(url)["node"].startswith("view-")
+    assert processes.stop(viewer, signal.SIGINT) == 0
+    assert json_line(viewer)["event"] == "stopped"
+    assert "Traceback" not in "".join(viewer.errors)
