@@ -1,0 +1,81 @@
+"""`track demo`: the case study end to end, its files and the figures of its report."""
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+
+from trackcore import cli, formats
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "track-demo"
+    began = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "trackcore.cli", "demo", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    return out, done, time.perf_counter() - began
+
+
+def test_the_demo_runs_headless_well_under_a_minute_and_says_where_each_file_went(demo):
+    out, done, seconds = demo
+    assert done.returncode == 0, done.stderr
+    assert seconds < 60
+    report = json.loads((out / "report.json").read_text())
+    printed = done.stdout
+    for name in ("coach.bvh", "coach.trk", "report.json", "tracks_coach_vs_trainee.png", "foot_path.png",
+                 "reach_wave.bvh"):
+        assert (out / name).is_file(), name
+        assert str(out / name) in printed, name
+    assert "demo:" not in done.stderr  # no progress when not on a terminal
+    assert report["walk"]["frames"] == formats.read(out / "coach.trk").sequence.frame_times().size
+
+
+def test_the_coach_sinks_into_the_floor_and_the_trainee_does_not(demo):
+    out, _, _ = demo
+    report = json.loads((out / "report.json").read_text())
+    assert report["coach"]["deepest_penetration_m"] > 0.01
+    if "before" not in report["correction"]:
+        pytest.skip(report["correction"]["why"])
+    assert report["trainee"]["deepest_penetration_m"] <= 0.001
+    assert report["correction"]["after"]["violating_frames"] < report["correction"]["before"]["violating_frames"]
+    trainee = formats.read(out / "trainee.bvh")
+    assert trainee.sequence.frame_times().size == report["walk"]["frames"]
+
+
+def test_the_compression_keeps_few_keys_within_its_bound(demo):
+    out, _, _ = demo
+    report = json.loads((out / "report.json").read_text())
+    compression = report["compression"]
+    if "keys_before" not in compression:
+        pytest.skip(compression["why"])
+    assert compression["keys_after"] < compression["keys_before"] / 5
+    assert compression["max_position_error"] <= 0.005 * 1.75 + 1e-9
+    compressed = formats.read(out / "trainee_compressed.trk")
+    assert compressed.sequence.key_count() == compression["keys_after"]
+
+
+def test_the_planted_walk_beside_it_keeps_its_feet(demo):
+    out, _, _ = demo
+    planted = json.loads((out / "report.json").read_text())["planted_walk"]
+    assert planted["deepest_penetration_m"] <= 0.005
+    assert planted["largest_slide_on_floor_m"] <= 0.01
+
+
+def test_the_plots_are_pictures(demo):
+    out, _, _ = demo
+    for name in ("tracks_coach_vs_trainee.png", "tracks_compressed.png", "foot_path.png"):
+        path = out / name
+        if path.exists():
+            assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
+
+
+def test_demo_json_reports_files_and_figures(tmp_path, capsys):
+    assert cli.main(["demo", "--out", str(tmp_path), "--duration", "1.5", "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["report"]["walk"]["frames"] == 151
+    assert all(str(tmp_path) in path for path in printed["files"].values())
