@@ -116,12 +116,14 @@ def _install_into_a_venv(root):
     return python
 
 
-def test_a_third_party_generator_installed_in_a_venv_is_listed_and_records(tmp_path):
+def test_a_third_party_generator_installed_in_a_venv_is_listed_sampled_and_run(tmp_path):
     python = _install_into_a_venv(tmp_path)
+
+    bus = {"TRACK_BUS_PUB": f"ipc://{tmp_path}/pub", "TRACK_BUS_SUB": f"ipc://{tmp_path}/sub"}
 
     def track(*argv):
         return subprocess.run([str(python), "-m", "trackcore.cli", *argv], capture_output=True, text=True,
-                              timeout=120, cwd=tmp_path)
+                              timeout=120, cwd=tmp_path, env={**os.environ, **bus})
 
     listed = track("plugins", "--json")
     assert listed.returncode == 0, listed.stderr
@@ -139,6 +141,12 @@ def test_a_third_party_generator_installed_in_a_venv_is_listed_and_records(tmp_p
     times = np.linspace(0, 2, 201)
     sway_x = motion.sequence.sample(times, ["pelvis.tx"])[:, 0]
     assert sway_x == pytest.approx(0.1 * np.sin(2 * np.pi * times), abs=1e-6)
+
+    live = track("run", "sway", "--duration", "0.5", "--param", "amplitude=0.2", "--record", "live.trk")
+    assert live.returncode == 0, live.stderr
+    played = formats.read(tmp_path / "live.trk").sequence
+    assert played.frame_times().size >= 40
+    assert abs(played.sample(played.frame_times(), ["pelvis.tx"])).max() == pytest.approx(0.2, abs=0.02)
 
     refused = track("sample", "sway", "sway.trk", "--param", "amplitude=2")
     assert refused.returncode == 2 and "amplitude" in refused.stderr and "Traceback" not in refused.stderr
