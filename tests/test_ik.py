@@ -11,15 +11,16 @@ from trackcore.ik import Damping, inverses, limited_step, pseudo_inverse_step, s
 from trackcore.jacobian import Chain
 from trackcore.kinematics import forward_transforms, positions
 
+cardinal = st.sampled_from([tuple(sign * e) for e in np.eye(3) for sign in (1.0, -1.0)])
 unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.2)
 offset = st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3)
-joint = st.tuples(unit, offset, st.booleans())
 
 
 @st.composite
 def chains(draw):
     """A random hierarchy: a trunk of joints, an optional branch, one or two end effectors."""
-    joints = draw(st.lists(joint, min_size=1, max_size=7))
+    axes = cardinal if draw(st.booleans()) else unit  # elementary rotations have their own fast path
+    joints = draw(st.lists(st.tuples(axes, offset, st.booleans()), min_size=1, max_size=7))
     nodes, parent = [Node("base", NodeType.NEUTRAL, None, tuple(draw(offset)))], "base"
     for k, (axis, off, sliding) in enumerate(joints):
         kind = TRANSLATIONAL if sliding else ROTATIONAL
@@ -164,3 +165,12 @@ def test_stacked_effectors_of_a_leg_reach_heel_and_toe_targets(humanoid):
     found = solve(chain, targets, np.zeros(chain.size), base=(base[0][0], base[1][0]))
     assert found.reached
     assert np.all(found.values >= chain.limits[:, 0]) and np.all(found.values <= chain.limits[:, 1])
+
+
+def test_a_step_with_every_joint_on_its_bound_is_zero_and_quiet(capfd):
+    jacobian = np.array([[1.0, 0.5], [0.0, 1.0], [0.2, 0.0]])
+    limits = np.array([[-0.1, 0.1], [-0.2, 0.2]])
+    theta = np.array([0.1, 0.2])
+    step = limited_step(jacobian, np.array([1.0, 1.0, 1.0]), None, theta, limits)
+    assert np.allclose(step, 0.0)
+    assert capfd.readouterr().err == ""

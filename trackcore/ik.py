@@ -7,9 +7,11 @@ dz (a joint-space preference) never disturbs the main one. Steps are norm-limite
 small-movement hypothesis of the linearization) and keep the joints inside their limits.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 from scipy.spatial.transform import Rotation
 
 from trackcore.jacobian import Chain
@@ -31,14 +33,22 @@ class Damping:
 
 def _decompose(jacobian, damping):
     """Right singular vectors of the row space, and the damped inverse singular values."""
-    u, s, vt = np.linalg.svd(jacobian, full_matrices=False)
+    if jacobian.size == 0:
+        return np.zeros((jacobian.shape[0], 0)), np.zeros((0, jacobian.shape[1])), np.zeros(0)
+    u, s, vt, info = lapack.dgesdd(jacobian, full_matrices=0)  # LAPACK directly: small matrices, many calls
+    if info != 0:
+        u, s, vt = np.linalg.svd(jacobian, full_matrices=False)
     if s.size == 0 or s[0] == 0.0:
         return u[:, :0], vt[:0], s[:0]
-    rank = int(np.count_nonzero(s > s[0] * max(jacobian.shape) * _EPS))
-    if rank < s.size:
+    largest, smallest = float(s[0]), float(s[-1])
+    if smallest <= largest * max(jacobian.shape) * _EPS:
+        rank = int(np.count_nonzero(s > largest * max(jacobian.shape) * _EPS))
         u, s, vt = u[:, :rank], s[:rank], vt[:rank]
-    edge = damping.threshold * s[0]
-    lam2 = 0.0 if s[-1] >= edge else (damping.maximum * s[0]) ** 2 * (1.0 - (s[-1] / edge) ** 2)
+        smallest = float(s[-1])
+    edge = damping.threshold * largest
+    if smallest >= edge:
+        return u, vt, 1.0 / s
+    lam2 = (damping.maximum * largest) ** 2 * (1.0 - (smallest / edge) ** 2)
     return u, vt, s / (s * s + lam2)
 
 
@@ -61,7 +71,7 @@ def clip_norm(vector, limit):
     """``vector`` scaled down to norm ``limit`` when longer (None: unlimited)."""
     if limit is None:
         return vector
-    norm = float(np.linalg.norm(vector))
+    norm = math.sqrt(float(vector.dot(vector)))
     return vector if norm <= limit else vector * (limit / norm)
 
 
@@ -74,9 +84,9 @@ def limited_step(jacobian, dx, dz, theta, limits, damping=Damping()):
     step = pseudo_inverse_step(jacobian, dx, dz, damping)
     low, high = limits[:, 0], limits[:, 1]
     new = theta + step
-    out = (new < low) | (new > high)
-    if not out.any():
+    if (new >= low).all() and (new <= high).all():
         return step
+    out = (new < low) | (new > high)
     free = np.ones(theta.size, dtype=bool)
     for _ in range(3):
         if not out.any():
@@ -126,10 +136,11 @@ def solve(chain, positions, start, *, orientations=None, base=(None, None), tole
     if max_step is None:
         max_step = 0.25 * float(np.linalg.norm(chain.offset, axis=1).sum()) or None
     theta = np.array(start, dtype=float)
+    every = bool(wanted.all())
     for count in range(iterations + 1):
         pose = chain.pose(theta, *base)
         gap = targets - pose.origins[nodes]
-        error = float(np.sqrt((gap * gap).sum(axis=1).max())) if gap.size else 0.0
+        error = math.sqrt(float((gap * gap).sum(axis=1).max())) if gap.size else 0.0
         angle_error, rows, task = 0.0, [], []
         if oriented:
             linear, angular = chain.jacobian(pose, orientation=True)
@@ -138,11 +149,12 @@ def solve(chain, positions, start, *, orientations=None, base=(None, None), tole
                 angle_error = max(angle_error, float(np.linalg.norm(turn)))
                 rows.append(angular[i])
                 task.append(clip_norm(turn, 0.5))
-        else:
-            linear = chain.jacobian(pose)
         if (error <= tolerance and angle_error <= angle_tolerance) or count == iterations:
             break
-        jacobian, dx = linear[wanted].reshape(-1, theta.size), clip_norm(gap.reshape(-1), max_step)
+        if not oriented:
+            linear = chain.jacobian(pose)
+        jacobian = (linear if every else linear[wanted]).reshape(-1, theta.size)
+        dx = clip_norm(gap.reshape(-1), max_step)
         if rows:
             jacobian, dx = np.vstack([jacobian] + rows), np.concatenate([dx] + task)
         dz = None if secondary is None else secondary(theta)

@@ -68,6 +68,7 @@ class Chain:
         self._across = (np.eye(3) - outer).reshape(-1, 9)
         self._cross = (cross - np.swapaxes(cross, 1, 2)).reshape(-1, 9)
         self._rotational_nodes = rotational
+        self._elementary = _elementary_entries(rotational, axes)
         self._joint_axes = self.axis[self.joint_nodes][:, :, None]
         joint_axes = self.axis[self.joint_nodes]
         column = np.argmax(np.abs(joint_axes), axis=1)
@@ -118,9 +119,16 @@ class Chain:
         """Local 4x4 matrices (n, 4, 4): offset, then the joint's rotation or translation."""
         local = self._rest.copy()
         angles = theta[self._rotational_dofs]
-        # Rodrigues: R = a a^T + cos (I - a a^T) + sin [a]x
-        turns = self._outer + np.cos(angles)[:, None] * self._across + np.sin(angles)[:, None] * self._cross
-        local[self._rotational_nodes, :3, :3] = turns.reshape(-1, 3, 3)
+        if self._elementary is not None:  # rotations about +-x, y or z: four entries each
+            cos_at, sin_at, minus_sin_at, sign = self._elementary
+            flat = local.reshape(-1)
+            cos, sin = np.cos(angles), np.sin(angles) * sign
+            flat[cos_at] = np.repeat(cos, 2)
+            flat[sin_at] = sin
+            flat[minus_sin_at] = -sin
+        else:  # Rodrigues: R = a a^T + cos (I - a a^T) + sin [a]x
+            turns = self._outer + np.cos(angles)[:, None] * self._across + np.sin(angles)[:, None] * self._cross
+            local[self._rotational_nodes, :3, :3] = turns.reshape(-1, 3, 3)
         if self._sliding_nodes.size:
             local[self._sliding_nodes, :3, 3] += theta[self._sliding_dofs, None] * self.axis[self._sliding_nodes]
         return local
@@ -150,6 +158,19 @@ class Chain:
             return linear
         angular = np.where(self.rotational, axes, 0.0)[None] * self.moves[:, None, :]
         return linear, angular
+
+
+def _elementary_entries(nodes, axes):
+    """Flat indices into (n, 4, 4) of the cos, sin and -sin entries of rotations about cardinal axes
+    (with each axis' sign), or None when an axis is not cardinal."""
+    if nodes.size == 0 or np.any(np.count_nonzero(axes, axis=1) != 1):
+        return None
+    which = np.argmax(np.abs(axes), axis=1)
+    sign = axes[np.arange(nodes.size), which]
+    b, c = (which + 1) % 3, (which + 2) % 3
+    base = nodes * 16
+    cos_at = np.stack([base + 4 * b + b, base + 4 * c + c], axis=1).reshape(-1)
+    return cos_at, base + 4 * c + b, base + 4 * b + c, sign
 
 
 @dataclass
