@@ -41,3 +41,12 @@ def trackcore_formats():
     A format class has ``name``, ``extensions`` (e.g. ``(".bvh",)``), and
     ``read(path) -> Motion`` and/or ``write(path, motion, **options)``.
     """
+
+
+@hookspec(firstresult=True)
+def trackcore_device_daemon():
+    """Return the device daemon's entry point, ``serve(args) -> int``, for ``track devices``.
+
+    The built-in device plugins provide it, so ``trackcore`` reaches the daemon without
+    importing ``devices``; the first plugin that answers wins.
+    """

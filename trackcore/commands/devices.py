@@ -28,8 +28,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    hook = getattr(plugins.manager().hook, "trackcore_device_daemon", None)
-    entry = next((serve for serve in (hook() if hook else []) if serve), None)
+    entry = plugins.manager().hook.trackcore_device_daemon()
     if entry is None:
         failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("devices"))
         raise TrackError(f"no device daemon plugin is installed{': ' + failed if failed else ''}")
