@@ -265,7 +265,7 @@ class Walking(Generator):
             feet.append(foot)
         flat_ball = feet[0]["heel"][2] + (self.geom.ball - self.geom.heel)[2]
         planted_at_lift = flat_ball - self.speed * timing.support
-        return 0.5 * (planted_at_lift - feet[1]["ball"][2])
+        return max(0.0, 0.5 * (planted_at_lift - feet[1]["ball"][2]))
 
     def _landing_height(self, side, leg_phase):
         """The pelvis height at this leg's coming heel strike that lets the leg reach the model's footprint.
