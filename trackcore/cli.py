@@ -8,6 +8,7 @@ added by adding its module. User errors print `track: error: ...` and exit 2.
 import argparse
 import importlib
 import pkgutil
+import re
 import sys
 
 from trackcore import commands
@@ -37,7 +38,7 @@ def build_parser():
     for module in _verb_modules():
         sub = verbs.add_parser(
             module.VERB,
-            help=module.HELP,
+            help=re.split(r"[:;]", module.HELP)[0],
             description=module.HELP,
             epilog=f"example: {module.EXAMPLE}",
             formatter_class=argparse.RawDescriptionHelpFormatter,
