@@ -38,7 +38,7 @@ export class Camera {
     const e = this.eye(), t = this.target;
     const back = [e[0] - t[0], e[1] - t[1], e[2] - t[2]];
     const left = cross([0, 1, 0], back);
-    const v = [back[0] + 0.5 * left[0], back[1] + this.distance * 0.9, back[2] + 0.5 * left[2]];
+    const v = [back[0] + 0.35 * left[0], back[1] + this.distance * 0.6, back[2] + 0.35 * left[2]];
     const n = Math.hypot(...v);
     return new Float32Array(v.map((x) => x / n));
   }
@@ -63,10 +63,10 @@ export class Camera {
     this.changed = true;
   }
 
-  /** Follow a point: move the target there, keeping the view direction. */
+  /** Follow a point over the floor: the target moves with its x and z, keeping its height and the view. */
   follow(point) {
-    if (point.some((v, k) => Math.abs(v - this.target[k]) > 1e-9)) {
-      this.target = [...point];
+    if (Math.abs(point[0] - this.target[0]) > 1e-9 || Math.abs(point[2] - this.target[2]) > 1e-9) {
+      this.target = [point[0], this.target[1], point[2]];
       this.changed = true;
     }
   }

@@ -11,7 +11,7 @@ export function sphere(slices = 14, stacks = 9) {
   for (let j = 0; j < stacks; j++) {
     for (let i = 0; i < slices; i++) {
       const a = point(i, j), b = point(i + 1, j), c = point(i + 1, j + 1), d = point(i, j + 1);
-      data.push(...a, ...c, ...b, ...a, ...d, ...c);
+      data.push(...a, ...b, ...c, ...a, ...c, ...d);
     }
   }
   return new Float32Array(data);

@@ -23,7 +23,7 @@ const camera = new Camera();
 const panel = new TrackPanel($("tracks"));
 const figures = new Map();
 const rates = new Rates();
-const state = { paused: false, follow: "", chosen: null, userChose: false, relay: null, viewProjection: null,
+const state = { paused: false, follow: null, chosen: null, userChose: false, relay: null, viewProjection: null,
   fitted: false, skeleton: true, mesh: true, tracksDrawn: 0 };
 const stats = {
   figures: [], framesReceived: 0, framesDrawn: 0, dropped: 0, meshesReceived: 0, meshesDrawn: 0,
@@ -183,7 +183,7 @@ function tick(now) {
     }
   }
   if (!state.fitted && [...figures.values()].some((f) => f.drawn)) fit();
-  const followed = figures.get(state.follow);
+  const followed = figures.get($("follow").value);
   if (followed) camera.follow(followed.position(followed.root));
   if (changed) {
     const started = performance.now();
@@ -219,10 +219,12 @@ function drawTracks() {
 // -- controls and status ------------------------------------------------------------------------------
 
 function refreshLists() {
-  for (const [id, first] of [["follow", "(none)"], ["track-figure", null]]) {
+  for (const id of ["follow", "track-figure"]) {
     const select = $(id), value = select.value;
-    select.replaceChildren(...(first ? [new Option(first, "")] : []), ...[...figures.keys()].map((n) => new Option(n, n)));
-    select.value = figures.has(value) || (first && value === "") ? value : select.options[0] ? select.options[0].value : "";
+    const none = id === "follow" ? [new Option("(none)", "")] : [];
+    select.replaceChildren(...none, ...[...figures.keys()].map((n) => new Option(n, n)));
+    const fallback = figures.size ? figures.keys().next().value : "";
+    select.value = figures.has(value) || (id === "follow" && state.follow === "") ? value : fallback;
   }
   fillDofs();
 }

@@ -56,7 +56,7 @@ void main() {
   if (!gl_FrontFacing) n = -n;
   float diffuse = max(dot(n, uLight), 0.0);
   float sky = 0.5 + 0.5 * n.y;
-  color = vec4(vColor * (0.22 + 0.62 * diffuse + 0.22 * sky), 1.0);
+  color = vec4(vColor * (0.3 + 0.6 * diffuse + 0.15 * sky), 1.0);
 }`;
 
 const LINES = `#version 300 es
