@@ -197,7 +197,7 @@ def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(sess
             before = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
             mouse.move(cx, cy)
             mouse.down()
-            mouse.move(cx - 150, cy, steps=6)
+            mouse.move(cx - 60, cy + 120, steps=6)
             mouse.up()
             time.sleep(0.2)
             after = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
