@@ -61,6 +61,8 @@ def concat(first, second, mode="absolute", delay=0.0, tracks=None, heading=None)
         raise EditError(f"unknown concatenation mode {mode!r} (one of {', '.join(MODES)})")
     if not first.times.size or not second.times.size:
         raise EditError("cannot concatenate an empty sequence")
+    if not np.isfinite(delay):
+        raise EditError(f"the delay must be a finite number of seconds, not {delay}")
     offset = first.end + float(delay) - second.start
     a, b = all_keys(first), _shifted(second, offset)
     for name in a.keys() & b.keys():

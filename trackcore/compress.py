@@ -102,22 +102,22 @@ class _Layout:
         self.keyed = mask[rows]
         self.left, self.right, self.u = left[rows], right[rows], u[rows]
         self.left_flat, self.right_flat = self.left + offset, self.right + offset
-        self.h00, self.h01 = (1.0 - h01)[rows], h01[rows]
         self.h10, self.h11 = ((u3 - 2.0 * u2 + u) * safe)[rows], ((u3 - u2) * safe)[rows]
+        self.p0, self.p1 = self.ends(problem.values)
+        self.through = self.p0 + (self.p1 - self.p0) * h01[rows]  # the curve's part due to key values
 
     def ends(self, array):
         """``array`` (D, N) at every sample's left and right key."""
         flat = array.ravel()
         return flat.take(self.left_flat), flat.take(self.right_flat)
 
-    def evaluate(self, values, slopes, linear):
+    def evaluate(self, slopes, linear):
         """The keyed curves at every sample: Hermite segments, or lines after LINEAR keys."""
-        p0, p1 = self.ends(values)
         s0, s1 = self.ends(slopes)
-        curve = p0 * self.h00 + p1 * self.h01 + s0 * self.h10 + s1 * self.h11
+        curve = self.through + s0 * self.h10 + s1 * self.h11
         if not linear.any():
             return curve
-        return np.where(linear.ravel().take(self.left_flat), p0 + (p1 - p0) * self.u, curve)
+        return np.where(linear.ravel().take(self.left_flat), self.p0 + (self.p1 - self.p0) * self.u, curve)
 
 
 def _group_error(problem, deviation):
@@ -159,20 +159,22 @@ def _refit_slopes(problem, layout, pinned):
     slopes of its segment, so the normal equations are tridiagonal (one banded solve).
     """
     keyed = layout.keyed
-    y = problem.values
-    number = np.cumsum(keyed.ravel()) - 1
-    jl = number.take(layout.left_flat).ravel()
-    p0, p1 = layout.ends(y)
+    starts = np.flatnonzero(keyed.ravel())  # segment j runs from key j to key j + 1 of its track
     a_left, a_right = layout.h10.ravel(), layout.h11.ravel()
-    target = (y - p0 * layout.h00 - p1 * layout.h01).ravel()
-    unknowns = int(keyed.sum())
+    target = (problem.values - layout.through).ravel()
+    unknowns = starts.size
     spacing = np.median(np.diff(problem.times))
     pull = np.full(unknowns, _REGULARIZATION * spacing ** 2)
     sampled = problem.slopes[keyed]
-    size = unknowns + 1  # a key sample's second index may point one past the end, with weight 0
-    diagonal = (np.bincount(jl, a_left * a_left, size) + np.bincount(jl + 1, a_right * a_right, size))[:unknowns]
-    upper = np.bincount(jl, a_left * a_right, size)[:unknowns]
-    rhs = (np.bincount(jl, a_left * target, size) + np.bincount(jl + 1, a_right * target, size))[:unknowns]
+
+    def per_segment(weights):
+        return np.add.reduceat(weights, starts)
+
+    diagonal = per_segment(a_left * a_left)
+    diagonal[1:] += per_segment(a_right * a_right)[:-1]
+    upper = per_segment(a_left * a_right)
+    rhs = per_segment(a_left * target)
+    rhs[1:] += per_segment(a_right * target)[:-1]
     if pinned is not None:
         pull[pinned[keyed]] = 1e8 * max(float(diagonal.max(initial=0.0)), spacing ** 2)
     diagonal += pull
@@ -228,14 +230,14 @@ def _pass(problem, mask, method, criterion, pin_ends):
             pinned[:, [0, -1]] = True
         slopes = _refit_slopes(problem, layout, pinned)
     else:
-        chord = layout.evaluate(problem.values, problem.slopes, ~linear)
+        chord = layout.evaluate(problem.slopes, ~linear)
         straight = _segment_max(_group_error(problem, problem.values - chord), starts) \
             <= problem.tolerance[starts // n]
         flags = np.zeros(mask.size, dtype=bool)
         flags[starts[straight & (ends > starts)]] = True
         linear = flags.reshape(mask.shape)[problem.member]
         slopes = np.where(linear, _chord_slopes(problem, layout), problem.slopes)
-    approx = layout.evaluate(problem.values, slopes, linear)
+    approx = layout.evaluate(slopes, linear)
     error = _group_error(problem, problem.values - approx)
     if criterion == "area":
         score = _segment_area(error, problem.times, starts, ends)
