@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trackcore.errors import EditError, HierarchyError
+from trackcore.errors import EditError, HierarchyError, ParameterError
 from trackcore.constraints import transition
 from trackcore.ik import Damping, clip_norm, limited_step
 from trackcore.jacobian import Chain
@@ -85,6 +85,10 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
     effectors = [h.nodes[h.index(e)].name for e in effectors]
     if not constraints or not effectors:
         raise EditError("a correction needs at least one constraint and one effector")
+    if not max_step > 0:
+        raise ParameterError(f"max_step must be positive, not {max_step}")
+    if rate is not None and not (rate > 0 and np.isfinite(rate)):
+        raise ParameterError(f"rate must be a positive number of Hz, not {rate}")
     times = sequence.frame_times(rate)
     if times.size == 0:
         raise EditError("the sequence has no frames to correct")
@@ -185,7 +189,7 @@ def _plotted_dofs(correction, hierarchy):
 
 
 def velocity_jumps(times, values):
-    """The largest change of any joint's velocity from one frame to the next (F - 1,), velocities by central differences."""
+    """The largest change of any joint's velocity from a frame to the next (F - 1,); central differences."""
     velocity = np.gradient(values, times, axis=0)
     return np.abs(np.diff(velocity, axis=0)).max(axis=1)
 
@@ -262,7 +266,8 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
     frames = coach.shape[0]
     tolerance = _tolerance(chain) if tolerance is None else tolerance
     coach_distance = np.stack([c.distance(coach_points) for c in constraints], axis=-1)  # (F, E, K)
-    coach_activity = np.stack([transition(coach_distance[..., k], c.thickness) for k, c in enumerate(constraints)], -1)
+    coach_activity = np.stack([transition(coach_distance[..., k], c.thickness)
+                               for k, c in enumerate(constraints)], axis=-1)
     quiet = ~(coach_activity > 0).any(axis=(1, 2))
     trainee = np.empty_like(coach)
     activity = np.zeros((frames, len(chain.effectors)))
@@ -346,5 +351,5 @@ def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tole
     return theta
 
 
-__all__ = ["Correction", "coach_trainee", "compressed", "correct", "nearest_distance", "velocity_jumps", "boundary_frames",
-           "write_plots"]
+__all__ = ["Correction", "boundary_frames", "coach_trainee", "compressed", "correct", "nearest_distance",
+           "velocity_jumps", "write_plots"]

@@ -1,7 +1,7 @@
 """Compact kinematic chains and their analytic Jacobian, for the per-step math of IK.
 
 A :class:`Chain` copies, once, the few nodes from a root node down to one or more end
-effectors into small arrays, so an IK step costs a short loop of 3x3 operations instead
+effectors into small arrays, so an IK step costs a short loop of 4x4 products instead
 of a forward pass over the whole figure. The chain hangs from a *base* transform (the
 world transform of the root's parent), given by the caller for each frame.
 """
@@ -15,7 +15,6 @@ from trackcore.hierarchy import NodeType
 
 _NEUTRAL, _ROTATIONAL, _TRANSLATIONAL, _FIXED_ROTATION = 0, 1, 2, 3
 _NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])  # row k of a x b is a[k+1] b[k+2] - a[k+2] b[k+1]
-_ORIGIN = np.zeros(3)
 
 
 class Chain:
@@ -51,15 +50,21 @@ class Chain:
         self.limits = h.limits[self.dofs].copy()
         self.effector_nodes = np.array([local[e] for e in self.effectors], dtype=np.int64)
         self.base = int(h.parent[self.root])
-        # which joints move which effector: (E, D)
-        self.moves = np.array([[int(self.nodes[j]) in set(path) for j in self.joint_nodes] for path in paths])
+        on_path = [set(path) for path in paths]
+        self.moves = np.array([[int(self.nodes[j]) in nodes for j in self.joint_nodes] for nodes in on_path])
         self.rotational = self.kind[self.joint_nodes] == _ROTATIONAL
         self._all_rotational = bool(self.rotational.all())
         self._all_move = bool(self.moves.all())
+        self._prepare_local_matrices()
+
+    def _prepare_local_matrices(self):
+        """Constant parts of the local matrices, and where each joint's value goes in them."""
         rotational = np.nonzero(self.kind == _ROTATIONAL)[0]
+        sliding = np.nonzero(self.kind == _TRANSLATIONAL)[0]
         joint_of_node = np.full(self.nodes.size, -1, dtype=np.int64)
         joint_of_node[self.joint_nodes] = np.arange(self.joint_nodes.size)
-        self._rotational_dofs = joint_of_node[rotational]
+        self._rotational_nodes, self._rotational_dofs = rotational, joint_of_node[rotational]
+        self._sliding_nodes, self._sliding_dofs = sliding, joint_of_node[sliding]
         axes = self.axis[rotational]
         outer = axes[:, :, None] * axes[:, None, :]
         cross = np.zeros((rotational.size, 3, 3))
@@ -67,16 +72,13 @@ class Chain:
         self._outer = outer.reshape(-1, 9)
         self._across = (np.eye(3) - outer).reshape(-1, 9)
         self._cross = (cross - np.swapaxes(cross, 1, 2)).reshape(-1, 9)
-        self._rotational_nodes = rotational
         self._elementary = _elementary_entries(rotational, axes)
-        self._joint_axes = self.axis[self.joint_nodes][:, :, None]
         joint_axes = self.axis[self.joint_nodes]
+        self._joint_axes = joint_axes[:, :, None]
         column = np.argmax(np.abs(joint_axes), axis=1)
         sign = joint_axes[np.arange(column.size), column]
         cardinal = np.count_nonzero(joint_axes, axis=1) == 1
         self._cardinal = (column, sign) if cardinal.all() else None  # world axis = a signed column
-        sliding = np.nonzero(self.kind == _TRANSLATIONAL)[0]
-        self._sliding_nodes, self._sliding_dofs = sliding, joint_of_node[sliding]
         self._rest = np.tile(np.eye(4), (self.nodes.size, 1, 1))
         self._rest[:, :3, 3] = self.offset
         fixed = self.kind == _FIXED_ROTATION
