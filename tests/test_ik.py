@@ -174,3 +174,16 @@ def test_a_step_with_every_joint_on_its_bound_is_zero_and_quiet(capfd):
     step = limited_step(jacobian, np.array([1.0, 1.0, 1.0]), None, theta, limits)
     assert np.allclose(step, 0.0)
     assert capfd.readouterr().err == ""
+
+
+@settings(max_examples=60, deadline=None)
+@given(chains(), st.integers(0, 2**32 - 1))
+def test_null_space_of_a_chain_jacobian_leaves_the_effectors_still(case, seed):
+    h, chain, values = case
+    theta = values[chain.dofs]
+    linear, angular = chain.jacobian(chain.pose(theta), orientation=True)
+    jacobian = np.concatenate([linear.reshape(-1, theta.size), angular.reshape(-1, theta.size)])
+    dz = np.random.default_rng(seed).normal(size=theta.size)
+    _, projector = inverses(jacobian)
+    scale = max(1.0, np.abs(jacobian).max())
+    assert np.allclose(jacobian @ (projector @ dz), 0.0, atol=1e-9 * scale * np.abs(dz).max())
