@@ -580,7 +580,7 @@ def measure(original, compressed, hierarchy=None, names=None):
     return result
 
 
-def compress_motion(motion, tolerance, method="refit", metric="max"):
+def compress_motion(motion, tolerance, method="refit", metric="position"):
     """Compress a Motion's sequence and measure it: a (Motion, Compression) pair."""
     from trackcore.sequence import Motion
 

@@ -68,12 +68,12 @@ def default_tracks(sequence, hierarchy=None, count=DEFAULT_TRACKS):
     return [n for i, n in enumerate(sequence.names) if i in chosen]
 
 
-def plot_tracks(sequences, dofs=None, out="tracks.png", slopes=False, keys=True, hierarchy=None,
+def plot_tracks(sequences, dofs, out, slopes=False, keys=True, hierarchy=None,
                 width=WIDTH, height=None, title=None):
     """Draw tracks of one or several sequences to a PNG; returns {"out", "width", "height", "dofs"}.
 
     ``sequences`` is a Sequence, a Motion, or a mapping label -> either (drawn over each
-    other, the first one deciding the default tracks). Rotational DOFs (known from a
+    other, the first one deciding the default tracks when ``dofs`` is None). Rotational DOFs (known from a
     Motion's or the given ``hierarchy``, else by a name ending in "rotation") are in
     degrees. One row per track; with ``slopes`` a second column shows derivatives.
     """
@@ -129,7 +129,7 @@ def _draw_track(row_axes, sequence, name, label, angle, keys, slopes):
         axes.tick_params(labelsize=8)
 
 
-def plot_paths(paths, out="paths.png", plane="xz", width=800, height=800, title=None, marks=None):
+def plot_paths(paths, out, plane="xz", width=800, height=800, title=None, marks=None):
     """Draw point paths (label -> (F, 3) array) projected on ``plane`` ("xz": from above).
 
     ``marks`` optionally maps a label to (K, 3) points drawn as crosses (footprints,
