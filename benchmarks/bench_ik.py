@@ -1,8 +1,9 @@
 """IK benchmark: a 7-joint chain, random reachable position targets, trackcore vs ikpy.
 
 Both solvers start from the rest pose and get the same targets (the tip's position at
-random joint values within the limits), in the same run; a target is reached when the
-tip ends within 1 micrometre of it. Prints the reach rates, solves per second, and
+random joint values within the limits), in the same run, taking turns on chunks of ten
+targets; a target is reached when the tip ends within 1 micrometre of it (checked by
+each library's forward kinematics, outside the timing). Prints the reach rates, solves per second, and
 their ratio. Run: ``python benchmarks/bench_ik.py [--targets 200] [--seed 1]``.
 """
 
@@ -46,23 +47,33 @@ def ikpy_chain():
     return IkpyChain(links, active_links_mask=[False] + [True] * len(AXES) + [False])
 
 
-def run_trackcore(hierarchy, targets):
+def solvers(hierarchy):
+    """For trackcore and ikpy: (solve(target) -> solution, tip(solution) -> position), one target at a time."""
     chain = Chain(hierarchy, "j0", ["tip"])
     start = np.zeros(chain.size)
-    began = time.perf_counter()
-    found = [solve(chain, target[None], start, tolerance=REACH) for target in targets]
-    seconds = time.perf_counter() - began
-    tips = positions(hierarchy, np.array([f.values for f in found]), ["tip"])[:, 0]
-    return seconds, np.linalg.norm(tips - targets, axis=1)
+    reference = ikpy_chain()
+    return {
+        "trackcore": (lambda target: solve(chain, target[None], start, tolerance=REACH).values,
+                      lambda values: positions(hierarchy, values[None], ["tip"])[0, 0]),
+        "ikpy": (reference.inverse_kinematics, lambda values: reference.forward_kinematics(values)[:3, 3]),
+    }
 
 
-def run_ikpy(targets):
-    chain = ikpy_chain()
-    began = time.perf_counter()
-    found = [chain.inverse_kinematics(target) for target in targets]
-    seconds = time.perf_counter() - began
-    tips = np.array([chain.forward_kinematics(f)[:3, 3] for f in found])
-    return seconds, np.linalg.norm(tips - targets, axis=1)
+def race(contenders, targets, chunk=10):
+    """Seconds spent solving and tip errors per solver, the solvers taking turns on chunks of
+    targets so that both see the same machine load (the benchmark runs beside other work)."""
+    seconds = {name: 0.0 for name in contenders}
+    found = {name: [] for name in contenders}
+    for solve_one, _ in contenders.values():  # warm up
+        solve_one(targets[0])
+    for first in range(0, len(targets), chunk):
+        for name, (solve_one, _) in contenders.items():
+            began = time.perf_counter()
+            found[name].extend(solve_one(target) for target in targets[first:first + chunk])
+            seconds[name] += time.perf_counter() - began
+    errors = {name: np.linalg.norm(np.array([tip(s) for s in found[name]]) - targets, axis=1)
+              for name, (_, tip) in contenders.items()}
+    return seconds, errors
 
 
 def main(argv=None):
@@ -74,8 +85,8 @@ def main(argv=None):
     rng = np.random.default_rng(args.seed)
     wanted = rng.uniform(-LIMIT, LIMIT, size=(args.targets, len(AXES)))
     targets = positions(hierarchy, wanted, ["tip"])[:, 0]
-    ours_s, ours_err = run_trackcore(hierarchy, targets)
-    theirs_s, theirs_err = run_ikpy(targets)
+    seconds, errors = race(solvers(hierarchy), targets)
+    ours_s, ours_err, theirs_s, theirs_err = seconds["trackcore"], errors["trackcore"], seconds["ikpy"], errors["ikpy"]
     ours_rate, theirs_rate = args.targets / ours_s, args.targets / theirs_s
     print(f"7-joint chain, {args.targets} random reachable targets from the rest pose, reached = within 1 um")
     print(f"trackcore: reached {np.mean(ours_err <= REACH):7.1%}  worst {ours_err.max():.2e}  "

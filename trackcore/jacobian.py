@@ -14,6 +14,8 @@ from trackcore.errors import HierarchyError
 from trackcore.hierarchy import NodeType
 
 _NEUTRAL, _ROTATIONAL, _TRANSLATIONAL, _FIXED_ROTATION = 0, 1, 2, 3
+_IDENTITY4 = np.eye(4)
+_IDENTITY4.flags.writeable = False
 _NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])  # row k of a x b is a[k+1] b[k+2] - a[k+2] b[k+1]
 
 
@@ -100,11 +102,13 @@ class Chain:
     def pose(self, theta, base_rotation=None, base_translation=None):
         """The chain's world frames at values ``theta`` (D,), hanging from the base transform."""
         local = self._local_matrices(np.asarray(theta, dtype=float))
-        base = np.eye(4)
-        if base_rotation is not None:
-            base[:3, :3] = base_rotation
-        if base_translation is not None:
-            base[:3, 3] = base_translation
+        base = _IDENTITY4
+        if base_rotation is not None or base_translation is not None:
+            base = np.eye(4)
+            if base_rotation is not None:
+                base[:3, :3] = base_rotation
+            if base_translation is not None:
+                base[:3, 3] = base_translation
         world = [None] * self.nodes.size
         for i, parent in self._steps:
             world[i] = (base if parent < 0 else world[parent]).dot(local[i])
@@ -150,7 +154,8 @@ class Chain:
         it by w; a translational joint moves it along w and does not turn it.
         """
         axes = pose.axes
-        lever = pose.origins[self.effector_nodes][:, :, None] - pose.origins[self.joint_nodes].T[None]
+        origins = pose.origins
+        lever = origins[self.effector_nodes][:, :, None] - origins[self.joint_nodes].T
         linear = axes[_NEXT] * lever[:, _AFTER] - axes[_AFTER] * lever[:, _NEXT]
         if not self._all_rotational:
             linear[:, :, ~self.rotational] = axes[:, ~self.rotational]
