@@ -13,7 +13,7 @@ from trackcore.cli import main
 from trackcore.compress import body_height, compress, measure, position_error, resolve_tolerance
 from trackcore.errors import ParameterError
 from trackcore.sequence import Sequence
-from trackcore.track import SlopeMode
+from trackcore.track import SlopeMode, Track
 
 
 @pytest.fixture(scope="module")
@@ -176,3 +176,13 @@ def test_library_summary_table_when_piped(bvh_dir, tmp_path, capsys):
     captured = capsys.readouterr()
     assert "walk.bvh" in captured.out and "1 files, 0 failed" in captured.out
     assert captured.err == ""  # no progress bar when not on a terminal
+
+
+def test_a_sparse_authored_track_is_never_given_more_keys():
+    times = np.arange(101) / 100.0
+    authored = Track([0.0, 0.37, 1.0], [0.0, 2.0, 1.0], modes="clamped")
+    sequence = Sequence.from_tracks({"authored": authored, "dense": Track(times, np.sin(5 * times))}, rate=100)
+    out = compress(sequence, 1e-4)
+    assert len(out.track("authored")) == 3
+    np.testing.assert_array_equal(out.track("authored")(times), authored(times))
+    assert len(out.track("dense")) < len(times)

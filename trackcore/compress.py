@@ -360,11 +360,22 @@ def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, 
     if metric == "position":
         if hierarchy is None:
             raise ParameterError("the position metric needs the figure's hierarchy")
-        return _compress_positions(sequence, names, times, values, slopes, hierarchy, float(tolerance),
-                                   method, pin_ends)
-    problem = _value_problem(names, times, values, slopes, tolerance)
-    mask, fitted, linear, _ = _refine(problem, method, metric, pin_ends)
-    return _build(sequence, names, problem, mask, fitted, linear)
+        out = _compress_positions(sequence, names, times, values, slopes, hierarchy, float(tolerance),
+                                  method, pin_ends)
+    else:
+        problem = _value_problem(names, times, values, slopes, tolerance)
+        mask, fitted, linear, _ = _refine(problem, method, metric, pin_ends)
+        out = _build(sequence, names, problem, mask, fitted, linear)
+    return _no_worse(sequence, out)
+
+
+def _no_worse(sequence, out):
+    """``out`` with every track that did not lose keys given back as it was (exact)."""
+    kept = [n for n in sequence.names if out.channels[n].index.size >= sequence.channels[n].index.size]
+    if not kept:
+        return out
+    tracks = {n: (sequence if n in kept else out).track(n) for n in sequence.names}
+    return Sequence.from_tracks(tracks, sequence.rate, dict(sequence.meta))
 
 
 def _samples(sequence, names, times):
@@ -446,7 +457,7 @@ def _dof_groups(hierarchy, names):
         else:
             key = ("track", name)
         member.append(labels.setdefault(key, len(labels)))
-    return np.array(member, dtype=np.int64), list(labels)
+    return np.array(member, dtype=np.int64)
 
 
 def position_weights(hierarchy, names, values):
@@ -509,7 +520,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     if not bound > 0:
         raise ParameterError("a position tolerance must be a positive length")
     frames = _full_pose(sequence, hierarchy, times)
-    member, _ = _dof_groups(hierarchy, names)
+    member = _dof_groups(hierarchy, names)
     order = np.argsort(member, kind="stable")
     names, member, values, slopes = [names[k] for k in order], member[order], values[order], slopes[order]
     weights, points, chains, reference = position_weights(hierarchy, names, frames)
