@@ -207,10 +207,28 @@ def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(sess
         assert [m for m in listener.messages(0.5) if m.kind == "input"] == []
 
 
-def test_a_second_figure_with_published_keys_and_a_mesh(session):
-    from bus_helpers import synthetic_skeleton
+def probe_hierarchy():
+    """A small figure with what the BVH clip lacks: a translational joint, an oblique axis, a FREE rest
+    transform with a child, and a rigid FIGURE mesh."""
+    from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Hierarchy, Node, NodeType
 
-    skeleton = synthetic_skeleton("probe", 2)
+    turn = np.array([[np.cos(0.5), -np.sin(0.5), 0, 0.1], [np.sin(0.5), np.cos(0.5), 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    tetra = {"vertices": np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]),
+             "faces": np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]])}
+    return Hierarchy([
+        Node("root", offset=(0, 0.5, 0)),
+        Node("slide", NodeType.JOINT, "root", axis=(1, 0, 0), kind=TRANSLATIONAL),
+        Node("turn", NodeType.JOINT, "slide", offset=(0, 0.3, 0), axis=(1, 1, 0), kind=ROTATIONAL),
+        Node("arm", NodeType.NEUTRAL, "turn", offset=(0.4, 0, 0)),
+        Node("target", NodeType.FREE, "arm", offset=(0, 0.2, 0), transform=turn),
+        Node("tip", NodeType.NEUTRAL, "target", offset=(0.2, 0, 0)),
+        Node("part", NodeType.FIGURE, "turn", mesh=tetra),
+    ], name="probe", units="m")
+
+
+def test_a_second_figure_with_free_nodes_published_keys_and_a_mesh(session):
+    hierarchy = probe_hierarchy()
+    skeleton = messages.skeleton("probe", hierarchy, 10.0)
     vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
     faces = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]])
     with Publisher("probe", session.config) as publisher:
@@ -221,7 +239,7 @@ def test_a_second_figure_with_published_keys_and_a_mesh(session):
         assert publisher.wait_for_subscriber("mesh/probe", 10)
         session.wait("window.trackViewer.stats.figures.includes('probe')")
         for n in range(10):
-            fields = messages.frame("probe", skeleton["layout"], n, n / 10, [n / 10, -n / 10])
+            fields = messages.frame("probe", skeleton["layout"], n, n / 10, [n / 10, -n / 5])
             fields["keyed"] = bytes([n % 2 == 0, 0])
             publisher.send("frame/probe", fields)
             publisher.send("mesh/probe", messages.mesh("probe", n, n / 10, vertices * (1 + n / 10)))
@@ -229,6 +247,9 @@ def test_a_second_figure_with_published_keys_and_a_mesh(session):
         session.wait("(window.trackViewer.stats.lastFrame.probe || {n: -1}).n === 9")
         session.wait("window.trackViewer.stats.meshesDrawn > 0")
     assert session.page.evaluate("window.trackViewer.keysShown('probe')") == 5
+    drawn = np.array(session.page.evaluate("window.trackViewer.worldPositions('probe')"))
+    expected = kinematics.positions(hierarchy, [0.9, -1.8], nodes=range(len(hierarchy)))[0]
+    np.testing.assert_allclose(drawn, expected, atol=1e-9)
     stats = session.stats()
     assert set(stats["figures"]) == {FIGURE, "probe"}
     assert stats["meshesReceived"] >= stats["meshesDrawn"] > 0
