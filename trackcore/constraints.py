@@ -3,7 +3,8 @@
 Each constraint is a signed distance d (positive on the allowed side, negative inside
 the forbidden region) with its unit gradient, and a transition zone of ``thickness`` W
 on the allowed side. The activity f is 0 outside the zone (d >= W) and grows with the
-penetration depth p = W - d into it, C1 (indeed smooth), toward 1:
+penetration depth p = W - d into it toward 1, leaving 0 with zero slope (C1 at the
+zone's edge, smooth inside):
 
     f(p) = 1 - tanh(p / W) / (p / W)
 
