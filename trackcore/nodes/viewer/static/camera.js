@@ -13,7 +13,7 @@ export class Camera {
   /** Look at `target` from the front-right, far enough to see a scene `size` across. */
   reset(target, size) {
     this.target = [...target];
-    this.distance = (0.8 * size) / Math.tan(FOV / 2);
+    this.distance = (0.6 * size) / Math.tan(FOV / 2);
     this.yaw = 0.55;
     this.pitch = 0.22;
     this.size = size;
