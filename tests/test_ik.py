@@ -187,3 +187,14 @@ def test_null_space_of_a_chain_jacobian_leaves_the_effectors_still(case, seed):
     _, projector = inverses(jacobian)
     scale = max(1.0, np.abs(jacobian).max())
     assert np.allclose(jacobian @ (projector @ dz), 0.0, atol=1e-9 * scale * np.abs(dz).max())
+
+
+def test_a_nan_target_leaves_that_effector_free(humanoid):
+    chain = Chain(humanoid, "l_hip", ["l_heel", "l_toe_tip"])
+    rotations, translations = forward_transforms(humanoid, np.zeros((1, len(humanoid.dofs))))
+    base = (rotations[0, chain.base], translations[0, chain.base])
+    heel = chain.effector_positions(chain.pose(np.radians([25, 0, 0, 40, -15, 0, 0]), *base))[0]
+    found = solve(chain, [heel, [np.nan] * 3], np.zeros(chain.size), base=base)
+    reached = chain.effector_positions(chain.pose(found.values, *base))
+    assert found.reached and np.linalg.norm(reached[0] - heel) < 1e-6
+    assert found.values[-1] == 0.0  # the toe joint moves only the toe, which is free: minimum norm leaves it
