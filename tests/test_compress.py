@@ -186,3 +186,22 @@ def test_a_sparse_authored_track_is_never_given_more_keys():
     assert len(out.track("authored")) == 3
     np.testing.assert_array_equal(out.track("authored")(times), authored(times))
     assert len(out.track("dense")) < len(times)
+
+
+def test_the_progress_bar_draws_on_a_terminal_only():
+    import io
+
+    from trackcore.library import FileResult, ProgressBar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    screen, pipe = Terminal(), io.StringIO()
+    result = FileResult("a/walk.bvh", "b/walk.bvh", "ok")
+    for stream in (screen, pipe):
+        bar = ProgressBar(stream, width=10)
+        bar(1, 2, result)
+        bar(2, 2, result)
+    assert "[#####.....] 1/2 walk.bvh" in screen.getvalue() and screen.getvalue().endswith("\n")
+    assert pipe.getvalue() == ""

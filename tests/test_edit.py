@@ -174,3 +174,12 @@ def test_cli_user_errors_are_one_line_exit_2(bvh_dir, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("track: error:") and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.parametrize("verb", ["edit", "retime", "compress", "concat", "blend", "plot"])
+def test_every_editing_verb_has_help_with_an_example(verb, capsys):
+    with pytest.raises(SystemExit) as done:
+        main([verb, "--help"])
+    assert done.value.code == 0
+    text = capsys.readouterr().out
+    assert f"example: track {verb} " in text and "--json" in text
