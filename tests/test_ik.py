@@ -198,3 +198,22 @@ def test_a_nan_target_leaves_that_effector_free(humanoid):
     reached = chain.effector_positions(chain.pose(found.values, *base))
     assert found.reached and np.linalg.norm(reached[0] - heel) < 1e-6
     assert found.values[-1] == 0.0  # the toe joint moves only the toe, which is free: minimum norm leaves it
+
+
+def test_a_secondary_task_shapes_the_posture_without_spoiling_the_reach():
+    h = seven_joint_chain()
+    chain = Chain(h, "j0", ["tip"])
+    goal = np.array([0.3, 0.8, -0.2, 1.1, 0.4, 0.6, 0.0])
+    target = chain.effector_positions(chain.pose(goal))
+    start = np.full(7, 0.05)
+    plain = solve(chain, target, start)
+    preferred = 1.0  # for the base's turn, which the plain solution leaves near -0.16
+
+    def toward(theta):
+        wish = np.zeros(7)
+        wish[0] = 0.5 * (preferred - theta[0])
+        return wish
+
+    shaped = solve(chain, target, start, secondary=toward, iterations=300, tolerance=1e-7)
+    assert plain.reached and shaped.reached
+    assert abs(shaped.values[0] - preferred) < abs(plain.values[0] - preferred) - 0.1
