@@ -35,7 +35,10 @@ SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
 CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
 MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
-LANDING = 0.3  # the swing progress from which the foot heads for the floor (ours)
+LANDING = 0.3
+ROLL_RATE = math.radians(300)  # per second: how fast a planted foot's heel may rise or fall (ours)
+ROLL_STEPS = 24  # samples searched for the roll nearest the model's (then bisected)
+MAX_DROP = 0.04  # of Ht: how far the pelvis goes down for a heel strike; further, the foot lands nearer (ours)  # the swing progress from which the foot heads for the floor (ours)
 
 
 def _schema():
@@ -76,6 +79,7 @@ class _Leg:
         self.yaw_offset = 0.0
         self.model_pitch = self.pitch = leg.yaw_pitch(foot["foot"])[1]
         self.pitch_offset = 0.0
+        self.roll_change = 0.0  # how much further than the model's the foot has rolled
         self.toe_at_lift = 0.0
 
 
@@ -231,7 +235,8 @@ class Walking(Generator):
         In double support the preference passes from the trailing leg to the ``leading`` one
         (``blend`` from 0 to 1). The leading leg caps the height at the reach of the leg as
         straight as at heel strike; the trailing foot rolls further onto its toes when it must
-        (:meth:`_roll`), so it caps the height only at its furthest roll, MAX_ROLL.
+        (:meth:`_roll`), so it caps the height only at its furthest roll, MAX_ROLL, and less and
+        less over the last part of the double support, letting it go just before its toe-off.
         """
         preferred = {side: self._reach(side, pelvis_r, origin, target[0], self._leg_length(curves[side]))
                      for side, target in planted.items()}
@@ -245,7 +250,9 @@ class Walking(Generator):
         caps = [self._reach(leading, pelvis_r, origin, planted[leading][0], straight)]
         if len(planted) == 2:
             rolled = self._stance_target(self.legs[trailing], -MAX_ROLL)[0]
-            caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight))
+            holding = 1.0 - _smoothstep((blend - 0.7) / 0.3)
+            slack = self.ht * (1.0 - holding) / max(holding, 1e-6)
+            caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight) + slack)
         return min([height] + caps)
 
     def _stance_shift(self):
@@ -283,12 +290,26 @@ class Walking(Generator):
         landing = self._reach(side, pelvis_r, origin, ankle, self._leg_length(self._curves(0.0)))
         return landing
 
-    def _roll(self, state, side, pelvis_r, pelvis_p, target, pitch, knee):
+    def _within_reach(self, side, pelvis_r, pelvis_p, ankle):
+        """A swinging foot the leg, as straight as at heel strike, cannot reach comes nearer, level."""
+        hip = self._hip(side, pelvis_r, pelvis_p)
+        length = self._leg_length(self._curves(0.0))
+        reach = ankle - hip
+        if np.linalg.norm(reach) <= length:
+            return ankle
+        across = np.array([reach[0], 0.0, reach[2]])
+        room = math.sqrt(max(length ** 2 - reach[1] ** 2, 0.0))
+        return hip + [0.0, reach[1], 0.0] + across * (room / max(np.linalg.norm(across), 1e-9))
+
+    def _roll(self, state, side, pelvis_r, pelvis_p, target, pitch, knee, dt):
         """Adjust how far a foot on its toes has rolled so its leg reaches it with the model's knee.
 
         Too far for the leg even straight: the foot rolls further onto its toes (push-off).
         Nearer than the model's knee allows: the heel comes down first (down to a flat
-        foot), before the knee bends more than the model's.
+        foot), before the knee bends more than the model's. The roll nearest the model's
+        that does it is taken, and the difference from the model's roll changes at ROLL_RATE
+        at most, except to reach (the reach hardly changes over a wide range of rolls, where
+        the nearest one may jump).
         """
         if target[2] == 0.0:
             return target
@@ -297,25 +318,44 @@ class Walking(Generator):
         bent = self._leg_length({"knee": math.degrees(knee)})
         distance = np.linalg.norm(target[0] - hip)
         if distance > straight:
-            low, high, goal = min(-MAX_ROLL, pitch), pitch, straight
+            roll = self._nearest_roll(state, hip, pitch, min(-MAX_ROLL, pitch), straight)
         elif distance < bent:
-            low, high, goal = pitch, 0.0, bent
+            roll = self._nearest_roll(state, hip, pitch, 0.0, bent)
         else:
-            return target
-        reach_low = np.linalg.norm(self._stance_target(state, low)[0] - hip) - goal
-        for _ in range(30):
-            middle = 0.5 * (low + high)
-            reach = np.linalg.norm(self._stance_target(state, middle)[0] - hip) - goal
-            if (reach > 0) == (reach_low > 0):
-                low, reach_low = middle, reach
-            else:
-                high = middle
-        return self._stance_target(state, 0.5 * (low + high))
+            roll = pitch
+        change = roll - pitch
+        if dt > 0:
+            limit = ROLL_RATE * dt
+            change = max(change, state.roll_change - limit) if distance > straight else \
+                float(np.clip(change, state.roll_change - limit, state.roll_change + limit))
+        state.roll_change = change
+        return self._stance_target(state, min(pitch + change, 0.0)) if change else target
+
+    def _nearest_roll(self, state, hip, start, end, goal):
+        """The roll from ``start`` toward ``end`` nearest ``start`` at which the ankle is ``goal`` from the hip."""
+        def miss(roll):
+            return np.linalg.norm(self._stance_target(state, roll)[0] - hip) - goal
+
+        rolls = np.linspace(start, end, ROLL_STEPS + 1)
+        before = miss(start)
+        for low, high in zip(rolls[:-1], rolls[1:]):
+            after = miss(high)
+            if (after > 0) != (before > 0):
+                for _ in range(20):
+                    middle = 0.5 * (low + high)
+                    if (miss(middle) > 0) == (before > 0):
+                        low = middle
+                    else:
+                        high = middle
+                return 0.5 * (low + high)
+            before = after
+        return end
 
     def _events(self, state, side, stance):
         """Heel strike: plant the footprint where the heel is; toe-off: remember how far off the model it was."""
         if stance and not state.stance:
             state.heel = state.heel_world * [1.0, 0.0, 1.0]
+            state.roll_change = 0.0
             state.yaw = state.model_yaw
         elif state.stance and not stance:
             state.lift_offset = state.ankle_world - state.model_ankle
@@ -382,10 +422,10 @@ class Walking(Generator):
         for side, (progress, _, _) in swinging.items():
             lower = _smoothstep((progress - LANDING) / (1.0 - LANDING))
             leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
-            height -= lower * max(0.0, height - self._landing_height(side, leg_phase))
+            height -= lower * min(MAX_DROP * self.ht, max(0.0, height - self._landing_height(side, leg_phase)))
         pelvis_p = origin + [0.0, height, 0.0]
         planted = {side: self._roll(self.legs[side], side, pelvis_r, pelvis_p, target, pitches[side],
-                                    math.radians(curves[side]["knee"]))
+                                    math.radians(curves[side]["knee"]), dt)
                    for side, target in planted.items()}
         values[self.columns["pelvis.ty"]] = height - self.pelvis_rest[1]
         for side, state in self.legs.items():
@@ -394,6 +434,7 @@ class Walking(Generator):
             else:
                 progress, model_ankle, (ankle, foot, toe, follows) = swinging[side]
                 ankle = self._above_floor(ankle + [0.0, height * follows, 0.0], foot, toe, progress)
+                ankle = self._within_reach(side, pelvis_r, pelvis_p, ankle)
                 state.model_ankle = model_ankle + [0.0, height, 0.0]
             angles, _ = leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, foot, toe)
             for name, value in zip(leg.LEG_DOFS, angles):
