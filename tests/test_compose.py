@@ -192,3 +192,19 @@ def test_cli_concat_and_blend(walk, bvh_dir, tmp_path, capsys):
     assert main(["blend", source, source, str(blended), "--overlap", "4"]) == 2
     assert "T0:T1" in capsys.readouterr().err
     assert rotational_tracks(walk.hierarchy, [name, "Hips.Xposition"]) == {name}
+
+
+def test_relative_blend_starts_b_from_where_a_is(walk):
+    heading = root_heading(walk.hierarchy)
+    sequence = walk.sequence
+    out = blend(sequence, sequence, 2.0, 3.0, rotational=rotational_tracks(walk.hierarchy, sequence.names),
+                mode="relative", tracks=list(heading), heading=heading)
+    x = heading[0]
+    zone = np.linspace(2.0, 3.0, 50)
+    path = out.track(x)(zone)
+    assert np.abs(np.diff(path)).max() < 3 * np.abs(np.diff(sequence.track(x)(zone))).max() + 1e-9
+    assert out.track(x)(2.0) == pytest.approx(sequence.track(x)(2.0))
+    absolute = blend(sequence, sequence, 2.0, 3.0)
+    assert abs(absolute.track(x)(3.0) - sequence.track(x)(1.0)) < 1e-9  # B as it is, moved in time only
+    with pytest.raises(EditError, match="mode"):
+        blend(sequence, sequence, 2.0, 3.0, mode="sideways")

@@ -70,7 +70,7 @@ def concat(first, second, mode="absolute", delay=0.0, tracks=None, heading=None)
             raise EditError(f"track {name!r} of the first sequence ends at {a[name].times[-1]:g} s, after the "
                             f"second starts at {b[name].times[0]:g} s: use blend for overlapping sequences")
     if mode == "relative":
-        _continue(a, b, [] if tracks is None else list(tracks), heading)
+        _continue({n: k.values[-1] for n, k in a.items()}, b, [] if tracks is None else list(tracks), heading)
     out = dict(a)
     for name, keys in b.items():
         out[name] = _join(a[name], keys) if name in a else keys
@@ -91,17 +91,16 @@ def _join(a, b):
     return Keys(np.concatenate([a.times, b.times[1:]]), values, slopes, modes, a.tension)
 
 
-def _continue(a, b, names, heading):
-    missing = [n for n in names if n not in a or n not in b]
+def _continue(targets, b, names, heading):
+    """Offset B's ``names`` so they start at ``targets`` (name -> value), its path turned with its yaw."""
+    missing = [n for n in names if n not in targets or n not in b]
     if missing:
         raise EditError(f"relative mode: track {', '.join(map(repr, missing))} is not in both sequences")
-    turn = 0.0
     if heading is not None and all(n is not None and n in names for n in heading):
         x, z, yaw = heading
-        turn = a[yaw].values[-1] - b[yaw].values[0]
-        _turn_path(b, x, z, turn)
+        _turn_path(b, x, z, targets[yaw] - b[yaw].values[0])
     for name in names:
-        b[name].values = b[name].values + (a[name].values[-1] - b[name].values[0])
+        b[name].values = b[name].values + (targets[name] - b[name].values[0])
 
 
 def _turn_path(b, x, z, angle):
@@ -140,10 +139,12 @@ def blend_weight(u):
     return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
 
 
-def blend(first, second, start, end, rotational=(), rate=None, tolerance=1e-4):
+def blend(first, second, start, end, rotational=(), rate=None, tolerance=1e-4, mode="absolute", tracks=None,
+          heading=None):
     """A new Sequence going from ``first`` to ``second`` over [start, end].
 
-    ``second`` is moved to begin at ``start``. Tracks named in ``rotational`` take the
+    ``second`` is moved to begin at ``start``; in ``relative`` mode its ``tracks`` are
+    also offset to start from A's values at ``start`` (``heading`` as in :func:`concat`). Tracks named in ``rotational`` take the
     shorter arc (the part of B after the zone then differs from B by whole turns).
     The zone is sampled at ``rate`` (default: the sequences' rate, else 100 Hz) and
     compressed back to keys within ``tolerance`` (track units).
@@ -157,8 +158,13 @@ def blend(first, second, start, end, rotational=(), rate=None, tolerance=1e-4):
     if end - start > second.duration + TIME_TOLERANCE:
         raise EditError(f"the blend zone lasts {end - start:g} s, longer than the second sequence "
                         f"({second.duration:g} s)")
+    if mode not in MODES:
+        raise EditError(f"unknown blend mode {mode!r} (one of {', '.join(MODES)})")
     offset = start - second.start
     a, b = all_keys(first), _shifted(second, offset)
+    if mode == "relative":
+        names = [] if tracks is None else list(tracks)
+        _continue({n: float(first.track(n)(start)) for n in names if n in first.channels}, b, names, heading)
     moved = Sequence.from_tracks({n: _as_track(k) for n, k in b.items()}) if b else second
     rate = rate or first.rate or second.rate or 100.0
     zone_times = np.linspace(start, end, max(int(np.ceil((end - start) * rate)) + 1, 3))

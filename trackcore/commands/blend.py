@@ -12,6 +12,8 @@ def add_arguments(parser):
     parser.add_argument("second", help="motion B")
     parser.add_argument("output", help="where to write the result")
     parser.add_argument("--overlap", required=True, metavar="T0:T1", help="the blend zone, in A's seconds")
+    parser.add_argument("--mode", choices=("absolute", "relative"), default="absolute",
+                        help="relative: B's root floor-plane translation and yaw start from A's at T0")
     parser.add_argument("--tolerance", type=float, default=1e-4,
                         help="largest error of the zone's keys (radians or file units, default 1e-4)")
     parser.add_argument("--no-euler-filter", action="store_true", help="blend the rotation tracks as they are")
@@ -22,7 +24,7 @@ def run(args):
     import json
 
     from trackcore import formats
-    from trackcore.compose import blend, rotational_tracks
+    from trackcore.compose import blend, root_heading, rotational_tracks
     from trackcore.errors import ParameterError
     from trackcore.euler import euler_filter
     from trackcore.sequence import Motion
@@ -37,10 +39,11 @@ def run(args):
     a, b = first.sequence, second.sequence
     if not args.no_euler_filter:
         a, b = euler_filter(a, first.hierarchy), euler_filter(b, second.hierarchy)
+    heading = root_heading(first.hierarchy)
     result = blend(a, b, start, end, rotational=rotational_tracks(first.hierarchy, a.names),
-                   tolerance=args.tolerance)
+                   tolerance=args.tolerance, mode=args.mode, tracks=[n for n in heading if n], heading=heading)
     formats.write(args.output, Motion(first.hierarchy, result, first.source, dict(first.meta)))
-    figures = {"output": args.output, "overlap": [start, end], "start": result.start, "end": result.end,
+    figures = {"output": args.output, "mode": args.mode, "overlap": [start, end], "start": result.start, "end": result.end,
                "duration": result.duration, "keys": result.key_count()}
     if args.json:
         print(json.dumps(figures))
