@@ -104,23 +104,19 @@ def _continue(targets, b, names, heading):
 
 
 def _turn_path(b, x, z, angle):
-    """Turn B's floor-plane path about its start by ``angle`` about the vertical (Y) axis."""
+    """Turn B's floor-plane path about its start by ``angle`` about the vertical (Y) axis.
+
+    Both tracks are rekeyed on the union of their key times with their own values and
+    derivatives (FREE), which keeps each curve exactly, then rotated together.
+    """
     times = np.union1d(b[x].times, b[z].times)
-    path = {}
-    for name in (x, z):
-        track = Sequence.from_tracks({name: _as_track(b[name])}).track(name)
-        path[name] = (track(times), track.derivative(times))
-    (px, vx), (pz, vz) = path[x], path[z]
+    path = assemble(None, {x: b[x], z: b[z]})
+    (px, pz), (vx, vz) = path.sample(times, [x, z]).T, path.sample(times, [x, z], derivative=True).T
     cos, sin = np.cos(angle), np.sin(angle)
     dx, dz = px - px[0], pz - pz[0]
     free = np.full(times.size, SlopeMode.FREE, np.int8)
     b[x] = Keys(times, px[0] + cos * dx + sin * dz, cos * vx + sin * vz, free, b[x].tension)
     b[z] = Keys(times.copy(), pz[0] - sin * dx + cos * dz, -sin * vx + cos * vz, free.copy(), b[z].tension)
-
-
-def _as_track(keys):
-    from trackcore.track import Track
-    return Track(keys.times, keys.values, keys.slopes, keys.modes, keys.tension)
 
 
 def repeat(sequence, times, **options):
@@ -165,7 +161,7 @@ def blend(first, second, start, end, rotational=(), rate=None, tolerance=1e-4, m
     if mode == "relative":
         names = [] if tracks is None else list(tracks)
         _continue({n: float(first.track(n)(start)) for n in names if n in first.channels}, b, names, heading)
-    moved = Sequence.from_tracks({n: _as_track(k) for n, k in b.items()}) if b else second
+    moved = assemble(second, b) if b else second
     rate = rate or first.rate or second.rate or 100.0
     zone_times = np.linspace(start, end, max(int(np.ceil((end - start) * rate)) + 1, 3))
     shared = [n for n in first.channels if n in second.channels]

@@ -52,7 +52,7 @@ def keys_of(sequence, name):
 
 
 def assemble(sequence, tracks):
-    """A new Sequence (rate and meta of ``sequence``) from tracks name -> Keys.
+    """A new Sequence (rate and meta of ``sequence``, if given) from tracks name -> Keys.
 
     Validates every track (raises EditError naming it) and resolves its slopes.
     """
@@ -73,6 +73,8 @@ def assemble(sequence, tracks):
     base = np.unique(np.concatenate([k.times for k in tracks.values()])) if tracks else np.zeros(0)
     channels = {name: Channel(np.searchsorted(base, k.times), k.values, k.slopes, k.modes.astype(np.int8),
                               k.tension) for name, k in tracks.items()}
+    if sequence is None:
+        return Sequence(base, channels)
     return Sequence(base, channels, sequence.rate, dict(sequence.meta))
 
 
@@ -127,14 +129,14 @@ def insert_key(sequence, at, dofs=None, value=None, slope=None, mode=None):
     values = None if value is None else _per_track(value, names, "value")
     slopes = None if slope is None else _per_track(slope, names, "slope")
     chosen_mode = SlopeMode.FREE if mode is None else parse_mode(mode)
-    for name in names:
-        keys, track = tracks[name], sequence.track(name)
+    curve = sequence.sample([at], names)[0]
+    rate = sequence.sample([at], names, derivative=True)[0]
+    for j, name in enumerate(names):
+        keys = tracks[name]
         k = int(np.searchsorted(keys.times, at))
-        key_value = float(track(at)) if values is None else values[name]
-        key_slope = float(track.derivative(at)) if slopes is None else slopes[name]
         keys.times = np.insert(keys.times, k, at)
-        keys.values = np.insert(keys.values, k, key_value)
-        keys.slopes = np.insert(keys.slopes, k, key_slope)
+        keys.values = np.insert(keys.values, k, curve[j] if values is None else values[name])
+        keys.slopes = np.insert(keys.slopes, k, rate[j] if slopes is None else slopes[name])
         keys.modes = np.insert(keys.modes, k, SlopeMode.FREE if slope is not None else chosen_mode)
     return assemble(sequence, tracks)
 
