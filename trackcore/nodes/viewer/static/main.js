@@ -4,18 +4,16 @@
 import { attachControls, Camera } from "./camera.js";
 import { Connection } from "./connection.js";
 import { Figure } from "./figure.js";
-import { grid, niceStep } from "./geometry.js";
-import { fromRigid, transform } from "./mat.js";
+import { transform } from "./mat.js";
 import { attachTrackball, isTrackballEvent } from "./pointer.js";
-import { INSTANCE, Renderer } from "./renderer.js";
-import { Rates } from "./status.js";
+import { Renderer } from "./renderer.js";
+import { boneColor, buildScene, sceneSize } from "./scene.js";
+import { Rates, renderStatus } from "./status.js";
 import { TrackPanel, liveliest } from "./tracks.js";
 import { float32s, parse, uint32s } from "./wire.js";
 
 const $ = (id) => document.getElementById(id);
 const TRACKS_PERIOD = 33;
-const PALETTE = [[0.78, 0.82, 0.88], [0.95, 0.75, 0.55], [0.62, 0.86, 0.68], [0.85, 0.68, 0.9]];
-const JOINT = [0.98, 0.72, 0.25], FOOT = [1.0, 0.42, 0.2], EFFECTOR = [0.35, 0.8, 0.85], SKIN = [0.76, 0.66, 0.6];
 
 const canvas = $("scene");
 const renderer = new Renderer(canvas);
@@ -59,7 +57,7 @@ function addSkeleton(fields) {
   const held = figures.get(fields.figure);
   if (held && held.layout === fields.layout) return;
   const figure = new Figure(fields);
-  figure.color = PALETTE[[...figures.keys()].filter((n) => n !== fields.figure).length % PALETTE.length];
+  figure.color = boneColor([...figures.keys()].filter((n) => n !== fields.figure).length);
   figure.rigid = figure.rigidMeshes.map(([node, i]) => ({
     node: i, mesh: renderer.createMesh(new Uint32Array(node.mesh.faces.flat()), node.mesh.vertices.length),
   }));
@@ -99,64 +97,13 @@ attachTrackball(canvas, (object) => connection.send(object), () => { stats.input
 
 // -- the scene ------------------------------------------------------------------------------------
 
-function sceneSize() {
-  let size = 0;
-  for (const figure of figures.values()) size = Math.max(size, figure.size);
-  return size || 2;
-}
-
 function fit() {
   const list = [...figures.values()];
   if (!list.length) return camera.reset([0, 1, 0], 2);
   const centre = [0, 0, 0];
   for (const figure of list) figure.position(figure.root).forEach((v, k) => { centre[k] += v / list.length; });
-  camera.reset(centre, sceneSize());
+  camera.reset(centre, sceneSize(figures));
   state.fitted = true;
-}
-
-function instances(list, point) {
-  const out = new Float32Array(list.length * INSTANCE);
-  list.forEach((item, k) => out.set(point(item), k * INSTANCE));
-  return out;
-}
-
-function buildScene() {
-  const joints = [], bones = [], meshes = [], lines = [];
-  const size = sceneSize(), step = niceStep(size / 4);
-  const centre = camera.target;
-  lines.push(grid(centre[0], centre[2], step, 12));
-  for (const figure of figures.values()) {
-    const r = figure.size;
-    if (state.skeleton) {
-      joints.push(instances(figure.joints, (i) => [...figure.position(i), 0, 0, 0, 0.014 * r, ...JOINT]));
-      joints.push(instances(figure.effectors, (i) => [...figure.position(i), 0, 0, 0, 0.011 * r,
-        ...(figure.feet.has(i) ? FOOT : EFFECTOR)]));
-      bones.push(instances(figure.segments, ([p, c]) => {
-        const a = figure.position(p), b = figure.position(c);
-        const length = Math.hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
-        return [...a, ...b, Math.min(0.1 * length, 0.02 * r), ...figure.color];
-      }));
-    }
-    const axis = 0.08 * r;
-    for (const i of figure.free) {
-      const w = figure.world, o = 12 * i, p = figure.position(i);
-      for (let k = 0; k < 3; k++) {
-        const color = [0, 0, 0];
-        color[k] = 1;
-        lines.push(new Float32Array([...p, ...color, p[0] + axis * w[o + k], p[1] + axis * w[o + 3 + k],
-          p[2] + axis * w[o + 6 + k], ...color]));
-      }
-    }
-    for (const part of figure.rigid) meshes.push({ mesh: part.mesh, model: fromRigid(figure.world, 12 * part.node), color: figure.color });
-    if (state.mesh && figure.skin) meshes.push({ mesh: figure.skin.mesh, model: fromRigid([1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0]), color: SKIN });
-  }
-  const join = (parts) => {
-    const out = new Float32Array(parts.reduce((n, p) => n + p.length, 0));
-    let at = 0;
-    for (const p of parts) { out.set(p, at); at += p.length; }
-    return out;
-  };
-  return { joints: join(joints), bones: join(bones), meshes, lines: join(lines) };
 }
 
 // -- the loop: draw when something changed, from the newest frame of each figure ------------------
@@ -188,7 +135,7 @@ function tick(now) {
   if (changed) {
     const started = performance.now();
     const viewProjection = camera.matrix(canvas.width / canvas.height);
-    renderer.draw(viewProjection, camera.light(), buildScene());
+    renderer.draw(viewProjection, camera.light(), buildScene(figures, camera.target, state));
     state.viewProjection = viewProjection;
     camera.changed = false;
     rates.work(performance.now() - started);
@@ -272,28 +219,7 @@ let lastStatus = 0;
 function showStatus(now) {
   if (now - lastStatus < 250) return;
   lastStatus = now;
-  const latency = stats.latencyMs === null ? "-" : `${stats.latencyMs.toFixed(1)} ms`;
-  const items = [
-    ["figures", `${figures.size}`],
-    ["received", `${stats.receivedPerSecond.toFixed(0)}/s`],
-    ["drawn", `${stats.drawnPerSecond.toFixed(0)}/s`],
-    ["latency", latency],
-    ["dropped", `${stats.dropped}`],
-    ["bus", stats.bus, stats.bus === "connected" ? "ok" : "bad"],
-    ["viewer", stats.relay, stats.relay === "connected" ? "ok" : "bad"],
-  ];
-  if (state.paused) items.push(["display", "paused", "bad"]);
-  if (stats.inputSent) items.push(["trackball", `${stats.inputSent} events`]);
-  const nodes = state.relay ? Object.keys(state.relay.nodes).filter((n) => state.relay.nodes[n].age < 3).join(", ") : "";
-  if (nodes) items.push(["nodes", nodes]);
-  $("status").replaceChildren(...items.map(([label, value, tone]) => {
-    const span = document.createElement("span");
-    span.className = tone ? `item ${tone}` : "item";
-    span.innerHTML = `<b></b> `;
-    span.firstChild.textContent = label;
-    span.append(value);
-    return span;
-  }));
+  renderStatus($("status"), stats, state.relay, state.paused);
 }
 
 /** Screen position (CSS pixels from the canvas's top left) of a node of a figure, as last drawn. */

@@ -1,4 +1,4 @@
-// Rates for the status line: frames received and drawn per second over the last second, latency smoothed.
+// The status line: frames received and drawn per second over the last second, latency smoothed, links.
 
 export class Rates {
   constructor() {
@@ -34,4 +34,30 @@ export class Rates {
     this.busy = 0;
     this.since = now;
   }
+}
+
+/** Fill `element` with the status line of `stats`, the relay's last status message and the pause state. */
+export function renderStatus(element, stats, relay, paused) {
+  const latency = stats.latencyMs === null ? "-" : `${stats.latencyMs.toFixed(1)} ms`;
+  const items = [
+    ["figures", `${stats.figures.length}`],
+    ["received", `${stats.receivedPerSecond.toFixed(0)}/s`],
+    ["drawn", `${stats.drawnPerSecond.toFixed(0)}/s`],
+    ["latency", latency],
+    ["dropped", `${stats.dropped}`],
+    ["bus", stats.bus, stats.bus === "connected" ? "ok" : "bad"],
+    ["viewer", stats.relay, stats.relay === "connected" ? "ok" : "bad"],
+  ];
+  if (paused) items.push(["display", "paused", "bad"]);
+  if (stats.inputSent) items.push(["trackball", `${stats.inputSent} events`]);
+  const nodes = relay ? Object.keys(relay.nodes).filter((n) => relay.nodes[n].age < 3).join(", ") : "";
+  if (nodes) items.push(["nodes", nodes]);
+  element.replaceChildren(...items.map(([label, value, tone]) => {
+    const span = document.createElement("span");
+    const name = document.createElement("b");
+    span.className = tone ? `item ${tone}` : "item";
+    name.textContent = label;
+    span.append(name, " ", value);
+    return span;
+  }));
 }
