@@ -205,3 +205,15 @@ def test_the_progress_bar_draws_on_a_terminal_only():
         bar(2, 2, result)
     assert "[#####.....] 1/2 walk.bvh" in screen.getvalue() and screen.getvalue().endswith("\n")
     assert pipe.getvalue() == ""
+
+
+def test_every_shared_mocap_file_compresses_within_the_bound(bvh_dir, tmp_path, capsys):
+    out = tmp_path / "all"
+    assert main(["compress", str(bvh_dir), str(out), "--jobs", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["failed"] == 0 and report["count"] >= 8
+    for record in report["files"]:
+        assert record["keys_after"] <= record["keys_before"]
+        if record["max_position_error"] is not None:
+            assert record["max_position_error"] <= 0.01 * record["body_height"] * (1 + 1e-9)
+        assert formats.read(record["output"]).hierarchy.dofs == formats.read(record["input"]).hierarchy.dofs

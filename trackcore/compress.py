@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import simpson
 from scipy.linalg import solveh_banded
 
-from trackcore.errors import EditError, ParameterError
+from trackcore.errors import ParameterError
 from trackcore.kinematics import positions
 from trackcore.sequence import Channel, Sequence
 from trackcore.track import SlopeMode
@@ -595,8 +595,6 @@ def compress_motion(motion, tolerance, method="refit", metric="position"):
     """Compress a Motion's sequence and measure it: a (Motion, Compression) pair."""
     from trackcore.sequence import Motion
 
-    if motion.sequence.times.size == 0:
-        raise EditError("nothing to compress: the sequence has no keys")
     compressed = compress(motion.sequence, tolerance, method, metric, hierarchy=motion.hierarchy)
     report = measure(motion.sequence, compressed, motion.hierarchy)
     return Motion(motion.hierarchy, compressed, motion.source, dict(motion.meta)), report
