@@ -7,7 +7,8 @@ process each, loopback TCP): once with trackcore (``Broker``, ``Publisher``, ``S
 once with bare sockets (a ``zmq.proxy`` XSUB/XPUB broker, PUB and SUB sockets, msgpack).
 Frames carry 60 joints (180 float64 DOFs). Targets (issue 6): latency p99 within 1.5x of
 the baseline's, throughput at least 50 % of the baseline's, at 1 kHz no frame lost and the
-broker under 35 % of one core, a late subscriber holding the skeleton within 2 ms.
+broker under 35 % of one core, a late subscriber holding the skeleton within 2 ms, and
+the deformer keeping up with 100 Hz frames for a 10,000-vertex mesh.
 """
 
 import argparse
@@ -153,7 +154,7 @@ def run(kind, rate, seconds, subscribers):
     """Start broker, subscribers and publisher of ``kind``; return their results and the broker's CPU."""
     spawn = multiprocessing.get_context("spawn")
     pub, sub = free_endpoint(), free_endpoint()
-    broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub))
+    broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub), daemon=True)
     broker.start()
     time.sleep(0.5)
     results, connected, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event()
@@ -197,7 +198,7 @@ def late_join(samples=20):
 
     spawn = multiprocessing.get_context("spawn")
     pub, sub = free_endpoint(), free_endpoint()
-    broker = spawn.Process(target=trackcore_broker, args=(pub, sub))
+    broker = spawn.Process(target=trackcore_broker, args=(pub, sub), daemon=True)
     broker.start()
     time.sleep(1.0)
     times = []
@@ -214,6 +215,50 @@ def late_join(samples=20):
     broker.terminate()
     broker.join()
     return times
+
+
+def deformer_rate(seconds):
+    """A `track deform` process on a 60-bone figure with a 10,080-vertex capsule skin, fed at 100 Hz.
+
+    Returns (frames sent, meshes received, deformer CPU share, vertices).
+    """
+    import subprocess
+
+    from trackcore.bus import Publisher, Subscriber, config, messages
+
+    spawn = multiprocessing.get_context("spawn")
+    pub, sub = free_endpoint(), free_endpoint()
+    broker = spawn.Process(target=trackcore_broker, args=(pub, sub), daemon=True)
+    broker.start()
+    env = {**os.environ, "TRACK_BUS_PUB": pub, "TRACK_BUS_SUB": sub}
+    deformer = subprocess.Popen([sys.executable, "-m", "trackcore.cli", "deform", "--figure", FIGURE,
+                                 "--sides", "12", "--rings", "6"], env=env)
+    bus = config.load(pub, sub)
+    skeleton = skeleton_fields()
+    poses = np.random.default_rng(0).uniform(-0.3, 0.3, (100, DOFS))
+    with Publisher("bench", bus) as publisher, Subscriber([f"mesh/{FIGURE}"], bus) as viewer:
+        publisher.send(f"skeleton/{FIGURE}", skeleton, retain=True)
+        deadline = time.monotonic() + 30
+        while (message := viewer.recv(0.05)) is None or message.kind != "meshdef":
+            publisher.beat()
+            if time.monotonic() > deadline:
+                raise RuntimeError("the deformer published no mesh definition within 30 s")
+        vertices = len(message["vertices"]) // 12
+        cpu_before, start, sent, received = cpu_seconds(deformer.pid), time.monotonic(), 0, 0
+        while time.monotonic() - start < seconds:
+            delay = start + sent / 100 - time.monotonic()
+            if delay > 0:
+                received += sum(1 for m in viewer.messages(delay) if m.kind == "mesh")
+            publisher.send(f"frame/{FIGURE}", messages.frame(FIGURE, skeleton["layout"], sent, sent / 100,
+                                                             poses[sent % 100]))
+            sent += 1
+        received += sum(1 for m in viewer.messages(0.5) if m.kind == "mesh")
+        cpu = (cpu_seconds(deformer.pid) - cpu_before) / (time.monotonic() - start)
+    deformer.terminate()
+    deformer.wait()
+    broker.terminate()
+    broker.join()
+    return sent, received, cpu, vertices
 
 
 def measure(kind, seconds):
@@ -249,6 +294,8 @@ def main():
             values = [r[key] for r in results]
             report[f"{kind}_{key}"] = max(values) if key.endswith(("missing", "gaps")) else float(np.median(values))
     joins = late_join()
+    sent, meshes, deform_cpu, vertices = deformer_rate(args.seconds)
+    report.update(deform_frames=sent, deform_meshes=meshes, deform_cpu=deform_cpu, deform_vertices=vertices)
     report["late_join_ms_median"] = float(np.median(joins))
     report["late_join_ms_p90"] = float(np.percentile(joins, 90))
     report["late_join_ms_max"] = float(max(joins))
@@ -269,6 +316,8 @@ def main():
     print(f"late subscriber holds the skeleton:   median {report['late_join_ms_median']:.2f} ms, "
           f"p90 {report['late_join_ms_p90']:.2f} ms, max {report['late_join_ms_max']:.2f} ms "
           f"over 20 joins (target <= 2 ms)")
+    print(f"deformer, {vertices} vertices at 100 Hz:   {meshes} meshes for {sent} frames, "
+          f"{deform_cpu:.0%} of a core (target: keeps up)")
 
 
 if __name__ == "__main__":
