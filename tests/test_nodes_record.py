@@ -118,3 +118,27 @@ def test_recover_refuses_a_file_that_is_no_journal_in_one_line(tmp_path, process
     assert recover.wait(20) == 2
     time.sleep(0.2)
     assert "".join(recover.errors) == f"track: error: {bogus}: not a trackcore journal\n"
+
+
+def test_player_and_recorder_ride_out_a_broker_restart_and_the_take_counts_the_gap(tmp_path, processes, bus_config):
+    bus = processes.start("bus", "--json")
+    json_line(bus)
+    recorder = processes.start("record", "--out", tmp_path, "--json")
+    json_line(recorder)
+    player = processes.start("play", SHARED_BVH / "sinusoidal_4joint.bvh", "--figure", "sine", "--loop",
+                             "--wait", "10", "--json")
+    json_line(player)
+    with Subscriber(["frame/sine"], bus_config) as witness:
+        before = [m["n"] for m in witness.messages(1.5) if m.kind == "frame"]
+        bus.send_signal(signal.SIGKILL)
+        bus.wait(5)
+        time.sleep(1.0)
+        json_line(processes.start("bus", "--json"))
+        after = [m["n"] for m in witness.messages(2.5) if m.kind == "frame"]
+    assert before and after and after[0] > before[-1] + 30
+    assert processes.stop(recorder) == 0 and player.poll() is None
+    event = json_line(recorder)
+    take = take_of(event)
+    frame_numbers = np.rint(take.sequence.times * 60).astype(int)
+    missing = frame_numbers[-1] - frame_numbers[0] + 1 - len(frame_numbers)
+    assert missing >= 30 and take.sequence.meta["lost_frames"] == event["lost"] == missing
