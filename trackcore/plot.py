@@ -24,6 +24,7 @@ ROW_HEIGHT = 220
 MARGIN = 100
 DEFAULT_TRACKS = 4
 _CURVE_SAMPLES = 2000
+_STYLES = ("-", "--", ":", "-.")  # one per overlaid sequence, so they read apart in grey too
 
 
 def track_figure_size(rows, width=WIDTH):
@@ -93,11 +94,11 @@ def plot_tracks(sequences, dofs, out, slopes=False, keys=True, hierarchy=None,
     columns = 2 if slopes else 1
     axes = figure.subplots(len(names), columns, squeeze=False, sharex=True)
     for row, name in enumerate(names):
-        for label, (sequence, _) in series.items():
+        for k, (label, (sequence, _)) in enumerate(series.items()):
             if name not in sequence.channels:
                 continue
             angle = _is_angle(name, hierarchy_of[label])
-            _draw_track(axes[row], sequence, name, label, angle, keys, slopes)
+            _draw_track(axes[row], sequence, name, label, angle, keys, slopes, _STYLES[k % len(_STYLES)])
         unit = "deg" if _is_angle(name, hierarchy_of[next(iter(series))]) else "units"
         axes[row, 0].set_ylabel(f"{name}\n({unit})", fontsize=8)
         if slopes:
@@ -112,16 +113,16 @@ def plot_tracks(sequences, dofs, out, slopes=False, keys=True, hierarchy=None,
     return {"out": str(out), "width": size[0], "height": size[1], "dofs": names}
 
 
-def _draw_track(row_axes, sequence, name, label, angle, keys, slopes):
+def _draw_track(row_axes, sequence, name, label, angle, keys, slopes, style):
     track = sequence.track(name)
     scale = np.degrees(1.0) if angle else 1.0
     start, end = sequence.start, sequence.end
     times = np.linspace(start, end, _CURVE_SAMPLES) if end > start else np.array([start])
-    line, = row_axes[0].plot(times, track(times) * scale, linewidth=1.0, label=label or None)
+    line, = row_axes[0].plot(times, track(times) * scale, style, linewidth=1.0, label=label or None)
     if keys:
         row_axes[0].plot(track.times, track.values * scale, "o", markersize=2.5, color=line.get_color())
     if slopes:
-        row_axes[1].plot(times, track.derivative(times) * scale, linewidth=1.0, color=line.get_color())
+        row_axes[1].plot(times, track.derivative(times) * scale, style, linewidth=1.0, color=line.get_color())
         if keys:
             row_axes[1].plot(track.times, track.slopes * scale, "o", markersize=2.5, color=line.get_color())
     for axes in row_axes:

@@ -33,7 +33,7 @@ def run(args):
     motions = {Path(args.file).name: formats.read(args.file)}
     if args.compare:
         label = Path(args.compare).name
-        motions[label if label not in motions else f"{label} (compare)"] = formats.read(args.compare)
+        motions[label if label not in motions else args.compare] = formats.read(args.compare)
     dofs = None if not args.dofs else [d.strip() for d in args.dofs.split(",") if d.strip()]
     info = plot_tracks(motions, dofs, args.out, slopes=args.slopes, keys=not args.no_keys,
                        width=args.width, height=args.height, title=args.title)
