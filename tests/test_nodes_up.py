@@ -67,7 +67,7 @@ args = ["{tmp_path / 'missing.bvh'}"]
     events = events_until(up, lambda e: e["event"] == "started" and e["node"] == "player", 20)
     exited = [e for e in events if e["event"] == "exited" and e["node"] == "player"]
     assert exited[0]["code"] == -signal.SIGKILL and events[-1]["pid"] != started["player"]
-    time.sleep(1.0)
+    time.sleep(1.5)
     assert processes.stop(up, signal.SIGINT, timeout=30) == 0
     rest = events_until(up, lambda e: e["event"] == "down", 10)
     stops = [e for e in rest if e["event"] == "stopped" and e["node"] != "broken"]
@@ -75,6 +75,8 @@ args = ["{tmp_path / 'missing.bvh'}"]
     assert {e["node"]: e["code"] for e in stops} == {"recorder": 0, "player": 0, "bus": 0}
     assert all(not alive(pid) for pid in [*started.values(), events[-1]["pid"]])
     assert [n["state"] for n in rest[-1]["nodes"]] == ["stopped"] * 4
+    reported = {n["node"]: n["reported"] for n in rest[-1]["nodes"]}
+    assert reported["bus"] == "running" and reported["player"] == "playing" and reported["recorder"] == "recording"
     assert len(list((tmp_path / "takes").glob("sine-*.trk"))) >= 1
 
 

@@ -29,7 +29,11 @@ def run(args):
     running = supervisor.Supervisor(setup, report)
     stop_on_signals(running.stop)
     bus = load(setup.env.get("TRACK_BUS_PUB"), setup.env.get("TRACK_BUS_SUB"))
+    def show(nodes):
+        status("  ".join(f"{n['node']}: {n['reported'] or n['state']}"
+                         + (f" (restarts {n['restarts']})" if n["restarts"] else "") for n in nodes))
+
     with Subscriber(["heartbeat/"], bus) as heartbeats:
-        running.run(heartbeats)
+        running.run(heartbeats, on_status=show)
     event(args.json, event="down", nodes=running.status())
     return 0

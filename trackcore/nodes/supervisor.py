@@ -125,11 +125,20 @@ class Supervisor:
     def stop(self):
         self._stopping = True
 
-    def run(self, heartbeats=None):
-        """Supervise until stopped, then stop every node; ``heartbeats`` is an optional Subscriber."""
+    def run(self, heartbeats=None, on_status=None, every=5.0):
+        """Supervise until stopped, then stop every node.
+
+        ``heartbeats`` is an optional Subscriber of ``heartbeat/``; ``on_status(status())``
+        is called every ``every`` seconds.
+        """
+        next_status = time.monotonic() + every
         try:
             while not self._stopping:
-                self.step(time.monotonic())
+                now = time.monotonic()
+                self.step(now)
+                if on_status and now >= next_status:
+                    next_status = now + every
+                    on_status(self.status())
                 message = heartbeats.recv(0.1) if heartbeats else time.sleep(0.1)
                 if message is not None and message.kind == "heartbeat":
                     self._beat(message)
