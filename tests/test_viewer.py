@@ -119,6 +119,10 @@ def test_frames_arrive_and_are_drawn_with_the_newest_frame(session):
     assert after["framesDrawn"] <= after["framesReceived"]
     assert after["bus"] == "connected" and after["relay"] == "connected"
     assert after["rejected"] == 0 and session.errors == []
+    line = session.page.inner_text("#status")
+    for item in ("figures 1", "received", "drawn", "latency", "dropped", "bus connected", "viewer connected"):
+        assert item in line, line
+    assert f"play-{FIGURE}" in line and "bus" in line.split("nodes", 1)[1]
 
 
 def test_the_page_poses_the_figure_like_python_kinematics(session):
@@ -169,6 +173,50 @@ def test_the_canvas_shows_the_figure_where_its_joints_project(session):
     joint = JOINT / JOINT.sum()
     assert np.abs(hue - joint).sum(axis=-1).min() < 0.05
     assert np.abs(BACKGROUND / BACKGROUND.sum() - joint).sum() > 0.2
+
+
+def test_the_track_panel_draws_the_chosen_dofs(session):
+    session.frames_after(-1, timeout=20)
+    session.page.evaluate(f"window.trackViewer.chooseDofs('{FIGURE}', ['LeftUpLeg.Xrotation', 'LeftLeg.Xrotation'])")
+    time.sleep(0.5)
+    assert session.page.eval_on_selector_all("#dofs option:checked", "options => options.map(o => o.text)") == [
+        "LeftUpLeg.Xrotation", "LeftLeg.Xrotation"]
+    pixels = decode_png(session.page.locator("#tracks").screenshot())
+    for hex_colour in ("f4a259", "5bc0eb"):  # tracks.js colours of the first and second DOF
+        colour = np.array([int(hex_colour[i:i + 2], 16) / 255 for i in (0, 2, 4)])
+        assert (np.abs(pixels - colour).sum(axis=-1) < 0.1).sum() > 50, f"no curve of colour #{hex_colour}"
+
+
+def test_following_keeps_the_figure_in_place_and_reset_fits_it(session):
+    root = "Hips.Xrotation"  # the root joint's frame node (the NEUTRAL "Hips" stays at the origin)
+    session.frames_after(-1, timeout=20)
+    width = session.page.evaluate("document.getElementById('scene').clientWidth")
+    assert session.page.input_value("#follow") == FIGURE
+    for _ in range(3):
+        session.frames_after(session.stats()["lastFrame"][FIGURE]["n"] + 30)
+        x = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{root}')")["x"]
+        assert abs(x - width / 2) < 0.01 * width
+    session.page.select_option("#follow", "")
+    try:
+        session.page.evaluate("window.trackViewer.setPaused(true)")
+        session.page.mouse.move(box_centre(session)[0], box_centre(session)[1])
+        session.page.mouse.down(button="right")
+        session.page.mouse.move(box_centre(session)[0] - 200, box_centre(session)[1], steps=4)  # pan away
+        session.page.mouse.up(button="right")
+        away = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{root}')")["x"]
+        session.page.click("#reset")
+        time.sleep(0.2)
+        fitted = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{root}')")["x"]
+    finally:
+        session.page.evaluate("window.trackViewer.setPaused(false)")
+        session.page.select_option("#follow", FIGURE)
+    assert abs(away - width / 2) > 0.05 * width
+    assert abs(fitted - width / 2) < 0.01 * width
+
+
+def box_centre(session):
+    box = session.page.locator("#scene").bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
 
 
 def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(session):
