@@ -5,7 +5,7 @@ import pytest
 
 from bus_helpers import SHARED_BVH, broker, bus_config, json_line, processes  # noqa: F401
 from trackcore import formats
-from trackcore.bus import Subscriber, messages
+from trackcore.bus import Subscriber
 from trackcore.figure import humanoid
 from trackcore.hierarchy import Hierarchy
 from trackcore.nodes import obj, skin

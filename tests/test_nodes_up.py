@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from bus_helpers import ROOT, SHARED_BVH, bus_config, json_line, processes, wait_until  # noqa: F401
+from bus_helpers import ROOT, SHARED_BVH, bus_config, json_line, processes  # noqa: F401
 from trackcore.nodes import supervisor
 
 
