@@ -69,6 +69,7 @@ def test_every_verb_has_help_with_an_example(verb, capsys):
     (["play", "missing.bvh"], "missing.bvh"),
     (["play", str(SHARED_BVH / "simple_2joint.bvh"), "--speed", "0"], "--speed"),
     (["record", "--out", "/tmp/x", "--compress", "much"], "tolerance"),
+    (["record", "--out", "/proc/no/such/dir"], "cannot record here"),
     (["run", "level", "--map", "tz=rv"], "--map"),
     (["deform", "--mesh", "nowhere.obj"], "nowhere.obj"),
     (["up", "nowhere.toml"], "nowhere.toml"),

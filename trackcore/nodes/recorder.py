@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from trackcore import formats
-from trackcore.errors import TrackError
+from trackcore.errors import FormatError, TrackError
 from trackcore.nodes import journal
 
 
@@ -29,7 +29,10 @@ class Recorder:
     def __init__(self, subscriber, out, *, bvh=False, compress=None, on_take=None):
         self.subscriber = subscriber
         self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise FormatError(f"cannot record here: {error.strerror or error}", out) from None
         self.bvh = bvh
         self.compress = compress
         self.on_take = on_take or (lambda path, meta: None)
