@@ -381,11 +381,13 @@ class Walking(Generator):
         return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
 
     def _above_floor(self, ankle, foot, toe, progress):
-        """Raise a swinging foot to keep its heel and toe tip a little above the floor."""
+        """Raise a swinging foot to keep its heel and toe tip a little above the floor: from the
+        toe-off on it goes up at once (so the toes do not scuff), and comes down smoothly."""
         g = self.geom
         heel_y = (ankle + foot @ g.heel)[1]
         tip_y = (ankle + foot @ (g.ball + leg.rx(toe) @ g.tip))[1]
-        clearance = CLEARANCE * self.ht * math.sin(math.pi * min(max(progress, 0.0), 1.0))
+        arch = math.sin(math.pi * min(max(progress, 0.0), 1.0))
+        clearance = CLEARANCE * self.ht * (math.sqrt(arch) if progress < 0.5 else arch)
         return ankle + [0.0, max(0.0, clearance - min(heel_y, tip_y)), 0.0]
 
     # -- stepping ------------------------------------------------------------------------

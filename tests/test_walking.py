@@ -161,7 +161,7 @@ def test_leg_curves_are_continuous_across_gait_classes(boundary):
 
 
 # -- planted feet -----------------------------------------------------------------------
-@pytest.mark.parametrize("rv", [0.5, 1.0, 2.0])
+@pytest.mark.parametrize("rv", [0.3, 1.0, 2.0, 3.0])
 def test_stance_feet_are_planted_and_never_below_the_floor(humanoid, rv):
     _, _, values = walk(humanoid, 3 * model.timing(rv).cycle, rv=rv)
     for side in ("r", "l"):
