@@ -8,7 +8,7 @@ import pytest
 from trackcore import formats
 from trackcore.cli import main
 from trackcore.constraints import Sphere, floor
-from trackcore.correct import coach_trainee, correct
+from trackcore.correct import boundary_frames, coach_trainee, correct, velocity_jumps
 from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.kinematics import positions
@@ -70,6 +70,20 @@ def test_hard_switching_also_keeps_the_tip_above_and_the_zone_starts_earlier():
     soft = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
     assert hard.trainee_distance.min() > -1e-4
     assert (soft.activity > 0).sum() > (hard.activity > 0).sum()
+
+
+def test_at_100_hz_a_smooth_coach_keeps_its_smoothness_through_the_zone():
+    """Hard switching stops the tip at once: a velocity jump where the coach crosses the floor.
+    With a 4 cm zone the trainee's joint velocities change 10x less there."""
+    h, seq = leg(), bobbing()
+
+    def boundary_jump(thickness):
+        result = coach_trainee(seq, h, [floor(0.05, thickness)], ["tip"])
+        return velocity_jumps(result.times, result.trainee)[boundary_frames(result.coach_distance)].max()
+
+    coach_jump = velocity_jumps(seq.times, seq.sample(seq.times, ["hip.flexion", "knee.flexion"])).max()
+    assert boundary_jump(0.0) > 20 * coach_jump
+    assert boundary_jump(0.0) >= 10 * boundary_jump(0.04)
 
 
 def test_tracks_back_at_the_step_limit_once_the_constraint_vanishes():

@@ -2,19 +2,25 @@
 (the coach) through the secondary task of IK, while half-space constraints on end
 effectors are the main task (Boulic & Thalmann 1992).
 
-At each frame the trainee takes one step toward the coach's posture,
-dz = the norm-limited half gradient of |theta_coach - theta_trainee|^2, and, for the rows of
-the constrained effectors (one per effector and constraint, along the boundary normal),
+At each frame, for each chain, dz = theta_coach - theta_trainee (half the gradient of
+the squared distance to the coach) would bring the trainee onto the coach, where each
+constrained effector is at distance x from its boundary; f = f(x). The main task has one
+row per effector and active constraint, along the boundary normal, asking for the
+displacement f dx + (1 - f) J dz with dx = W - d (onto the zone's outer edge): the
+effector ends at (1 - f) x + f W. The step
 
-    dtheta = J+ (f dx + (1 - f) J dz) + (I - J+ J) dz,    dx = -d (back onto the boundary),
+    dtheta = J+ (f dx + (1 - f) J dz) + (I - J+ J) dz
 
-with f the transition function at the distance the effector would have after dz alone.
-It is computed as dz + J+_damped f (dx - J dz): equal to the line above with the exact
-J+, and, near a singularity, damping only the correction, never the coach's own motion.
-While one effector of a chain is constrained, the others keep the coach's displacement
-along their nearest boundary's normal (a zero-residual row), so rows never appear or
-vanish while a correction is under way. Where no constraint is active the step is dz
-itself: the trainee equals the coach, or tracks back to it at the step limit.
+is taken from the coach's posture plus the last frame's deviation, as
+J+ (goal - now) + (I - J+ J)(-deviation): the main task by damped least squares, the
+secondary task (back onto the coach) in its null space with the exact projector; a few
+Newton rounds then remove the linearization's remainder of the main task. While one
+effector of a chain is constrained, the others keep their distance along their nearest
+boundary (rows with zero residual), so rows never appear or vanish during a correction.
+Where no constraint is active the step is dz itself: the trainee is the coach. Each
+frame's whole step is norm-limited to ``max_step``; when that bites (the coach jumped,
+or a constraint vanished far from it) the trainee tracks back to the coach, and any
+penetration left is pushed back onto the boundary.
 """
 
 from dataclasses import dataclass, field
@@ -271,31 +277,26 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
     quiet = ~(coach_activity > 0).any(axis=(1, 2))
     trainee = np.empty_like(coach)
     activity = np.zeros((frames, len(chain.effectors)))
-    theta = coach[0].copy()
+    theta = None
+    last = None
     for k in range(frames):
         target = coach[k]
-        gap = target - theta
-        unclipped = float(np.linalg.norm(gap)) <= max_step
-        if unclipped and quiet[k]:
-            theta = target.copy()
-        else:
+        wanted = target
+        if not quiet[k]:
             limits = np.column_stack([np.minimum(chain.limits[:, 0], target),
                                       np.maximum(chain.limits[:, 1], target)])
-            dz = gap if unclipped else clip_norm(gap, max_step)
-            trial = target.copy() if unclipped else theta + dz
-            if unclipped:
-                predicted, f = coach_distance[k], coach_activity[k]
-            else:
-                predicted = _distances(chain, trial, base_r[k], base_t[k], constraints)
-                f = np.stack([transition(predicted[:, j], c.thickness) for j, c in enumerate(constraints)], -1)
-            if (f > 0).any():
-                trial = trial + _correction(chain, theta, dz, f, predicted, base_r[k], base_t[k], constraints,
-                                            trial, limits, damping)
-                trial = _resolve_penetration(chain, trial, base_r[k], base_t[k], constraints, limits, tolerance,
+            wanted = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k], base_t[k],
+                                          constraints, limits, tolerance, damping, last)
+            activity[k] = coach_activity[k].max(axis=1)
+        if theta is None or float(np.linalg.norm(wanted - theta)) <= max_step:
+            theta = wanted.copy()
+        else:  # too far for one step (the coach jumped, or the constraint vanished far away): track back
+            theta = theta + clip_norm(wanted - theta, max_step)
+            if not quiet[k]:
+                theta = _resolve_penetration(chain, theta, base_r[k], base_t[k], constraints, limits, tolerance,
                                              damping)
-            theta = trial
-            activity[k] = f.max(axis=1)
         trainee[k] = theta
+        last = None if quiet[k] else theta - target
     return trainee, activity
 
 
@@ -325,15 +326,29 @@ def _row_set(f, predicted):
     return rows
 
 
-def _correction(chain, theta, dz, f, predicted, base_r, base_t, constraints, trial, limits, damping):
-    """f (dx - J dz), dx = W - d onto the zone's outer edge, by damped least squares at the trainee's posture."""
-    pose = chain.pose(theta, base_r, base_t)
-    rows = _row_set(f, predicted)
-    jacobian, distances, keys = _rows(chain, pose, constraints, rows)
-    weight = np.array([f[e, k] for e, k in keys])
-    edge = np.array([constraints[k].thickness for _, k in keys])
-    residual = weight * (edge - distances - jacobian @ dz)
-    return limited_step(jacobian, residual, None, trial, limits, damping)
+def _correction(chain, coach, f, distance, base_r, base_t, constraints, limits, tolerance, damping, last=None,
+                rounds=4):
+    """The joint change from the coach's posture that puts each constrained effector at
+    (1 - f) x + f W from its boundary (x: its coach's distance), the chain's other
+    effectors keeping their distance along their nearest boundary.
+
+    It starts from the last frame's change ``last`` and takes the step
+    J+ (goal - now) + (I - J+ J) dz with dz = -last: the main task by damped least squares,
+    the secondary one (back onto the coach) in its null space; then Newton rounds on the
+    main task's remainder.
+    """
+    rows = _row_set(f, distance)
+    keys = list(zip(*np.nonzero(rows)))
+    goal = np.array([(1 - f[e, k]) * distance[e, k] + f[e, k] * constraints[k].thickness for e, k in keys])
+    change = np.zeros(coach.size) if last is None else last.copy()
+    for round_ in range(rounds):
+        jacobian, now, _ = _rows(chain, chain.pose(coach + change, base_r, base_t), constraints, rows)
+        residual = goal - now
+        secondary = -change if round_ == 0 and last is not None else None
+        if secondary is None and np.abs(residual).max() <= tolerance:
+            break
+        change = change + limited_step(jacobian, residual, secondary, coach + change, limits, damping)
+    return change
 
 
 def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tolerance, damping, rounds=4):
