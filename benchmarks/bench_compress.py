@@ -33,13 +33,15 @@ FILE = ROOT.parent / "shared" / "data" / "bvh" / "cmu_01_01.bvh"
 BARS = {"refit / RDP keys": 0.5, "refit / track1994 keys": 0.7, "refit time / load time": 10.0}
 
 
-def best_time(action, repeats):
-    best = np.inf
+def best_times(actions, repeats):
+    """Best wall time of each action, run in turn ``repeats`` times (so they share the machine's load)."""
+    best, results = [np.inf] * len(actions), [None] * len(actions)
     for _ in range(repeats):
-        started = time.perf_counter()
-        result = action()
-        best = min(best, time.perf_counter() - started)
-    return best, result
+        for k, action in enumerate(actions):
+            started = time.perf_counter()
+            results[k] = action()
+            best[k] = min(best[k], time.perf_counter() - started)
+    return best, results
 
 
 def rdp_keys(times, values, tolerance):
@@ -114,12 +116,12 @@ def loosest(run, low, high, steps=10):
 
 def main():
     global FIGURE
-    formats.read(FILE)  # imports and plugin discovery are not part of loading the file
-    load_time, motion = best_time(lambda: formats.read(FILE), 5)
+    motion = formats.read(FILE)  # imports and plugin discovery are not part of loading the file
     FIGURE = Figure(motion)
     bound = FIGURE.bound
-    run_time, ours = best_time(lambda: compress(motion.sequence, bound, hierarchy=motion.hierarchy,
-                                                metric="position"), 3)
+    (load_time, run_time), (_, ours) = best_times(
+        [lambda: formats.read(FILE),
+         lambda: compress(motion.sequence, bound, hierarchy=motion.hierarchy, metric="position")], 7)
     our_keys = ours.key_count()
     our_error = FIGURE.error(ours.sample(FIGURE.times, motion.hierarchy.dofs))
     rdp = loosest(lambda s: FIGURE.rdp(s, "standard"), 1e-4, 10.0)
