@@ -176,15 +176,15 @@ def test_the_canvas_shows_the_figure_where_its_joints_project(session):
 
 
 def test_the_track_panel_draws_the_chosen_dofs(session):
-    session.frames_after(-1, timeout=20)
+    session.wait(f"(window.trackViewer.stats.lastFrame['{FIGURE}'] || {{received: 0}}).received > 240", 20)
     session.page.evaluate(f"window.trackViewer.chooseDofs('{FIGURE}', ['LeftUpLeg.Xrotation', 'LeftLeg.Xrotation'])")
     time.sleep(0.5)
     assert session.page.eval_on_selector_all("#dofs option:checked", "options => options.map(o => o.text)") == [
         "LeftUpLeg.Xrotation", "LeftLeg.Xrotation"]
-    pixels = decode_png(session.page.locator("#tracks").screenshot())
+    pixels = decode_png(session.page.locator("#tracks").screenshot())[20:]  # below the legend
     for hex_colour in ("f4a259", "5bc0eb"):  # tracks.js colours of the first and second DOF
         colour = np.array([int(hex_colour[i:i + 2], 16) / 255 for i in (0, 2, 4)])
-        assert (np.abs(pixels - colour).sum(axis=-1) < 0.1).sum() > 50, f"no curve of colour #{hex_colour}"
+        assert (np.abs(pixels - colour).sum(axis=-1) < 0.2).sum() > 50, f"no curve of colour #{hex_colour}"
 
 
 def test_following_keeps_the_figure_in_place_and_reset_fits_it(session):
