@@ -23,6 +23,7 @@ import numpy as np
 
 from generators import walking_leg as leg
 from generators import walking_model as model
+from generators.walking_curves import CurveSet
 from generators.walking_path import Path
 from trackcore.errors import ParameterError
 from trackcore.generator import Generator
@@ -52,6 +53,8 @@ def _schema():
               help="normalized velocity RV = V / Ht"),
         Param("step_length", float, 1.0, low=0.8, high=1.2, help="step-length factor lambda"),
         Param("path", str, "straight", help="straight, circle:R (R < 0 turns right) or x,z;x,z;... metres"),
+        Param("curves", str, None, help="TOML file of measured leg and arm curves replacing the model's "
+                                        "(see generators/walking_curves.py)"),
         Param("feet", str, "planted", choices=("planted", "model"),
               help="planted: stance feet held by leg IK; model: the model's joint curves as they are"),
         Param("smoothing", float, 0.3, low=0, high=5, unit="s",
@@ -101,13 +104,14 @@ class Walking(Generator):
         self.pelvis_rest = np.array(h.node("pelvis").offset, dtype=float)
         self.columns = {name: int(h.dof_index([name])[0]) for name in h.dofs}
         self.path = Path.parse(self.values["path"])
+        self.measured = CurveSet.load(self.values["curves"]) if self.values["curves"] else None
         self.current = self._targets(self.values)
         self.phase, self.s, self.time = 0.0, 0.0, None
         self.legs = self._plant_initial_feet()
 
     def changed(self, changes):
-        if "path" in changes:
-            raise ParameterError("walking: the path cannot change while walking; reset instead")
+        if "path" in changes or "curves" in changes:
+            raise ParameterError("walking: the path and the curves cannot change while walking; reset instead")
         self._targets(self.values)
 
     def _targets(self, values):
@@ -145,6 +149,8 @@ class Walking(Generator):
         """Personified trajectories at the reference leg's ``phase`` (degrees, fractions of Ht)."""
         c = self.current
         raw = model.trajectories(c["rv"], phase, c["step_length"])
+        if self.measured is not None:
+            raw = self.measured.replace(raw, c["rv"], phase)
         return {name: float(raw[name]) * c[f"{name}_gain"] + c.get(f"{name}_offset", 0.0) for name in raw}
 
     def _model_values(self, phase, ground, heading):
