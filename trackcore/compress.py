@@ -513,9 +513,10 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     A joint's error is the largest of its tracks' value errors, each weighted by the
     farthest distance it can move a point (its lever arm). Every joint starts with the
     whole bound; the result is checked by forward kinematics, and the joints above any
-    point still out of bound are tightened in proportion, the refinement going on from
-    the keys already chosen. After a few rounds they are held to zero error (every
-    sample kept), so the bound is always met at the samples.
+    point still out of bound are tightened (most those whose error is largest where the
+    point is worst), the refinement going on from the keys already chosen. After a few
+    rounds they are held to zero error (every sample kept), so the bound is always met
+    at the samples.
     """
     if not bound > 0:
         raise ParameterError("a position tolerance must be a positive length")
@@ -547,15 +548,34 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
             fitted[rows_done], linear[rows_done], approx[rows_done]
         pose = frames.copy()
         pose[:, columns] = approx_out[rows].T
-        error = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2).max(axis=0))
+        distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
+        error = distance.max(axis=0)
         if np.all(error <= bound):
             break
-        factor = np.ones(groups)
-        for k in np.flatnonzero(error > bound):
-            factor[movers[k]] = np.minimum(factor[movers[k]], 0.8 * bound / error[k])
-        tolerance = tolerance * factor if attempt < _ROUNDS - 1 else np.where(factor < 1.0, 0.0, tolerance)
+        if attempt < _ROUNDS - 1:
+            factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound)
+        else:  # the last resort: every joint moving a point out of bound keeps all its samples
+            factor = np.ones(groups)
+            factor[[g for k in np.flatnonzero(error > bound) for g in movers[k]]] = 0.0
+        tolerance = tolerance * factor
         active = factor < 1.0
     return _build(sequence, names, problem, mask, slopes_out, linear_out)
+
+
+def _tightening(group_error, distance, error, movers, bound):
+    """Per group, the factor its tolerance is multiplied by for the points out of bound.
+
+    At the frame where a point is worst, each group moving it is tightened by
+    (0.8 bound / error) raised to its share of the largest group error there, so the
+    joints that caused the excess are tightened most and the others hardly at all.
+    """
+    factor = np.ones(group_error.shape[0])
+    for k in np.flatnonzero(error > bound):
+        moving = np.array(movers[k])
+        at_worst = group_error[moving, int(np.argmax(distance[:, k]))]
+        share = at_worst / max(float(at_worst.max()), 1e-300)
+        factor[moving] = np.minimum(factor[moving], (0.8 * bound / error[k]) ** share)
+    return factor
 
 
 def _full_pose(sequence, hierarchy, times):
