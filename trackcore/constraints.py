@@ -100,7 +100,9 @@ class Plane(Constraint):
         return (np.asarray(points, dtype=float) - self.point) @ self.normal
 
     def normal_at(self, points):
-        return np.broadcast_to(self.normal, np.shape(points)).copy()
+        out = np.empty(np.shape(points))
+        out[...] = self.normal
+        return out
 
 
 class Sphere(Constraint):

@@ -306,23 +306,29 @@ def _distances(chain, theta, base_r, base_t, constraints):
 
 
 def _rows(chain, pose, constraints, active):
-    """One Jacobian row per (effector, constraint) in ``active`` (E, K): n^T J, and the distances d."""
+    """The main task's rows for the (effector, constraint) pairs set in ``active`` (E, K), in
+    ``np.nonzero`` order: n^T J along each boundary's normal (R, D), and the distances d (R,)."""
     jacobian = chain.jacobian(pose)
     points = chain.effector_positions(pose)
-    rows, distances, keys = [], [], []
-    for e, k in zip(*np.nonzero(active)):
-        normal = constraints[k].normal_at(points[e])
-        rows.append(normal @ jacobian[e])
-        distances.append(float(constraints[k].distance(points[e])))
-        keys.append((e, k))
-    return np.array(rows), np.array(distances), keys
+    effector, constraint = np.nonzero(active)
+    normals = np.empty((effector.size, 3))
+    distances = np.empty(effector.size)
+    for k, boundary in enumerate(constraints):
+        chosen = constraint == k
+        if chosen.any():
+            normals[chosen] = boundary.normal_at(points[effector[chosen]])
+            distances[chosen] = boundary.distance(points[effector[chosen]])
+    return np.einsum("ri,rid->rd", normals, jacobian[effector]), distances
 
 
 def _row_set(f, predicted):
     """Active rows, plus for every effector without any, its nearest boundary (a row with zero residual)."""
+    if f.shape[1] == 1:
+        return np.ones(f.shape, dtype=bool)
     rows = f > 0
     idle = ~rows.any(axis=1)
-    rows[np.nonzero(idle)[0], np.argmin(predicted[idle], axis=1)] = True
+    if idle.any():
+        rows[np.nonzero(idle)[0], np.argmin(predicted[idle], axis=1)] = True
     return rows
 
 
@@ -338,11 +344,13 @@ def _correction(chain, coach, f, distance, base_r, base_t, constraints, limits, 
     main task's remainder.
     """
     rows = _row_set(f, distance)
-    keys = list(zip(*np.nonzero(rows)))
-    goal = np.array([(1 - f[e, k]) * distance[e, k] + f[e, k] * constraints[k].thickness for e, k in keys])
+    effector, constraint = np.nonzero(rows)
+    weight = f[effector, constraint]
+    edge = np.array([c.thickness for c in constraints])[constraint]
+    goal = (1 - weight) * distance[effector, constraint] + weight * edge
     change = np.zeros(coach.size) if last is None else last.copy()
     for round_ in range(rounds):
-        jacobian, now, _ = _rows(chain, chain.pose(coach + change, base_r, base_t), constraints, rows)
+        jacobian, now = _rows(chain, chain.pose(coach + change, base_r, base_t), constraints, rows)
         residual = goal - now
         secondary = -change if round_ == 0 and last is not None else None
         if secondary is None and np.abs(residual).max() <= tolerance:
@@ -359,9 +367,8 @@ def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tole
         if not inside.any():
             break
         rows = _row_set(inside.astype(float), distance)
-        pose = chain.pose(theta, base_r, base_t)
-        jacobian, distances, keys = _rows(chain, pose, constraints, rows)
-        residual = np.array([-d if inside[e, k] else 0.0 for d, (e, k) in zip(distances, keys)])
+        jacobian, now = _rows(chain, chain.pose(theta, base_r, base_t), constraints, rows)
+        residual = np.where(inside[np.nonzero(rows)], -now, 0.0)
         theta = theta + limited_step(jacobian, residual, None, theta, limits, damping)
     return theta
 
