@@ -281,23 +281,28 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
     last = None
     for k in range(frames):
         target = coach[k]
-        wanted = target
+        wanted, limits = target, None
         if not quiet[k]:
-            limits = np.column_stack([np.minimum(chain.limits[:, 0], target),
-                                      np.maximum(chain.limits[:, 1], target)])
+            limits = _envelope(chain.limits, target)
             wanted = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k], base_t[k],
                                           constraints, limits, tolerance, damping, last)
             activity[k] = coach_activity[k].max(axis=1)
-        if theta is None or float(np.linalg.norm(wanted - theta)) <= max_step:
-            theta = wanted.copy()
-        else:  # too far for one step (the coach jumped, or the constraint vanished far away): track back
-            theta = theta + clip_norm(wanted - theta, max_step)
-            if not quiet[k]:
-                theta = _resolve_penetration(chain, theta, base_r[k], base_t[k], constraints, limits, tolerance,
-                                             damping)
+        if theta is not None and float(np.linalg.norm(wanted - theta)) > max_step:
+            # too far for one step (the coach jumped, or a constraint vanished far away): track back
+            wanted = theta + clip_norm(wanted - theta, max_step)
+            limits = _envelope(chain.limits, target) if limits is None else limits
+        if limits is not None:
+            wanted = _resolve_penetration(chain, wanted, base_r[k], base_t[k], constraints, limits, tolerance,
+                                          damping)
+        theta = wanted.copy()
         trainee[k] = theta
         last = None if quiet[k] else theta - target
     return trainee, activity
+
+
+def _envelope(limits, values):
+    """Joint limits (D, 2) widened to include ``values`` (the coach's own, which may exceed them)."""
+    return np.column_stack([np.minimum(limits[:, 0], values), np.maximum(limits[:, 1], values)])
 
 
 def _distances(chain, theta, base_r, base_t, constraints):
