@@ -538,7 +538,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     dof_names = [n for n in names if n in dofs]
     columns = [hierarchy.dofs.index(n) for n in dof_names]
     rows = [j for j, n in enumerate(names) if n in dofs]
-    mask, active = None, None
+    mask, active, distance, previous = None, None, None, None
     slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
     for attempt in range(_ROUNDS + 1):
         problem = _Problem(times, values, slopes, member, weights, tolerance)
@@ -548,7 +548,15 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
             fitted[rows_done], linear[rows_done], approx[rows_done]
         pose = frames.copy()
         pose[:, columns] = approx_out[rows].T
-        distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
+        if distance is None:
+            changed = np.arange(times.size)
+            distance = np.empty((times.size, len(points)))
+        else:  # only frames where a curve changed need forward kinematics again
+            changed = np.flatnonzero(np.any(pose != previous, axis=1))
+        if changed.size:
+            moved = positions(hierarchy, pose[changed], nodes=points)
+            distance[changed] = np.sqrt(((reference[changed] - moved) ** 2).sum(axis=2))
+        previous = pose
         error = distance.max(axis=0)
         if np.all(error <= bound):
             break
