@@ -45,14 +45,14 @@ def boundary_jumps(result):
 
 
 def report(label, h, sequence, effectors, level, thickness, rates):
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     result = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=100.0)
-    seconds = time.perf_counter() - began
+    seconds, cpu = time.perf_counter() - began, time.process_time() - began_cpu
     duration = float(result.times[-1] - result.times[0])
     summary = result.summary()
     print(label)
     print(f"  {result.times.size} frames at 100 Hz ({duration:.2f} s of motion) corrected in {seconds:.3f} s: "
-          f"{duration / seconds:.1f}x real time")
+          f"{duration / seconds:.1f}x real time ({cpu:.3f} s of CPU: {duration / cpu:.1f}x; the machine is shared)")
     print(f"  deepest penetration before {summary['before']['deepest_penetration']:.4g}, "
           f"after {summary['after']['deepest_penetration']:.4g}; violating frames "
           f"{summary['before']['violating_frames']} -> {summary['after']['violating_frames']}; "
