@@ -27,6 +27,7 @@ LIMITS = dict(
 
 _unpack = functools.partial(msgpack.unpackb, raw=False, strict_map_key=True, **LIMITS)
 _KNOWN = frozenset(KINDS)
+# exact Python types of what msgpack decodes (bool is its own type, so never an int here)
 _NUMBER = (int, float)
 _COMMON = {"v": int, "src": str, "seq": int, "stamp": int}
 _FIELDS = {
@@ -41,8 +42,23 @@ _FIELDS = {
 }
 _OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict},
              "input": {"motion": list, "info": dict}}
-_REQUIRED = {kind: tuple({**_COMMON, **table}.items()) for kind, table in _FIELDS.items()}
-_ABSENT = object()
+
+
+class _Absent:
+    """The type of a missing field, allowed for optional ones."""
+
+
+_ABSENT = _Absent()
+
+
+def _types(kinds, optional=False):
+    kinds = set(kinds) if isinstance(kinds, tuple) else {kinds}
+    return frozenset(kinds | {_Absent}) if optional else frozenset(kinds)
+
+
+_CHECKS = {kind: tuple((key, _types(t)) for key, t in {**_COMMON, **table}.items())
+           + tuple((key, _types(t, optional=True)) for key, t in _OPTIONAL.get(kind, {}).items())
+           for kind, table in _FIELDS.items()}
 
 
 class WireError(FormatError):
@@ -136,16 +152,12 @@ def _check_topic(topic):
 
 
 def _check_fields(kind, fields):
-    for key, kinds in _REQUIRED[kind]:
-        try:
-            value = fields[key]
-        except KeyError:
-            raise WireError("missing_field", f"{kind} message without {key!r}") from None
-        if value.__class__ is bool or not isinstance(value, kinds):
-            raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
-    for key, kinds in _OPTIONAL.get(kind, {}).items():
-        value = fields.get(key, _ABSENT)
-        if value is not _ABSENT and (value.__class__ is bool or not isinstance(value, kinds)):
+    get = fields.get
+    for key, types in _CHECKS[kind]:
+        value = get(key, _ABSENT)
+        if type(value) not in types:
+            if value is _ABSENT:
+                raise WireError("missing_field", f"{kind} message without {key!r}")
             raise WireError("bad_field", f"{kind}.{key} is {type(value).__name__}")
     if fields["seq"] < 0:
         raise WireError("bad_field", "seq < 0")
