@@ -106,6 +106,7 @@ class Walking(Generator):
         self.path = Path.parse(self.values["path"])
         self.measured = CurveSet.load(self.values["curves"]) if self.values["curves"] else None
         self.current = self._targets(self.values)
+        self._memo = {}
         self.phase, self.s, self.time = 0.0, 0.0, None
         self.legs = self._plant_initial_feet()
 
@@ -131,7 +132,9 @@ class Walking(Generator):
         targets = self._targets(self.values)
         tau = self.values["smoothing"]
         weight = 1.0 if tau == 0 else 1.0 - math.exp(-dt / tau)
-        self.current = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
+        eased = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
+        if eased != self.current:
+            self.current, self._memo = eased, {}
 
     # -- the model pose ----------------------------------------------------------------
     @property
@@ -252,7 +255,7 @@ class Walking(Generator):
         else:
             leading = next(iter(preferred))
             height = preferred[leading]
-        straight = self._leg_length(self._curves(0.0))
+        straight = self._strike_length()
         caps = [self._reach(leading, pelvis_r, origin, planted[leading][0], straight)]
         if len(planted) == 2:
             rolled = self._stance_target(self.legs[trailing], -MAX_ROLL)[0]
@@ -261,7 +264,21 @@ class Walking(Generator):
             caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight) + slack)
         return min([height] + caps)
 
+    def _remembered(self, key, compute):
+        """A value that depends only on the current parameters, computed once until they change."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
+
+    def _strike_length(self):
+        """Hip-to-ankle distance of the leg at heel strike (the model's knee there)."""
+        return self._remembered("strike length", lambda: self._leg_length(self._curves(0.0)))
+
     def _stance_shift(self):
+        """See :meth:`_compute_stance_shift` (remembered until the parameters change)."""
+        return self._remembered("stance shift", self._compute_stance_shift)
+
+    def _compute_stance_shift(self):
         """How far back of the model's footprint a foot lands (m), centring its stance on the model's.
 
         The model's legs sweep further in a stance than the pelvis travels at the timing
@@ -293,13 +310,13 @@ class Walking(Generator):
         foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
         ankle = foot["ankle"] - [0.0, foot["heel"][1], 0.0]
         ankle = ankle - self._stance_shift() * np.array([np.sin(heading), 0.0, np.cos(heading)])
-        landing = self._reach(side, pelvis_r, origin, ankle, self._leg_length(self._curves(0.0)))
+        landing = self._reach(side, pelvis_r, origin, ankle, self._strike_length())
         return landing
 
     def _within_reach(self, side, pelvis_r, pelvis_p, ankle):
         """A swinging foot the leg, as straight as at heel strike, cannot reach comes nearer, level."""
         hip = self._hip(side, pelvis_r, pelvis_p)
-        length = self._leg_length(self._curves(0.0))
+        length = self._strike_length()
         reach = ankle - hip
         if np.linalg.norm(reach) <= length:
             return ankle
