@@ -219,7 +219,7 @@ def box_centre(session):
     return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
 
 
-def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(session):
+def test_ctrl_drag_sends_trackball_input_and_plain_drags_and_the_wheel_move_the_camera(session):
     session.frames_after(-1, timeout=20)
     box = session.page.locator("#scene").bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -249,9 +249,18 @@ def test_ctrl_drag_sends_trackball_input_and_a_plain_drag_orbits_the_camera(sess
             mouse.up()
             time.sleep(0.2)
             after = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
+            feet = [session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{foot}')")
+                    for foot in ("LeftFoot", "RightFoot")]
+            for _ in range(3):
+                mouse.wheel(0, -100)
+            time.sleep(0.2)
+            closer = [session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{foot}')")
+                      for foot in ("LeftFoot", "RightFoot")]
         finally:
             session.page.evaluate("window.trackViewer.setPaused(false)")
         assert math.hypot(after["x"] - before["x"], after["y"] - before["y"]) > 5
+        apart = [math.hypot(a["x"] - b["x"], a["y"] - b["y"]) for a, b in (feet, closer)]
+        assert apart[1] > 1.2 * apart[0]  # zoomed in: the feet are further apart on screen
         assert [m for m in listener.messages(0.5) if m.kind == "input"] == []
 
 

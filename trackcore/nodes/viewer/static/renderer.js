@@ -160,7 +160,9 @@ export class Renderer {
   /** Upload positions (Float32Array of triples) with smooth normals computed from the faces. */
   updateMesh(mesh, positions) {
     const gl = this.gl;
-    const count = positions.length / 3, data = new Float32Array(6 * count), faces = mesh.faces;
+    const count = positions.length / 3, faces = mesh.faces;
+    if (!mesh.scratch || mesh.scratch.length !== 6 * count) mesh.scratch = new Float32Array(6 * count);
+    const data = mesh.scratch.fill(0);
     for (let f = 0; f < faces.length; f += 3) {
       const a = 3 * faces[f], b = 3 * faces[f + 1], c = 3 * faces[f + 2];
       const ux = positions[b] - positions[a], uy = positions[b + 1] - positions[a + 1], uz = positions[b + 2] - positions[a + 2];
