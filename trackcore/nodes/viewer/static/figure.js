@@ -29,6 +29,16 @@ class History {
     return age < this.count ? (this.next - 1 - age + HISTORY) % HISTORY : -1;
   }
 
+  /** Key marks held (DOF samples flagged as keys). */
+  keyCount() {
+    let count = 0;
+    for (let age = 0; age < this.count; age++) {
+      const s = this.slot(age);
+      for (let d = 0; d < this.dofs; d++) count += this.keyed[s * this.dofs + d];
+    }
+    return count;
+  }
+
   push(t, values, slopes, keyed) {
     const s = this.next, d = this.dofs;
     this.t[s] = t;

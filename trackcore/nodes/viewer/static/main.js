@@ -22,7 +22,7 @@ const panel = new TrackPanel($("tracks"));
 const figures = new Map();
 const rates = new Rates();
 const state = { paused: false, follow: null, chosen: null, userChose: false, relay: null, viewProjection: null,
-  fitted: false, skeleton: true, mesh: true, tracksDrawn: 0 };
+  fitted: false, skeleton: true, mesh: true, tracksDrawn: 0, tracksStale: false };
 const stats = {
   figures: [], framesReceived: 0, framesDrawn: 0, dropped: 0, meshesReceived: 0, meshesDrawn: 0,
   receivedPerSecond: 0, drawnPerSecond: 0, latencyMs: null, relay: "connecting", bus: "unknown",
@@ -58,10 +58,11 @@ function addSkeleton(fields) {
   if (held && held.layout === fields.layout) return;
   const figure = new Figure(fields);
   figure.color = boneColor([...figures.keys()].filter((n) => n !== fields.figure).length);
-  figure.rigid = figure.rigidMeshes.map(([node, i]) => ({
-    node: i, mesh: renderer.createMesh(new Uint32Array(node.mesh.faces.flat()), node.mesh.vertices.length),
-  }));
-  figure.rigid.forEach((part, k) => renderer.updateMesh(part.mesh, new Float32Array(figure.rigidMeshes[k][0].mesh.vertices.flat())));
+  figure.rigid = figure.rigidMeshes.map(([node, i]) => {
+    const mesh = renderer.createMesh(new Uint32Array(node.mesh.faces.flat()), node.mesh.vertices.length);
+    renderer.updateMesh(mesh, new Float32Array(node.mesh.vertices.flat()));
+    return { node: i, mesh };
+  });
   if (held && held.skin) figure.skin = held.skin;
   figures.set(fields.figure, figure);
   if (!held) state.fitted = false;
@@ -138,9 +139,9 @@ function tick(now) {
     renderer.draw(viewProjection, camera.light(), buildScene(figures, camera.target, state));
     state.viewProjection = viewProjection;
     camera.changed = false;
+    state.tracksStale = true;
     rates.work(performance.now() - started);
   }
-  if (changed) state.tracksStale = true;
   if (panel.changed || (state.tracksStale && now - state.tracksDrawn > TRACKS_PERIOD)) {
     drawTracks();
     panel.changed = state.tracksStale = false;
@@ -249,16 +250,7 @@ window.trackViewer = {
     selectDofs(state.chosen.dofs);
     panel.changed = true;
   },
-  keysShown: (figureName) => {
-    const figure = figures.get(figureName);
-    if (!figure) return 0;
-    let count = 0;
-    for (let age = 0; age < figure.history.count; age++) {
-      const s = figure.history.slot(age);
-      for (let d = 0; d < figure.dofs.length; d++) count += figure.history.keyed[s * figure.dofs.length + d];
-    }
-    return count;
-  },
+  keysShown: (name) => (figures.has(name) ? figures.get(name).history.keyCount() : 0),
   setPaused,
   fit,
 };
