@@ -65,7 +65,7 @@ class Relay:
 
     async def page(self, request):
         """One page's WebSocket: a snapshot, then every new message (latest only); pointer events back."""
-        websocket = web.WebSocketResponse(heartbeat=10.0, max_msg_size=64 * 1024)
+        websocket = web.WebSocketResponse(heartbeat=10.0, timeout=2.0, max_msg_size=64 * 1024)
         await websocket.prepare(request)
         outbox = Outbox()
         outbox.put("status", json.dumps(self.status()))
