@@ -101,11 +101,16 @@ def prefix(topic):
 
 def encode(topic, fields):
     """One frame for ``topic`` and the map ``fields`` (common fields included by the caller)."""
-    _check_topic(topic)
-    frame = topic.encode() + b"\0" + msgpack.packb(fields, use_bin_type=True)
+    frame = _head(topic) + msgpack.packb(fields, use_bin_type=True)
     if len(frame) > MAX_MESSAGE:
         raise WireError("oversized", f"{len(frame)} bytes > {MAX_MESSAGE}")
     return frame
+
+
+@functools.lru_cache(maxsize=4096)
+def _head(topic):
+    _check_topic(topic)
+    return topic.encode() + b"\0"
 
 
 def split(frame):
