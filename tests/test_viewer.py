@@ -313,6 +313,20 @@ def test_a_second_figure_with_free_nodes_published_keys_and_a_mesh(session):
     assert stats["rejected"] == 0
 
 
+def test_the_humanoid_is_drawn_with_its_heel_and_toe_effectors(session, humanoid):
+    skeleton = messages.skeleton("humanoid", humanoid, 100.0)
+    with Publisher("humanoid", session.config) as publisher:
+        assert publisher.wait_for_subscriber("skeleton/humanoid", 10)
+        publisher.send("skeleton/humanoid", skeleton, retain=True)
+        session.wait("window.trackViewer.stats.figures.includes('humanoid')")
+    parts = session.page.evaluate("window.trackViewer.parts('humanoid')")
+    frames = [humanoid.nodes[g.frame].name for g in humanoid.groups]
+    assert sorted(parts["joints"]) == sorted(frames)
+    assert sorted(parts["feet"]) == ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
+    assert sorted(parts["effectors"]) == sorted(["head_top", "l_hand", "r_hand", *parts["feet"]])
+    assert parts["bones"] == sum(1 for n in humanoid.nodes if n.parent is not None and any(n.offset))
+
+
 def test_the_page_reconnects_when_the_viewer_restarts(session):
     session.frames_after(-1, timeout=20)
     port = session.port

@@ -241,6 +241,13 @@ window.trackViewer = {
     return figure ? figure.model.names.map((_, i) => figure.position(i)) : null;
   },
   nodeNames: (name) => (figures.has(name) ? [...figures.get(name).model.names] : null),
+  parts: (name) => {
+    const figure = figures.get(name);
+    if (!figure) return null;
+    const names = (list) => list.map((i) => figure.model.names[i]);
+    return { joints: names(figure.joints), effectors: names(figure.effectors), feet: names([...figure.feet]),
+      free: names(figure.free), bones: figure.segments.length };
+  },
   chooseDofs: (figureName, names) => {
     const figure = figures.get(figureName);
     $("track-figure").value = figureName;
