@@ -7,14 +7,18 @@ a path at the speed V, and keeps each stance foot planted with a closed-form leg
 (:mod:`generators.walking_leg`):
 
 - a stance foot rolls on its footprint: about the heel while the model's foot pitch is
-  toe-up, then about the ball with the toes flat; its yaw stays that of the footprint;
+  toe-up, then about the ball with the toes flat; its yaw stays that of the footprint; it
+  rolls further onto its toes when the leg cannot reach it, puts its heel down first when
+  the leg would have to bend more than the model's knee;
 - the pelvis height is the one at which the stance leg reaches its foot with the model's
-  knee flexion, so in single support the stance knee follows the model exactly (in double
-  support the preference passes from the trailing leg to the leading one);
-- a swing foot follows the model's foot, blended from where it left the floor to where
-  it will land (the model heel, on the floor), and is kept a little above the floor; the
-  pelvis eases down during the swing to the height from which the leg, as straight as at
-  heel strike, reaches the model's footprint.
+  knee flexion, so in single support the stance knee follows the model (in double support
+  the preference passes from the trailing leg to the leading one);
+- a swing foot follows the model's foot, eased from where it left the floor, kept a little
+  above the floor, and down onto it at heel strike; before that the pelvis eases down (at
+  most MAX_DROP) to where the leg, as straight as at heel strike, reaches the model's
+  footprint, and the foot lands nearer if it still cannot.
+
+docs/generators.md has the measured slip, penetration, timing and deviations.
 """
 
 import math
@@ -36,10 +40,11 @@ SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
 CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
 MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
-LANDING = 0.3
-ROLL_RATE = math.radians(300)  # per second: how fast a planted foot's heel may rise or fall (ours)
+ROLL_RATE = math.radians(300)  # per second: how fast a roll may leave the model's (ours)
 ROLL_STEPS = 24  # samples searched for the roll nearest the model's (then bisected)
-MAX_DROP = 0.04  # of Ht: how far the pelvis goes down for a heel strike; further, the foot lands nearer (ours)  # the swing progress from which the foot heads for the floor (ours)
+LANDING = 0.3  # the swing progress from which the pelvis eases down for the heel strike (ours)
+MAX_DROP = 0.04  # of Ht: how far it goes down at most; further, the foot lands nearer (ours)
+TOUCH_DOWN = 0.7  # the swing progress from which the heel heads for the floor (ours)
 
 
 def _schema():
@@ -107,7 +112,7 @@ class Walking(Generator):
         self.measured = CurveSet.load(self.values["curves"]) if self.values["curves"] else None
         self.current = self._targets(self.values)
         self._memo = {}
-        self.phase, self.s, self.time = 0.0, 0.0, None
+        self.phase, self.s = 0.0, 0.0
         self.legs = self._plant_initial_feet()
 
     def changed(self, changes):
@@ -227,16 +232,14 @@ class Walking(Generator):
         return math.sqrt(g.thigh ** 2 + g.shank ** 2 + 2 * g.thigh * g.shank * math.cos(knee))
 
     def _hip(self, side, pelvis_r, origin):
+        """World position of a hip joint."""
         return origin + pelvis_r @ ((leg.MIRROR if side == "r" else np.eye(3)) @ self.geom.hip)
 
-    def _reach(self, side, pelvis_r, origin, ankle, length, follows=0.0):
-        """The pelvis height at which a leg of ``length`` just reaches ``ankle``.
-
-        ``ankle`` is given at pelvis height 0 and rises by ``follows`` times the height.
-        """
+    def _reach(self, side, pelvis_r, origin, ankle, length):
+        """The pelvis height at which a leg of ``length`` just reaches ``ankle`` (``origin``: the pelvis at height 0)."""
         hip = self._hip(side, pelvis_r, origin)
         across = (hip[0] - ankle[0]) ** 2 + (hip[2] - ankle[2]) ** 2
-        return (ankle[1] - hip[1] + math.sqrt(max(length ** 2 - across, 0.0))) / max(1.0 - follows, 1e-6)
+        return ankle[1] - hip[1] + math.sqrt(max(length ** 2 - across, 0.0))
 
     def _height(self, pelvis_r, origin, curves, planted, leading, blend):
         """The pelvis height: where the stance leg's knee is the model's, within the stance legs' reach.
@@ -259,7 +262,7 @@ class Walking(Generator):
         caps = [self._reach(leading, pelvis_r, origin, planted[leading][0], straight)]
         if len(planted) == 2:
             rolled = self._stance_target(self.legs[trailing], -MAX_ROLL)[0]
-            holding = 1.0 - _smoothstep((blend - 0.7) / 0.3)
+            holding = 1.0 - _smoothstep((blend - 0.4) / 0.6)
             slack = self.ht * (1.0 - holding) / max(holding, 1e-6)
             caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight) + slack)
         return min([height] + caps)
@@ -390,11 +393,11 @@ class Walking(Generator):
     def _swing_target(self, state, model_foot, progress):
         """Ankle and foot of a swinging foot at pelvis height 0, and how much of the height it follows.
 
-        The model's foot, eased off where it left the floor and, in the second half of the
-        swing from LANDING on, down onto the floor (its heel height scaled to zero at heel strike).
+        The model's foot, eased off where it left the floor and, from TOUCH_DOWN on, down
+        onto the floor (its heel height scaled to zero at heel strike).
         """
         leave = 1.0 - _smoothstep(progress / 0.5)
-        land = _smoothstep((progress - LANDING) / (1.0 - LANDING))
+        land = _smoothstep((progress - TOUCH_DOWN) / (1.0 - TOUCH_DOWN))
         yaw, pitch = leg.yaw_pitch(model_foot["foot"])
         foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch + state.pitch_offset * leave)
         yaw_now = self.path.at(self.s)[1]

@@ -1,5 +1,6 @@
 """Plugins: what `track plugins` lists, a broken plugin, `track sample`, and a third-party package in a venv."""
 
+import importlib.util
 import json
 import os
 import shutil
@@ -106,11 +107,10 @@ def _install_into_a_venv(root):
     python = root / "venv" / "bin" / "python"
     source = shutil.copytree(THIRD_PARTY, root / "src")
     environment = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"}
-    try:
-        import wheel  # noqa: F401  (pip builds the package with it)
+    if importlib.util.find_spec("wheel"):  # pip builds the package with it
         command = [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
                    "--no-build-isolation", "--no-index", str(source)]
-    except ImportError:  # without the wheel package setuptools cannot build one: install it in place
+    else:  # without the wheel package setuptools cannot build one: install it in place
         command = [str(python), "setup.py", "--quiet", "develop", "--no-deps"]
     subprocess.run(command, cwd=source, env=environment, check=True, timeout=120, capture_output=True)
     return python
