@@ -307,6 +307,8 @@ def test_a_second_figure_with_free_nodes_published_keys_and_a_mesh(session):
     drawn = np.array(session.page.evaluate("window.trackViewer.worldPositions('probe')"))
     expected = kinematics.positions(hierarchy, [0.9, -1.8], nodes=range(len(hierarchy)))[0]
     np.testing.assert_allclose(drawn, expected, atol=1e-9)
+    parts = session.page.evaluate("window.trackViewer.parts('probe')")
+    assert parts["free"] == ["target"] and parts["effectors"] == ["tip"] and parts["feet"] == []
     stats = session.stats()
     assert set(stats["figures"]) == {FIGURE, "probe"}
     assert stats["meshesReceived"] >= stats["meshesDrawn"] > 0

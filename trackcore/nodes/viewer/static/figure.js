@@ -76,10 +76,10 @@ export class Figure {
       if (this.model.parent[i] >= 0 && length > 0) this.segments.push([this.model.parent[i], i]);
     }
     const groups = skeleton.hierarchy.groups || [];
-    const joints = new Set(groups.length ? groups.map((g) => g.frame) : this.segments.flat());
+    const leaf = (i) => nodes[i].type === "NEUTRAL" && children[i] === 0;
+    const joints = new Set(groups.length ? groups.map((g) => g.frame) : this.segments.flat().filter((i) => !leaf(i)));
     this.joints = [...joints];
-    const effector = (i) => nodes[i].type === "NEUTRAL" && children[i] === 0 && !joints.has(i);
-    this.effectors = nodes.map((_, i) => i).filter(effector);
+    this.effectors = nodes.map((_, i) => i).filter((i) => leaf(i) && !joints.has(i));
     this.feet = new Set(this.effectors.filter((i) => EFFECTOR_FOOT.test(nodes[i].name)));
     this.free = nodes.map((node, i) => (node.type === "FREE" ? i : -1)).filter((i) => i >= 0);
     this.rigidMeshes = nodes.map((node, i) => [node, i])
