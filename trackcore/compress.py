@@ -91,20 +91,25 @@ class _Layout:
     def __init__(self, problem, mask):
         times, n = problem.times, mask.shape[1]
         left, right = _neighbour_keys(mask)
-        width = times[right] - times[left]
+        start = times[left]
+        width = times[right] - start
         safe = np.where(width > 0, width, 1.0)
-        u = np.where(width > 0, (times - times[left]) / safe, 0.0)
+        u = np.where(width > 0, (times - start) / safe, 0.0)
         u2 = u * u
-        u3 = u2 * u
-        h01 = 3.0 * u2 - 2.0 * u3
+        h11 = (u2 * u - u2) * safe
         rows = problem.member
         offset = (np.arange(rows.size) * n)[:, None]
         self.keyed = mask[rows]
-        self.left, self.right, self.u = left[rows], right[rows], u[rows]
-        self.left_flat, self.right_flat = self.left + offset, self.right + offset
-        self.h10, self.h11 = ((u3 - 2.0 * u2 + u) * safe)[rows], ((u3 - u2) * safe)[rows]
+        self.left_flat, self.right_flat = left[rows] + offset, right[rows] + offset
+        self.h10 = (u * safe - 2.0 * u2 * safe + u2 * u * safe)[rows]
+        self.h11 = h11[rows]
+        self._u, self._rows = u, rows
         self.p0, self.p1 = self.ends(problem.values)
-        self.through = self.p0 + (self.p1 - self.p0) * h01[rows]  # the curve's part due to key values
+        self.through = self.p0 + (self.p1 - self.p0) * (3.0 * u2 - 2.0 * u2 * u)[rows]  # the value part
+
+    @property
+    def u(self):
+        return self._u[self._rows]
 
     def ends(self, array):
         """``array`` (D, N) at every sample's left and right key."""
@@ -258,8 +263,8 @@ def _pass(problem, mask, method, criterion, pin_ends):
 def _chord_slopes(problem, layout):
     """At every key, the slope of the chord to the track's next key."""
     y, t = problem.values, problem.times
-    right = layout.right
-    return (np.take_along_axis(y, right, 1) - y) / np.maximum(t[right] - t, 1e-300)
+    following = y.ravel().take(layout.right_flat)
+    return (following - y) / np.maximum(t[layout.right_flat % t.size] - t, 1e-300)
 
 
 def _even_cuts(starts, ends, ratio, failing):
