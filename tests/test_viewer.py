@@ -329,6 +329,27 @@ def test_the_humanoid_is_drawn_with_its_heel_and_toe_effectors(session, humanoid
     assert parts["bones"] == sum(1 for n in humanoid.nodes if n.parent is not None and any(n.offset))
 
 
+def test_the_page_decodes_every_msgpack_type_the_bus_can_carry(session):
+    import base64
+
+    import msgpack
+
+    value = {"fixint": 5, "negative": -7, "u8": 200, "u16": 60000, "u32": 4_000_000_000, "u64": 2**53 - 1,
+             "i8": -100, "i16": -30000, "i32": -2_000_000_000, "i64": -(2**53 - 1), "f64": 0.1, "nil": None,
+             "yes": True, "no": False, "text": "é" * 40, "long": "x" * 70000, "list": list(range(20)),
+             "nested": {f"k{i}": [i, {"deep": str(i)}] for i in range(20)}, "bin": bytes(range(256)) * 300}
+    packed = [msgpack.packb(value, use_bin_type=True), msgpack.packb({"f32": 1.5}, use_single_float=True)]
+    decoded, single = session.page.evaluate("""async (texts) => {
+        const { decode } = await import('/static/msgpack.js');
+        const values = texts.map((text) => decode(Uint8Array.from(atob(text), (c) => c.charCodeAt(0))));
+        const bin = values[0].bin;
+        values[0].bin = {length: bin.length, sum: bin.reduce((a, b) => a + b, 0)};
+        return values;
+    }""", [base64.b64encode(p).decode() for p in packed])
+    assert decoded == {**value, "bin": {"length": 256 * 300, "sum": sum(range(256)) * 300}}
+    assert single == {"f32": 1.5}
+
+
 def test_the_page_reconnects_when_the_viewer_restarts(session):
     session.frames_after(-1, timeout=20)
     port = session.port
