@@ -566,7 +566,8 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
         if np.all(error <= bound):
             break
         if attempt < _ROUNDS - 1:
-            factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound)
+            margin = 0.8 if attempt == 0 else 0.7  # then a little more, to end in fewer rounds
+            factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound, margin)
         else:  # the last resort: every joint moving a point out of bound keeps all its samples
             factor = np.ones(groups)
             factor[[g for k in np.flatnonzero(error > bound) for g in movers[k]]] = 0.0
@@ -575,19 +576,19 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     return _build(sequence, names, problem, mask, slopes_out, linear_out)
 
 
-def _tightening(group_error, distance, error, movers, bound):
+def _tightening(group_error, distance, error, movers, bound, margin):
     """Per group, the factor its tolerance is multiplied by for the points out of bound.
 
     At the frame where a point is worst, each group moving it is tightened by
-    (0.8 bound / error) raised to its share of the largest group error there, so the
-    joints that caused the excess are tightened most and the others hardly at all.
+    (margin x bound / error) raised to its share of the largest group error there, so
+    the joints that caused the excess are tightened most and the others hardly at all.
     """
     factor = np.ones(group_error.shape[0])
     for k in np.flatnonzero(error > bound):
         moving = np.array(movers[k])
         at_worst = group_error[moving, int(np.argmax(distance[:, k]))]
         share = at_worst / max(float(at_worst.max()), 1e-300)
-        factor[moving] = np.minimum(factor[moving], (0.8 * bound / error[k]) ** share)
+        factor[moving] = np.minimum(factor[moving], (margin * bound / error[k]) ** share)
     return factor
 
 
