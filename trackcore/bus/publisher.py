@@ -16,7 +16,6 @@ from trackcore.bus import config as bus_config
 from trackcore.bus import messages, security, wire
 
 HEARTBEAT_PERIOD = 1.0
-SERVE_PERIOD = 0.005
 
 
 class Publisher:
@@ -33,7 +32,6 @@ class Publisher:
         self._subscriptions = set()
         self._started = time.monotonic()
         self._next_beat = self._started
-        self._next_serve = self._started
         self._socket = (context or zmq.Context.instance()).socket(zmq.XPUB)
         self._socket.setsockopt(zmq.SNDHWM, config.publisher_hwm)
         self._socket.setsockopt(zmq.XPUB_NODROP, 1)
@@ -52,17 +50,16 @@ class Publisher:
         frame = wire.encode(topic, message)
         if retain:
             self._retained[topic] = frame
-        if retain or time.monotonic() >= self._next_serve:
-            self.serve()
+        self.serve()
         return self._send(frame)
 
     def serve(self):
         """Take in the subscriptions that arrived; resend the retained messages new ones cover.
 
-        :meth:`send` does this at most every ``SERVE_PERIOD`` seconds (asking the socket
-        costs more than a send); a node that sends nothing calls :meth:`beat` instead.
+        Every :meth:`send` does this first: asking the socket also makes libzmq apply the
+        subscriptions that just arrived, so a frame sent right after a subscriber joined
+        reaches it. A node that sends nothing for a while calls :meth:`beat`.
         """
-        self._next_serve = time.monotonic() + SERVE_PERIOD
         while self._socket.getsockopt(zmq.EVENTS) & zmq.POLLIN:
             subscription = self._socket.recv()
             wanted = subscription[1:]
@@ -93,8 +90,7 @@ class Publisher:
         """Send ``heartbeat/<src>`` if a second has passed since the last one; serve subscriptions."""
         now = time.monotonic()
         if now < self._next_beat:
-            if now >= self._next_serve:
-                self.serve()
+            self.serve()
             return
         self._next_beat = now + HEARTBEAT_PERIOD
         stats = {"sent": self.sent, "dropped": self.dropped, **stats}
