@@ -152,6 +152,34 @@ def test_a_page_that_stops_reading_gets_the_newest_frame_never_a_backlog(broker,
     assert messages.values_of(page.of("frame")[-1])[0] == count - 1
 
 
+def test_pages_from_other_origins_and_other_host_names_are_refused(processes):
+    import urllib.error
+    import urllib.request
+
+    import aiohttp
+
+    _, url = start_viewer(processes)
+
+    async def handshake(origin):
+        async with aiohttp.ClientSession() as client:
+            try:
+                async with client.ws_connect(url.replace("http", "ws") + "ws", headers={"Origin": origin}):
+                    return 101
+            except aiohttp.WSServerHandshakeError as error:
+                return error.status
+
+    assert asyncio.run(handshake("http://evil.example")) == 403
+    assert asyncio.run(handshake("null")) == 403
+    assert asyncio.run(handshake(url.rstrip("/"))) == 101
+    rebound = urllib.request.Request(url + "status", headers={"Host": f"evil.example:{url.rstrip('/').rsplit(':', 1)[1]}"})
+    try:
+        urllib.request.urlopen(rebound, timeout=5)
+        raise AssertionError("a request for another host name was answered")
+    except urllib.error.HTTPError as error:
+        assert error.code == 403
+    assert status(url)["type"] == "status"
+
+
 def run_track(*args, timeout=20):
     return subprocess.run([sys.executable, "-m", "trackcore.cli", *args], capture_output=True, text=True,
                           timeout=timeout, cwd=ROOT)

@@ -10,6 +10,7 @@ import json
 import socket
 import time
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
@@ -128,9 +129,28 @@ async def _no_cache(request, response):
     response.headers["Cache-Control"] = "no-store"
 
 
+def _loopback(authority):
+    """True for ``127.0.0.1[:port]``, ``localhost[:port]`` or ``[::1][:port]``."""
+    try:
+        host = urlsplit(f"//{authority}").hostname
+    except ValueError:
+        return False
+    return host in ("127.0.0.1", "localhost", "::1")
+
+
+@web.middleware
+async def _same_machine(request, handler):
+    """Refuse what a web page from elsewhere could ask: another Host (DNS rebinding), or a
+    WebSocket opened from another origin (browsers let any site open one to 127.0.0.1)."""
+    origin = request.headers.get("Origin")
+    if not _loopback(request.host) or (origin is not None and not _loopback(origin.partition("://")[2])):
+        raise web.HTTPForbidden(text="the viewer answers pages of 127.0.0.1 only")
+    return await handler(request)
+
+
 def application(relay):
     """The aiohttp app: the page at ``/``, its files under ``/static/``, ``/ws`` and ``/status``."""
-    app = web.Application()
+    app = web.Application(middlewares=[_same_machine])
     app.router.add_get("/", _index)
     app.router.add_get("/ws", relay.page)
     app.router.add_get("/status", lambda request: web.json_response(relay.status()))
