@@ -105,7 +105,7 @@ def forward(geom, side, pelvis_r, pelvis_p, angles):
     return world
 
 
-def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0, iterations=4):
+def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0, iterations=6):
     """Leg angles (LEG_DOFS order) putting the ankle on ``ankle_world`` and the foot at ``foot_world``.
 
     Returns (angles, reached): ``reached`` is False when the target was beyond the leg's
@@ -120,13 +120,23 @@ def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0, it
     cos_knee = (distance ** 2 - geom.thigh ** 2 - geom.shank ** 2) / (2 * geom.thigh * geom.shank)
     knee = float(np.arccos(np.clip(cos_knee, -1.0, 1.0)))
     p = p / np.linalg.norm(p) * distance
-    rotation = 0.0
-    for _ in range(iterations):
+    def solve(rotation):
         flexion, abduction = _aim(geom, p, knee, rotation)
         shank_r = rx(-flexion) @ rz(abduction) @ ry(-rotation) @ rx(knee)
         x_angle, z_angle, residual = Rotation.from_matrix(shank_r.T @ foot_r).as_euler("XZY")
-        rotation = (rotation - residual + np.pi) % (2 * np.pi) - np.pi
-    return np.array([flexion, abduction, rotation, knee, -x_angle, -z_angle, toe]), bool(reached)
+        return np.array([flexion, abduction, rotation, knee, -x_angle, -z_angle, toe]), residual
+
+    # hip rotation turns the foot about the leg: find the one leaving no yaw between foot and target
+    before, before_residual = 0.0, solve(0.0)[1]
+    rotation = -before_residual
+    for _ in range(iterations):
+        angles, residual = solve(rotation)
+        if abs(residual) < 1e-12 or residual == before_residual:
+            break
+        rotation, before, before_residual = (
+            rotation - residual * (rotation - before) / (residual - before_residual), rotation, residual)
+    angles, _ = solve((rotation + np.pi) % (2 * np.pi) - np.pi)
+    return angles, bool(reached)
 
 
 def _aim(geom, p, knee, rotation):
