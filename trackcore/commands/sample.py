@@ -1,5 +1,7 @@
 """`track sample`: record any registered generator into a motion file (batch, no bus)."""
 
+import sys
+
 from trackcore.commands._common import positive
 
 VERB = "sample"
@@ -20,6 +22,32 @@ def add_arguments(parser):
     parser.add_argument("--json", action="store_true", help="print what was written as JSON")
 
 
+class _Progress:
+    """A generator seen through a progress line on the terminal (stderr), updated every tenth."""
+
+    def __init__(self, generator, duration, label):
+        self.generator, self.duration, self.label, self.shown = generator, duration, label, -1
+        self.dofs = generator.dofs
+
+    def step(self, t, dt, inputs):
+        tenth = int(10 * t / self.duration) if self.duration else 10
+        if tenth != self.shown:
+            self.shown = tenth
+            print(f"\r{self.label}: {t:.1f} of {self.duration:g} s", end="", file=sys.stderr, flush=True)
+        return self.generator.step(t, dt, inputs)
+
+
+def record_with_progress(generator, duration, rate, label):
+    """``record`` a generator, with a progress line when stderr is a terminal (quiet when piped)."""
+    from trackcore.sequence import record
+
+    if not sys.stderr.isatty():
+        return record(generator, duration, rate)
+    sequence = record(_Progress(generator, duration, label), duration, rate)
+    print(f"\r{label}: {duration:g} of {duration:g} s", file=sys.stderr, flush=True)
+    return sequence
+
+
 def run(args):
     from trackcore import formats, plugins
     from trackcore.commands._common import print_json
@@ -27,7 +55,7 @@ def run(args):
     from trackcore.figure import humanoid
     from trackcore.generator import create
     from trackcore.params import read_values
-    from trackcore.sequence import Motion, record
+    from trackcore.sequence import Motion
 
     found = plugins.generators()
     if args.generator not in found:
@@ -37,7 +65,7 @@ def run(args):
     values = schema.parse(args.param, base=values)
     figure = humanoid(args.height)
     generator = create(args.generator, figure, values)
-    sequence = record(generator, args.duration, args.rate)
+    sequence = record_with_progress(generator, args.duration, args.rate, f"sample {args.generator}")
     formats.write(args.out, Motion(figure, sequence, source=args.generator,
                                    meta={"generator": args.generator, "frame_time": 1.0 / args.rate}))
     summary = {"out": args.out, "generator": args.generator, "frames": int(sequence.times.size),

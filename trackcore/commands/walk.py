@@ -29,7 +29,8 @@ def run(args):
     from trackcore.errors import ParameterError
     from trackcore.figure import humanoid
     from trackcore.generator import create
-    from trackcore.sequence import Motion, record
+    from trackcore.commands.sample import record_with_progress
+    from trackcore.sequence import Motion
 
     walking = plugins.generators().get("walking")
     if walking is None:
@@ -42,7 +43,7 @@ def run(args):
         values["rv"] = walking.params["rv"].coerce(args.rv)
     figure = humanoid(args.height)
     generator = create("walking", figure, values)
-    sequence = record(generator, args.duration, args.rate)
+    sequence = record_with_progress(generator, args.duration, args.rate, "walk")
     timing = generator.timing()
     formats.write(args.out, Motion(figure, sequence, source="walking",
                                    meta={"generator": "walking", "frame_time": 1.0 / args.rate}))
