@@ -115,10 +115,15 @@ class Walking(Generator):
         self.phase, self.s = 0.0, 0.0
         self.legs = self._plant_initial_feet()
 
-    def changed(self, changes):
+    def set(self, **params):
+        """Change parameters while walking; a new ``rv`` replaces a ``speed`` given before."""
+        changes = self.params.changes(params)
         if "path" in changes or "curves" in changes:
             raise ParameterError("walking: the path and the curves cannot change while walking; reset instead")
-        self._targets(self.values)
+        if "rv" in changes and "speed" not in changes:
+            changes["speed"] = None
+        self._targets({**self.values, **changes})
+        self.values.update(changes)
 
     def _targets(self, values):
         """The numeric parameters the walk eases toward; checks the speed against the model's domain."""

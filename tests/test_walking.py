@@ -231,6 +231,20 @@ def test_a_speed_change_mid_run_keeps_every_joint_continuous(humanoid):
     assert generator.rv == pytest.approx(2.0, abs=0.01)
 
 
+def test_running_changes_are_validated_before_anything_changes(humanoid):
+    generator = Walking(humanoid, speed=1.0)
+    with pytest.raises(ParameterError, match="m/s"):
+        generator.set(speed=5.0)
+    with pytest.raises(ParameterError, match="path"):
+        generator.set(path="circle:3")
+    assert generator.values["speed"] == 1.0
+    generator.set(rv=2.0)
+    assert generator.values["speed"] is None
+    for i in range(300):
+        generator.step(i / RATE, 1 / RATE, {})
+    assert generator.rv == pytest.approx(2.0, abs=1e-3)
+
+
 def test_step_length_and_gains_change_the_walk(humanoid):
     base = walk(humanoid, 3.0, rv=1.0)
     longer = walk(humanoid, 3.0, rv=1.0, step_length=1.15)

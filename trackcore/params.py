@@ -215,8 +215,12 @@ class Schema:
         return self.validate(values, base)
 
     def load(self, path, table=None, base=None):
-        """Validate the values of a TOML or JSON file (its top level, or its ``[table]``)."""
-        return self.validate(read_values(path, table), base)
+        """Validate the values of a TOML or JSON file (its top level, or its ``[table]``); errors name the file."""
+        values = read_values(path, table)
+        try:
+            return self.validate(values, base)
+        except ParameterError as error:
+            raise ParameterError(f"{path}: {error}") from None
 
     def describe(self):
         """Plain data: one dict per parameter."""

@@ -54,14 +54,13 @@ def run(args):
     from trackcore.errors import ParameterError
     from trackcore.figure import humanoid
     from trackcore.generator import create
-    from trackcore.params import read_values
     from trackcore.sequence import Motion
 
     found = plugins.generators()
     if args.generator not in found:
         raise ParameterError(f"no generator named {args.generator!r} (registered: {', '.join(sorted(found))})")
     schema = found[args.generator].params
-    values = schema.validate(read_values(args.params)) if args.params else schema.defaults()
+    values = schema.load(args.params) if args.params else schema.defaults()
     values = schema.parse(args.param, base=values)
     figure = humanoid(args.height)
     generator = create(args.generator, figure, values)

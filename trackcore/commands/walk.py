@@ -20,6 +20,7 @@ def add_arguments(parser):
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a personification parameter, e.g. step_length=1.1 or knee_gain=1.2 "
                              "(see `track plugins`)")
+    parser.add_argument("--params", metavar="FILE", help="parameters from a TOML or JSON file (flags win)")
     parser.add_argument("--json", action="store_true", help="print the walk's figures as JSON")
 
 
@@ -35,7 +36,8 @@ def run(args):
     walking = plugins.generators().get("walking")
     if walking is None:
         raise ParameterError("the walking generator is not registered (see `track plugins`)")
-    values = walking.params.parse(args.param)
+    base = walking.params.load(args.params) if args.params else None
+    values = walking.params.parse(args.param, base=base)
     values.update(path=args.path)
     if args.speed is not None:
         values["speed"] = walking.params["speed"].coerce(args.speed)
