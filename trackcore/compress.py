@@ -33,7 +33,6 @@ METHODS = ("refit", "track1994")
 METRICS = ("max", "area", "position")
 _CUT_POWER = 0.25  # a cubic's error falls as the fourth power of its length
 _LEVER_STRIDE = 4  # frames apart at which lever arms are measured
-_STALE = 1e-9  # a change of a curve, times its lever arm, below this share of the bound is not rechecked
 _ROUNDS = 8  # rounds of tightening of the position metric before the last resort
 _REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
 
@@ -544,7 +543,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     dof_names = [n for n in names if n in dofs]
     columns = [hierarchy.dofs.index(n) for n in dof_names]
     rows = [j for j, n in enumerate(names) if n in dofs]
-    mask, active, distance, checked = None, None, None, None
+    mask, active = None, None
     slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
     for attempt in range(_ROUNDS + 1):
         problem = _Problem(times, values, slopes, member, weights, tolerance)
@@ -552,20 +551,11 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
         rows_done = np.ones(member.size, bool) if active is None else active[member]
         slopes_out[rows_done], linear_out[rows_done], approx_out[rows_done] = \
             fitted[rows_done], linear[rows_done], approx[rows_done]
-        if distance is None:
-            changed = np.arange(times.size)
-            distance, checked = np.empty((times.size, len(points))), approx_out.copy()
-        else:  # forward kinematics again only where a curve moved by more than a rounding of the bound
-            drift = np.abs(approx_out - checked) * weights[:, None]
-            changed = np.flatnonzero(drift.max(axis=0) > _STALE * bound)
-        if changed.size:
-            pose = frames[changed]
-            pose[:, columns] = approx_out[rows][:, changed].T
-            distance[changed] = np.sqrt(((reference[changed] - positions(hierarchy, pose, nodes=points)) ** 2)
-                                        .sum(axis=2))
-            checked[:, changed] = approx_out[:, changed]
+        pose = frames.copy()
+        pose[:, columns] = approx_out[rows].T
+        distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
         error = distance.max(axis=0)
-        if np.all(error <= bound * (1.0 - len(names) * _STALE)):
+        if np.all(error <= bound):
             break
         if attempt < _ROUNDS - 1:
             margin = 0.8 if attempt == 0 else 0.7  # then a little more, to end in fewer rounds
