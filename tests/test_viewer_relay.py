@@ -180,6 +180,34 @@ def test_pages_from_other_origins_and_other_host_names_are_refused(processes):
     assert status(url)["type"] == "status"
 
 
+def test_with_a_daemon_named_drags_go_to_it_as_control_messages_it_accepts(broker, bus_config, processes):
+    import aiohttp
+
+    from devices.bus_pointer import pointer_of
+    from trackcore.bus import Subscriber
+
+    viewer = processes.start("view", "--port", "0", "--json", "--trackball-daemon", "devices")
+    url = json_line(viewer)["url"]
+    drag = [{"type": "pointer", "x": x, "y": 0.5 * x, "buttons": 1, "shift": False} for x in (0.0, 0.2, 0.4)]
+    drag.append({"type": "pointer", "x": 2.0, "y": 0.2, "buttons": 0, "shift": True, "wheel": 0.1})
+
+    async def send():
+        async with aiohttp.ClientSession() as client, client.ws_connect(url.replace("http", "ws") + "ws") as socket:
+            for event in drag:
+                await socket.send_str(json.dumps(event))
+            await asyncio.sleep(0.5)
+
+    with Subscriber(["control/devices", "input/"], bus_config) as listener:
+        time.sleep(0.3)
+        asyncio.run(send())
+        got = list(listener.messages(1.0))
+    assert [m.topic for m in got if m.kind != "heartbeat"] == ["control/devices"] * len(drag)
+    pointers = [pointer_of(m["set"]) for m in got if m.kind == "control"]
+    assert pointers == [(0.0, 0.0, 1, False, 0.0), (0.2, 0.1, 1, False, 0.0), (0.4, 0.2, 1, False, 0.0),
+                        (1.0, 0.2, 0, True, 0.1)]
+    assert status(url)["input_sent"] == len(drag)
+
+
 def run_track(*args, timeout=20):
     return subprocess.run([sys.executable, "-m", "trackcore.cli", *args], capture_output=True, text=True,
                           timeout=timeout, cwd=ROOT)

@@ -14,11 +14,21 @@ def port(text):
     return port
 
 
+def node(text):
+    """argparse type: a node name (one topic segment)."""
+    if not text or "/" in text or "\0" in text:
+        raise ValueError(text)
+    return text
+
+
 def add_arguments(parser):
     parser.add_argument("--port", type=port, default=8765,
                         help="TCP port on 127.0.0.1 for the page (default 8765; 0: any free port)")
     parser.add_argument("--sub", help="bus endpoint to subscribe to (default: $TRACK_BUS_SUB or configs/bus.toml)")
     parser.add_argument("--pub", help="bus endpoint to publish input/trackball to (default: $TRACK_BUS_PUB)")
+    parser.add_argument("--trackball-daemon", metavar="NODE", type=node,
+                        help="send Ctrl-drags to this device daemon (control/NODE, e.g. devices) instead of "
+                             "publishing input/trackball from the viewer")
     parser.add_argument("--open", action="store_true", help="open the page in the default web browser")
     parser.add_argument("--json", action="store_true", help="print a JSON line when ready and when stopped")
 
@@ -45,7 +55,7 @@ def run(args):
         loop = asyncio.get_running_loop()
         for number in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(number, stopping.set)
-        relay = await serve(config, args.port, stopping, ready)
+        relay = await serve(config, args.port, stopping, ready, daemon=args.trackball_daemon)
         event(args.json, event="stopped", pages=relay.pages, received=dict(relay.feed.received),
               dropped=dict(relay.feed.dropped), input_sent=relay.input_sent)
 

@@ -33,16 +33,17 @@ class ViewerError(TrackError):
 class Relay:
     """The bus feed, the pages connected now, and what a newly connected page must be sent first."""
 
-    def __init__(self, config, publisher):
+    def __init__(self, config, publisher, daemon=None):
         self.config = config
         self.publisher = publisher
+        self.daemon = daemon
         self.feed = Feed(config, self._deliver)
         self.latest = {}
         self.outboxes = set()
         self.websockets = set()
         self.pages = 0
         self.input_sent = 0
-        self.trackball = pointer.available()
+        self.trackball = daemon is not None or pointer.available()
 
     def _deliver(self, topic, frame):
         self.latest[topic] = frame
@@ -75,7 +76,7 @@ class Relay:
         self.outboxes.add(outbox)
         self.websockets.add(websocket)
         self.pages += 1
-        drags = pointer.PointerInput(self.publisher) if self.trackball else None
+        drags = self._drags()
         sender = asyncio.get_running_loop().create_task(_send(websocket, outbox))
         try:
             async for message in websocket:
@@ -86,6 +87,12 @@ class Relay:
             self.websockets.discard(websocket)
             sender.cancel()
         return websocket
+
+    def _drags(self):
+        """Where this page's Ctrl-drags go: a device daemon, the trackball plugin here, or nowhere."""
+        if self.daemon is not None:
+            return pointer.DaemonPointer(self.publisher, self.daemon)
+        return pointer.PointerInput(self.publisher) if self.trackball else None
 
     def _from_page(self, text, drags):
         try:
@@ -170,14 +177,17 @@ def _listen(port):
     return listener
 
 
-async def serve(config, port, stopping, ready=lambda url: None):
-    """Serve on 127.0.0.1:``port`` (0: any free port) until ``stopping`` (an asyncio.Event) is set."""
+async def serve(config, port, stopping, ready=lambda url: None, daemon=None):
+    """Serve on 127.0.0.1:``port`` (0: any free port) until ``stopping`` (an asyncio.Event) is set.
+
+    ``daemon``: the node name of a device daemon to send Ctrl-drags to (None: publish them here).
+    """
     if not (STATIC / "index.html").is_file():
         raise ViewerError(f"the page is missing: {STATIC / 'index.html'}")
     listener = _listen(port)
     bound = listener.getsockname()[1]
     with Publisher(f"view-{bound}", config, linger=0.5) as publisher:
-        relay = Relay(config, publisher)
+        relay = Relay(config, publisher, daemon)
         runner = web.AppRunner(application(relay), handle_signals=False, access_log=None)
         await runner.setup()
         await web.SockSite(runner, listener).start()
