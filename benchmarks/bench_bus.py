@@ -70,19 +70,21 @@ def bare_broker(pub, sub):
 
 
 # -- publishers --------------------------------------------------------------------------------
-def trackcore_publisher(pub, rate, seconds, ready):
+def trackcore_publisher(pub, rate, seconds, up, ready):
     from trackcore.bus import Publisher, config, messages
 
     skeleton = skeleton_fields()
     with Publisher("bench", config.load(pub, None), linger=2) as publisher:
         publisher.send(f"skeleton/{FIGURE}", skeleton, retain=True)
+        publisher.wait_for_subscriber(f"frame/{FIGURE}", 30)
+        up.set()
         ready.wait()
         values = np.zeros(DOFS)
         _paced(rate, seconds, lambda n: publisher.send(
             f"frame/{FIGURE}", messages.frame(FIGURE, skeleton["layout"], n, n / 120, values)))
 
 
-def bare_publisher(pub, rate, seconds, ready):
+def bare_publisher(pub, rate, seconds, up, ready):
     import msgpack
     import zmq
 
@@ -90,6 +92,7 @@ def bare_publisher(pub, rate, seconds, ready):
     socket_ = context.socket(zmq.PUB)
     socket_.setsockopt(zmq.LINGER, 2000)
     socket_.connect(pub)
+    up.set()
     ready.wait()
     values = np.zeros(DOFS).tobytes()
     _paced(rate, seconds, lambda n: socket_.send(b"frame/bench\0" + msgpack.packb(
@@ -157,15 +160,16 @@ def run(kind, rate, seconds, subscribers):
     broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub), daemon=True)
     broker.start()
     time.sleep(0.5)
-    results, connected, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event()
+    results, connected, up, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event(), spawn.Event()
     readers = [spawn.Process(target=globals()[f"{kind}_subscriber"], args=(sub, results, connected))
                for _ in range(subscribers)]
     for reader in readers:
         reader.start()
     for _ in readers:
         connected.acquire()
-    writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, ready))
+    writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, up, ready))
     writer.start()
+    up.wait(60)
     time.sleep(0.5)
     cpu_before, started = cpu_seconds(broker.pid), time.monotonic()
     ready.set()

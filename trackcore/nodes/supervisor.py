@@ -2,9 +2,10 @@
 
 A setup file (TOML) lists nodes in start order::
 
-    [bus]                          # optional: endpoints every node uses
+    [bus]                          # optional: endpoints (and CURVE key files) every node uses
     pub = "tcp://127.0.0.1:7410"
     sub = "tcp://127.0.0.1:7411"
+    # server_public = "keys/server.key", client_secret = "keys/studio.key_secret", ...
 
     [supervisor]                   # optional
     backoff = 0.5                  # first restart delay, doubled at each crash ...
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 from trackcore.errors import ParameterError
 
 POLICIES = ("on-failure", "always", "never")
+_BUS_KEYS = ("pub", "sub", "server_secret", "authorized", "server_public", "client_secret")
 _SETTINGS = {"backoff": 0.5, "max_backoff": 30.0, "stable": 10.0, "stop_timeout": 5.0}
 
 
@@ -91,8 +93,8 @@ def load(path, verbs):
         settings[key] = float(value)
     env = {}
     for key, value in data.get("bus", {}).items():
-        if key not in ("pub", "sub") or not isinstance(value, str):
-            raise ParameterError(f"{path}: [bus] takes pub and sub endpoints, not {key} = {value!r}")
+        if key not in _BUS_KEYS or not isinstance(value, str):
+            raise ParameterError(f"{path}: [bus] takes {', '.join(_BUS_KEYS)} (strings), not {key} = {value!r}")
         env[f"TRACK_BUS_{key.upper()}"] = value
     nodes = []
     for i, item in enumerate(data.get("node", [])):
