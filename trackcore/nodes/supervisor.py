@@ -189,9 +189,10 @@ class Supervisor:
 
     def shutdown(self):
         """SIGTERM every node in reverse start order, SIGKILL those still running after stop_timeout."""
+        for child in self.children:
+            child.due = None
         running = [c for c in reversed(self.children) if c.process is not None and c.process.poll() is None]
         for child in running:
-            child.due = None
             child.process.send_signal(signal.SIGTERM)
             try:
                 child.process.wait(self.setup.settings["stop_timeout"])
