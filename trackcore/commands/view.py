@@ -8,10 +8,10 @@ EXAMPLE = "track view --port 8765   (then open http://127.0.0.1:8765/)"
 
 def port(text):
     """argparse type: a TCP port, 0 to 65535."""
-    port = int(text)
-    if not 0 <= port <= 65535:
+    number = int(text)
+    if not 0 <= number <= 65535:
         raise ValueError(text)
-    return port
+    return number
 
 
 def node(text):
