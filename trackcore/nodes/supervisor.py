@@ -182,7 +182,7 @@ class Supervisor:
     def status(self):
         """One dict per node: name, state, pid, restarts, last exit code, seconds since its heartbeat."""
         now = time.monotonic()
-        return [{"node": c.spec.name, "state": c.state, "pid": c.process.pid if c.process else None,
+        return [{"node": c.spec.name, "state": c.state, "pid": c.process.pid if c.state == "running" else None,
                  "restarts": c.restarts, "last_exit": c.last_exit,
                  "heartbeat_age": round(now - c.beats["at"], 1) if c.beats else None,
                  "reported": c.beats.get("state")} for c in self.children]
