@@ -198,3 +198,10 @@ def test_binding_off_loopback_without_keys_is_refused_in_one_line(processes):
     errors = "".join(bus.errors) if wait_until(lambda: bus.errors, 2) else ""
     assert errors.startswith("track: error: refusing to bind tcp://0.0.0.0:0 without CURVE keys")
     assert errors.count("\n") == 1 and "Traceback" not in errors
+
+
+def test_a_second_broker_on_the_same_endpoints_is_refused_in_one_line(broker, processes):
+    second = processes.start("bus")
+    assert second.wait(20) == 2
+    assert wait_until(lambda: second.errors, 2)
+    assert "".join(second.errors).startswith("track: error: cannot bind the bus") and broker.poll() is None
