@@ -38,6 +38,7 @@ ANGLES = ("tilt", "list", "torsion", "hip", "knee", "ankle", "thorax", "shoulder
 TRANSLATIONS = ("vertical", "lateral", "forward")
 SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
+GRAVITY = 9.81  # m/s^2
 CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
 MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
 ROLL_RATE = math.radians(300)  # per second: how fast a roll may leave the model's (ours)
@@ -60,6 +61,7 @@ def _schema():
         Param("path", str, "straight", help="straight, circle:R (R < 0 turns right) or x,z;x,z;... metres"),
         Param("curves", str, None, help="TOML file of measured leg and arm curves replacing the model's "
                                         "(see generators/walking_curves.py)"),
+        Param("lean", bool, True, help="lean into turns by atan(V^2 / (g R))"),
         Param("feet", str, "planted", choices=("planted", "model"),
               help="planted: stance feet held by leg IK; model: the model's joint curves as they are"),
         Param("smoothing", float, 0.3, low=0, high=5, unit="s",
@@ -166,8 +168,15 @@ class Walking(Generator):
             raw = self.measured.replace(raw, c["rv"], phase)
         return {name: float(raw[name]) * c[f"{name}_gain"] + c.get(f"{name}_offset", 0.0) for name in raw}
 
-    def _model_values(self, phase, ground, heading):
-        """DOF values of the model pose (pelvis from the path) at ``phase``; returns (values, right, left)."""
+    def _lean(self, s):
+        """How far the body leans into the turn at ``s``: atan(V^2 / (g R)), when ``lean`` is on."""
+        if not self.values["lean"]:
+            return 0.0
+        return math.atan(self.speed ** 2 * self.path.curvature(s) / GRAVITY)
+
+    def _model_values(self, phase, ground, heading, lean=0.0):
+        """DOF values of the model pose (pelvis from the path, leaning ``lean`` rad into a left turn)
+        at ``phase``; returns (values, right, left)."""
         right, left = self._curves(phase), self._curves(phase + 0.5)
         values = np.zeros(len(self.dofs))
         col = self.columns
@@ -179,7 +188,7 @@ class Walking(Generator):
         values[col["pelvis.tx"]], values[col["pelvis.tz"]] = x - self.pelvis_rest[0], z - self.pelvis_rest[2]
         values[col["pelvis.torsion"]] = heading - math.radians(right["torsion"])
         values[col["pelvis.tilt"]] = math.radians(right["tilt"])
-        values[col["pelvis.list"]] = math.radians(right["list"])
+        values[col["pelvis.list"]] = math.radians(right["list"]) - lean
         values[col["thorax.torsion"]] = -math.radians(right["thorax"])
         for side, curves, other in (("r", right, left), ("l", left, right)):
             values[col[f"{side}_hip.flexion"]] = math.radians(curves["hip"])
@@ -216,7 +225,7 @@ class Walking(Generator):
     def _plant_initial_feet(self):
         """Footprints under the model's feet at phase 0, the lower foot on the floor."""
         ground, heading = self.path.start()
-        values, _, _ = self._model_values(self.phase, ground, heading)
+        values, _, _ = self._model_values(self.phase, ground, heading, self._lean(0.0))
         pelvis_r, origin = self._pelvis_frame(values, 0.0)
         feet = {side: leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
                 for side in SIDES}
@@ -312,8 +321,8 @@ class Walking(Generator):
         """
         ahead = (1.0 - leg_phase) * self.timing().cycle
         ground, heading = self.path.at(self.s + self.speed * ahead)
-        phase = self.phase + (1.0 - leg_phase)
-        values, right, left = self._model_values(phase, ground, heading)
+        values, _, _ = self._model_values(self.phase + (1.0 - leg_phase), ground, heading,
+                                          self._lean(self.s + self.speed * ahead))
         pelvis_r, origin = self._pelvis_frame(values, 0.0)
         foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
         ankle = foot["ankle"] - [0.0, foot["heel"][1], 0.0]
@@ -431,7 +440,7 @@ class Walking(Generator):
             return self._model_pose()
         stance_fraction = self.timing().stance_fraction
         ground, heading = self.path.at(self.s)
-        values, right, left = self._model_values(self.phase, ground, heading)
+        values, right, left = self._model_values(self.phase, ground, heading, self._lean(self.s))
         curves = {"r": right, "l": left}
         pelvis_r, origin = self._pelvis_frame(values, 0.0)
         planted, swinging, pitches = {}, {}, {}
@@ -482,7 +491,7 @@ class Walking(Generator):
     def _model_pose(self):
         """The model as it is: its curves, the pelvis at Tv above the height where the heel strikes the floor."""
         ground, heading = self.path.at(self.s)
-        values, right, _ = self._model_values(self.phase, ground, heading)
+        values, right, _ = self._model_values(self.phase, ground, heading, self._lean(self.s))
         strike, strike_curves, _ = self._model_values(0.0, np.zeros(2), 0.0)
         pelvis_r, origin = self._pelvis_frame(strike, 0.0)
         heel = leg.forward(self.geom, "r", pelvis_r, origin, self._leg_angles(strike, "r"))["heel"]

@@ -1,7 +1,8 @@
 """Paths the walking generator follows, parameterized by arc length: straight, circle, waypoints.
 
 ``Path.at(s)`` gives the ground point (x, z) and the heading (yaw about +Y, 0 facing +Z)
-after ``s`` metres; past the end of a waypoint path the walk goes on straight.
+after ``s`` metres, ``Path.curvature(s)`` how sharply it turns there; past the end of a
+waypoint path the walk goes on straight.
 """
 
 import numpy as np
@@ -77,3 +78,14 @@ class Path:
             return xz[-1] + (s - arc[-1]) * np.array([np.sin(yaw), np.cos(yaw)]), float(yaw)
         point = np.array([np.interp(s, arc, xz[:, 0]), np.interp(s, arc, xz[:, 1])])
         return point, float(np.interp(s, arc, heading))
+
+    def curvature(self, s):
+        """1 / radius of the turn after ``s`` metres: positive turning left, 0 going straight."""
+        if self.kind == "straight":
+            return 0.0
+        if self.kind == "circle":
+            return 1.0 / self.radius
+        arc, _, heading = self._table
+        if s >= arc[-1] or s < 0:
+            return 0.0
+        return float(np.interp(s, arc, np.gradient(heading, arc)))

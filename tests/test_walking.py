@@ -192,6 +192,18 @@ def test_a_circle_closes_the_loop(humanoid):
         assert max(slip_per_support(humanoid, values, side)) <= 0.01
 
 
+def test_the_body_leans_into_a_turn(humanoid):
+    speed, radius = 1.5, 2.0
+    rolls = {}
+    for lean in (True, False):
+        times, values = record(Walking(humanoid, speed=speed, path=f"circle:{radius}", lean=lean), 4.0, RATE).frames()
+        left = forward(humanoid, values)[:, humanoid.index("pelvis.list"), :3, 0]
+        rolls[lean] = float(np.mean(-np.arcsin(left[:, 1])))
+        for side in ("r", "l"):
+            assert max(slip_per_support(humanoid, values, side)) <= 0.01
+    assert rolls[True] - rolls[False] == pytest.approx(math.atan(speed ** 2 / (9.81 * radius)), abs=0.01)
+
+
 def test_waypoints_are_walked_through(humanoid):
     points = [(0.0, 0.0), (0.0, 2.0), (2.0, 4.0)]
     generator = Walking(humanoid, rv=1.2, path=";".join(f"{x},{z}" for x, z in points))
