@@ -91,7 +91,7 @@ def _chosen(sequence, dofs):
     return names
 
 
-def _keyed_at(sequence, tracks, names, at, dofs):
+def _keyed_at(tracks, names, at, dofs):
     """The chosen tracks keyed at ``at``: all of them when named, at least one otherwise."""
     keyed = [n for n in names if tracks[n].find(at) is not None]
     if dofs is not None and len(keyed) < len(names):
@@ -145,7 +145,7 @@ def remove_key(sequence, at, dofs=None):
     """Remove the key at ``at`` from the chosen tracks (default: every track keyed there)."""
     at = float(at)
     tracks = all_keys(sequence)
-    for name in _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs):
+    for name in _keyed_at(tracks, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         if keys.times.size == 1:
             raise EditError(f"track {name!r}: cannot remove its only key")
@@ -173,7 +173,7 @@ def set_mode(sequence, at, mode, dofs=None):
 def _set(sequence, at, dofs, what, field):
     at = float(at)
     tracks = all_keys(sequence)
-    names = _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs)
+    names = _keyed_at(tracks, _chosen(sequence, dofs), at, dofs)
     given = what if field == "mode" else _per_track(what, names, field)
     for name in names:
         keys = tracks[name]
@@ -193,7 +193,7 @@ def move_key(sequence, at, to, dofs=None):
     """Single: move the key at ``at`` to ``to``, strictly between its track's neighbours."""
     at, to = float(at), float(to)
     tracks = all_keys(sequence)
-    for name in _keyed_at(sequence, tracks, _chosen(sequence, dofs), at, dofs):
+    for name in _keyed_at(tracks, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         k = keys.find(at)
         low = keys.times[k - 1] if k > 0 else -np.inf
@@ -213,7 +213,7 @@ def shift_keys(sequence, at, to, side="before", dofs=None):
     delta = to - at
     tracks = all_keys(sequence)
     names = _chosen(sequence, dofs)
-    _keyed_at(sequence, tracks, names, at, None)
+    _keyed_at(tracks, names, at, None)
     for name in names:
         keys = tracks[name]
         moving = keys.times <= at + TIME_TOLERANCE if side == "before" else keys.times >= at - TIME_TOLERANCE
