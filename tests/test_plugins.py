@@ -30,6 +30,8 @@ def test_track_plugins_lists_the_built_ins_with_modules_and_parameters(capsys):
     assert generators["keyframe"]["module"] == "generators.keyframe"
     rv = {p["name"]: p for p in generators["walking"]["params"]}["rv"]
     assert (rv["type"], rv["range"], rv["unit"], rv["default"]) == ("float", "(0, 3]", "1/s", 1.0)
+    for device in found["devices"]:
+        assert device["module"].startswith("devices.") and isinstance(device["params"], list)
     formats_by_name = {f["name"]: f for f in found["formats"]}
     assert ".bvh" in formats_by_name["bvh"]["extensions"] and formats_by_name["bvh"]["read"]
     assert all({"name", "module", "error"} <= set(f) for f in found["failed"])

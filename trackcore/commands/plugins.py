@@ -17,14 +17,24 @@ def inventory():
 
     return {
         "generators": [describe(cls) for _, cls in sorted(plugins.generators().items())],
-        "devices": [{"name": name, "module": plugins.plugin_of(cls),
-                     "summary": (cls.__doc__ or "").strip().split("\n")[0]}
-                    for name, cls in sorted(plugins.devices().items())],
+        "devices": [_device(name, cls) for name, cls in sorted(plugins.devices().items())],
         "formats": [{"name": name, "module": plugins.plugin_of(cls), "extensions": list(cls.extensions),
                      "read": hasattr(cls, "read"), "write": hasattr(cls, "write")}
                     for name, cls in sorted(plugins.formats().items())],
         "failed": [{"name": f.name, "module": f.module, "error": f.error} for f in plugins.failures()],
     }
+
+
+def _device(name, cls):
+    """A device's entry: its own parameter schema if it has one, and its full scale (device units -> 1.0)."""
+    from trackcore import plugins
+
+    schema = getattr(cls, "params", None)
+    entry = {"name": name, "module": plugins.plugin_of(cls), "summary": (cls.__doc__ or "").strip().split("\n")[0],
+             "params": schema.describe() if hasattr(schema, "describe") else []}
+    if getattr(cls, "full_scale", None) is not None:
+        entry["full_scale"] = [float(x) for x in cls.full_scale]
+    return entry
 
 
 def _param_line(p):
@@ -48,6 +58,10 @@ def run(args):
     print("devices:")
     for d in found["devices"]:
         print(f"  {d['name']}  ({d['module']})  {d['summary']}")
+        if "full_scale" in d:
+            print(f"      full scale: {', '.join(f'{x:g}' for x in d['full_scale'])} (tx ty tz rx ry rz)")
+        for p in d["params"]:
+            print(_param_line(p))
     print("formats:")
     for f in found["formats"]:
         modes = "/".join(m for m in ("read", "write") if f[m])
