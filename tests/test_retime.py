@@ -34,8 +34,17 @@ def squeezes(draw):
     start, end = sequence.start, sequence.end
     points = sorted(draw(st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4)))
     left, at, right = (start + p * (end - start) for p in (points[0], points[1], points[3]))
+    keys = sequence.times
+    if draw(st.booleans()):  # T is a key of the time base
+        inside = keys[(keys > left + 0.02) & (keys < right - 0.02)]
+        assume(inside.size)
+        at = float(draw(st.sampled_from(list(inside))))
+    else:  # T lies between keys, not near one (it would be taken for that key)
+        assume(np.all(np.abs(keys - at) > 2 * edit.TIME_TOLERANCE))
     to = left + draw(st.floats(0.05, 0.95)) * (right - left)
     assume(right - left > 0.1 and at - left > 0.02 and right - at > 0.02 and abs(to - at) > 1e-3)
+    moved = edit.time_map(at, to, left, right)(keys)
+    assume(np.all(np.abs(moved - to) > 2 * edit.TIME_TOLERANCE))  # nor, going back, T'
     return sequence, at, to, left, right
 
 
@@ -51,11 +60,13 @@ def test_squeeze_stretch_is_the_curve_composed_with_the_time_map(case):
         assert np.array_equal(new.times, remap(old.times))
         assert np.array_equal(new.values, old.values)  # values at keys stay, exactly
         inside = (old.times > left) & (old.times < right)
-        near_at = np.abs(old.times - at) <= edit.TIME_TOLERANCE
+        near_at = old.times == at
         ratio = np.where(old.times < at, before_ratio, after_ratio)
         expected = np.where(inside & ~near_at, old.slopes * ratio, new.slopes)
         assert np.array_equal(new.slopes, expected)  # moved keys: slopes scaled by the ratio
         assert np.array_equal(new.slopes[~inside], old.slopes[~inside])
+        assert np.array_equal(new.slopes[near_at], old.slopes[near_at] * np.sqrt(before_ratio * after_ratio))
+        assert np.all(new.times[near_at] == to)
         # the retimed curve at the retimed keys is the original at the original keys
         assert np.array_equal(new(remap(old.times)), old(old.times))
         # and between two keys of one linear piece it is the original composed with the map
@@ -68,7 +79,7 @@ def test_squeeze_stretch_is_the_curve_composed_with_the_time_map(case):
                     np.testing.assert_allclose(new(remap(probe)), old(probe), atol=1e-9)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(squeezes())
 def test_squeeze_then_stretch_back_restores_the_keys(case):
     sequence, at, to, left, right = case

@@ -244,7 +244,7 @@ def time_map(at, to, left, right):
         out = t.copy()
         before = (t > left) & (t < at)
         after = (t > at) & (t < right)
-        exact = np.abs(t - at) <= TIME_TOLERANCE
+        exact = t == at
         out[before] = left + (t[before] - left) * ((to - left) / (at - left))
         out[after] = right - (right - t[after]) * ((right - to) / (right - at))
         out[exact] = to
@@ -258,11 +258,12 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
 
     ``left``/``right`` default to the sequence's start and end. A key inside [left, at]
     has its slope scaled by (at - left) / (to - left), one inside [at, right] by
-    (right - at) / (right - to), a key at ``at`` by the mean of the two; values stay.
+    (right - at) / (right - to), a key at ``at`` by the geometric mean of the two (so
+    moving it back restores it); values stay.
     """
     left = sequence.start if left is None else float(left)
     right = sequence.end if right is None else float(right)
-    at, to = float(at), float(to)
+    at, to = _instant(sequence, float(at)), float(to)
     remap = time_map(at, to, left, right)
     before, after = (at - left) / (to - left), (right - at) / (right - to)
     tracks = all_keys(sequence)
@@ -272,10 +273,19 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
         if not inside.any():
             continue
         ratio = np.where(keys.times < at, before, after)
-        ratio[np.abs(keys.times - at) <= TIME_TOLERANCE] = 0.5 * (before + after)
+        ratio[keys.times == at] = np.sqrt(before * after)
         keys.slopes = np.where(inside, keys.slopes * ratio, keys.slopes)
         keys.times = np.where(inside, remap(keys.times), keys.times)
     return assemble(sequence, _snap(sequence, tracks))
+
+
+def _instant(sequence, at):
+    """The instant of the time base within the tolerance of ``at`` (the nearest), else ``at``."""
+    if sequence.times.size:
+        k = int(np.argmin(np.abs(sequence.times - at)))
+        if abs(sequence.times[k] - at) <= TIME_TOLERANCE:
+            return float(sequence.times[k])
+    return at
 
 
 def _snap(sequence, tracks):
