@@ -31,6 +31,7 @@ from generators.walking_curves import CurveSet
 from generators.walking_path import Path
 from trackcore.errors import ParameterError
 from trackcore.generator import Generator
+from trackcore.kinematics import positions
 from trackcore.params import Param, Schema
 from trackcore.plugins import hookimpl
 
@@ -77,8 +78,7 @@ def _smoothstep(u):
 class _Leg:
     """Where one foot is: its footprint while in stance, what it left behind when in swing."""
 
-    def __init__(self, side, angles, foot):
-        self.side = side
+    def __init__(self, angles, foot):
         self.stance = True
         self.last = angles  # the leg's angles in the last frame
         self.ankle_world, self.heel_world, self.model_ankle = foot["ankle"], foot["heel"], foot["ankle"]
@@ -105,7 +105,6 @@ class Walking(Generator):
         h = self.hierarchy
         self.dofs = list(h.dofs)
         self.geom = leg.LegGeometry.of(h)
-        from trackcore.kinematics import positions
         rest = positions(h, np.zeros((1, len(h.dofs))), ["l_hip", "l_heel"])[0]
         self.ht = float(rest[0, 1] - rest[1, 1])
         self.pelvis_rest = np.array(h.node("pelvis").offset, dtype=float)
@@ -233,7 +232,7 @@ class Walking(Generator):
         legs = {}
         for side, foot in feet.items():
             foot = {k: (v + lift if k != "foot" else v) for k, v in foot.items()}
-            state = legs[side] = _Leg(side, self._leg_angles(values, side), foot)
+            state = legs[side] = _Leg(self._leg_angles(values, side), foot)
             if leg.yaw_pitch(foot["foot"])[1] < 0:
                 flat = leg.foot_rotation(state.yaw, 0.0)
                 ball = foot["ball"] * [1.0, 0.0, 1.0] + [0.0, (flat @ (self.geom.ball - self.geom.heel))[1], 0.0]
