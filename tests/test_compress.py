@@ -217,3 +217,16 @@ def test_every_shared_mocap_file_compresses_within_the_bound(bvh_dir, tmp_path, 
         if record["max_position_error"] is not None:
             assert record["max_position_error"] <= 0.01 * record["body_height"] * (1 + 1e-9)
         assert formats.read(record["output"]).hierarchy.dofs == formats.read(record["input"]).hierarchy.dofs
+
+
+@pytest.mark.parametrize("method", ["refit", "track1994"])
+def test_the_position_metric_on_the_built_in_humanoid(humanoid, method):
+    times = np.arange(400) / 100.0
+    rng = np.random.default_rng(7)
+    values = np.column_stack([0.3 * np.sin(rng.uniform(1, 6) * times + rng.uniform(0, 6)) for _ in humanoid.dofs])
+    sequence = Sequence.from_frames(times, humanoid.dofs, values, rate=100)
+    bound = 0.01 * body_height(humanoid)
+    out = compress(sequence, bound, method=method, metric="position", hierarchy=humanoid)
+    report = measure(sequence, out, humanoid)
+    assert report.max_position_error <= bound
+    assert report.keys_after < 0.1 * report.keys_before
