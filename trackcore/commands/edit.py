@@ -84,6 +84,8 @@ def run(args):
 def _differs(before, after, name):
     import numpy as np
 
-    a, b = before.track(name), after.track(name)
-    return a.times.size != b.times.size or not (np.array_equal(a.times, b.times) and np.array_equal(
-        a.values, b.values) and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes))
+    a, b = before.channels[name], after.channels[name]
+    if a.index.size != b.index.size:
+        return True
+    return not (np.array_equal(before.times[a.index], after.times[b.index]) and np.array_equal(a.values, b.values)
+                and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes))
