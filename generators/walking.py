@@ -45,7 +45,7 @@ MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe'
 ROLL_RATE = math.radians(300)  # per second: how fast a roll may leave the model's (ours)
 ROLL_STEPS = 24  # samples searched for the roll nearest the model's (then bisected)
 LANDING = 0.3  # the swing progress from which the pelvis eases down for the heel strike (ours)
-MAX_DROP = 0.04  # of Ht: how far it goes down at most; further, the foot lands nearer (ours)
+MAX_DROP = 0.03  # of Ht: how far it goes down at most; further, the foot lands nearer (ours)
 TOUCH_DOWN = 0.7  # the swing progress from which the heel heads for the floor (ours)
 
 

@@ -129,7 +129,7 @@ def test_planted_feet_stay_near_the_control_points(humanoid, straight):
     the pelvis travels; these bounds are the measured deviations (docs/generators.md)."""
     _, times, values = straight
     timing = model.timing(1.0)
-    bounds = {"hip": 1.0, "knee": 9.0, "ankle": 13.0}
+    bounds = {"hip": 1.0, "knee": 6.0, "ankle": 14.0}
     points = {"hip": model.hip_points(1.0), "knee": model.knee_points(1.0),
               "ankle": model.ankle_points(1.0, timing.stance_fraction)}
     for name, pts in points.items():
