@@ -230,3 +230,10 @@ def test_the_position_metric_on_the_built_in_humanoid(humanoid, method):
     report = measure(sequence, out, humanoid)
     assert report.max_position_error <= bound
     assert report.keys_after < 0.1 * report.keys_before
+
+
+def test_a_library_with_a_malformed_tolerance_is_one_error(bvh_dir, tmp_path, capsys):
+    code = main(["compress", str(bvh_dir), str(tmp_path / "out"), "--metric", "max", "--tolerance", "2%"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("track: error:") and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()

@@ -41,7 +41,7 @@ def motion_files(directory):
 
 
 def compress_file(source, target, tolerance, method="refit", metric="position"):
-    """Read, compress and write one file; returns a FileResult (never raises a TrackError)."""
+    """Read, compress and write one file; returns a FileResult (a failure is its ``error``, never raised)."""
     from trackcore import formats
     from trackcore.compress import compress_motion, resolve_tolerance
 
@@ -65,6 +65,7 @@ def compress_library(source, target, tolerance, method="refit", metric="position
     ``jobs`` worker processes (default: every core); ``progress(done, total, result)``
     is called as each file finishes.
     """
+    _check_tolerance(tolerance, metric)
     files = motion_files(source)
     source, target = Path(source), Path(target)
     if target.resolve() == source.resolve():
@@ -86,6 +87,19 @@ def compress_library(source, target, tolerance, method="refit", metric="position
                     progress(k, len(tasks), results[-1])
     order = {str(src): k for k, (src, _) in enumerate(tasks)}
     return sorted(results, key=lambda r: order[r.input])
+
+
+def _check_tolerance(spec, metric):
+    """Refuse a malformed tolerance once, rather than once per file."""
+    text = str(spec).strip()
+    try:
+        number = float(text[:-1] if text.endswith("%") else text)
+    except ValueError:
+        raise ParameterError(f"tolerance {spec!r} is not a number (or a percentage like 1%)") from None
+    if not 0 < number < float("inf"):
+        raise ParameterError(f"tolerance must be a positive number, not {spec!r}")
+    if text.endswith("%") and metric != "position":
+        raise ParameterError("a percentage tolerance is a share of the body height: use it with --metric position")
 
 
 class ProgressBar:
