@@ -227,20 +227,25 @@ def _frame_jumps(values):
     return np.abs(np.diff(values, axis=0)).max(axis=0)
 
 
-def test_a_speed_change_mid_run_keeps_every_joint_continuous(humanoid):
+def test_speed_and_personification_changes_mid_run_keep_every_joint_continuous(humanoid):
     generator = Walking(humanoid, rv=1.0)
     frames = []
-    for i in range(400):
+    for i in range(500):
         if i == 200:
             generator.set(rv=2.0)
+        if i == 350:
+            generator.set(step_length=0.9, knee_gain=1.2, shoulder_gain=1.5)
         frames.append(generator.step(i / RATE, 0.0 if i == 0 else 1 / RATE, {}))
     changed = np.array(frames)
     _, _, steady_slow = walk(humanoid, 2.0, rv=1.0)
     _, _, steady_fast = walk(humanoid, 2.0, rv=2.0)
-    usual = np.maximum(_frame_jumps(steady_slow), _frame_jumps(steady_fast))
-    around = _frame_jumps(changed[190:260])
-    assert np.all(around <= usual * 1.25 + 1e-3), humanoid.dofs[int(np.argmax(around - usual * 1.25))]
+    _, _, steady_after = walk(humanoid, 2.0, rv=2.0, step_length=0.9, knee_gain=1.2, shoulder_gain=1.5)
+    usual = np.maximum.reduce([_frame_jumps(steady_slow), _frame_jumps(steady_fast), _frame_jumps(steady_after)])
+    for start in (190, 340):
+        around = _frame_jumps(changed[start:start + 70])
+        assert np.all(around <= usual * 1.25 + 1e-3), humanoid.dofs[int(np.argmax(around - usual * 1.25))]
     assert generator.rv == pytest.approx(2.0, abs=0.01)
+    assert generator.current["step_length"] == pytest.approx(0.9, abs=0.01)
 
 
 def test_running_changes_are_validated_before_anything_changes(humanoid):
