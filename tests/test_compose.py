@@ -178,7 +178,12 @@ def test_cli_concat_and_blend(walk, bvh_dir, tmp_path, capsys):
     assert main(["concat", source, source, str(out), "--mode", "relative", "--repeat", "1", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["duration"] == pytest.approx(4 * walk.sequence.duration)
-    assert formats.read(out).sequence.duration == pytest.approx(4 * walk.sequence.duration)
+    four = formats.read(out).sequence
+    assert four.duration == pytest.approx(4 * walk.sequence.duration)
+    floor = ["Hips.Xposition", "Hips.Zposition"]
+    one = np.linalg.norm(np.diff(walk.sequence.sample([walk.sequence.start, walk.sequence.end], floor), axis=0))
+    far = np.linalg.norm(np.diff(four.sample([four.start, four.end], floor), axis=0))
+    assert far > 3.5 * one  # the walk goes on from where it stopped, four times
     code = main(["concat", source, source, str(tmp_path / "no.trk"), "--delay", "-1"])
     assert code == 2 and "use blend" in capsys.readouterr().err
     blended = tmp_path / "blend.trk"
