@@ -46,6 +46,9 @@ def test_plot_checks_its_inputs(tmp_path):
     sequence = Sequence.from_tracks({"a": Track([0, 1], [0, 1])})
     with pytest.raises(ParameterError, match="no track named 'zz'"):
         plot_tracks(sequence, ["zz"], tmp_path / "x.png")
+    many = Sequence.from_tracks({f"t{k}": Track([0, 1], [0, k]) for k in range(30)})
+    with pytest.raises(ParameterError, match="at most 24"):
+        plot_tracks(many, many.names, tmp_path / "x.png")
     with pytest.raises(ParameterError, match="PNG"):
         plot_tracks(sequence, ["a"], tmp_path / "x.jpg")
     assert not (tmp_path / "x.png").exists()

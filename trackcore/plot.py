@@ -23,6 +23,7 @@ WIDTH = 1200
 ROW_HEIGHT = 220
 MARGIN = 100
 DEFAULT_TRACKS = 4
+MAX_TRACKS = 24
 _CURVE_SAMPLES = 2000
 _STYLES = ("-", "--", ":", "-.")  # one per overlaid sequence, so they read apart in grey too
 
@@ -84,6 +85,8 @@ def plot_tracks(sequences, dofs, out, slopes=False, keys=True, hierarchy=None,
     names = default_tracks(first_sequence, first_hierarchy or hierarchy) if dofs is None else list(dofs)
     if not names:
         raise ParameterError("no track to plot")
+    if len(names) > MAX_TRACKS:
+        raise ParameterError(f"{len(names)} tracks asked for; a picture holds at most {MAX_TRACKS}")
     missing = [n for n in names if not any(n in s.channels for s, _ in series.values())]
     if missing:
         raise ParameterError(f"no track named {', '.join(map(repr, missing))}")
