@@ -98,6 +98,7 @@ def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(pr
             n = 0
             while not stop.wait(0.005):
                 publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, 0, [n] * 4))
+                publisher.beat()
                 n += 1
 
     thread = threading.Thread(target=publish)
@@ -114,8 +115,9 @@ def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(pr
             after = first(subscriber, "frame", timeout=10)["n"]
             assert after > before
             assert subscriber.lost["frame/walker"] > 0
-            with Subscriber(["frame/walker"], bus_config) as newcomer:
-                assert first(newcomer, "skeleton", timeout=5)["layout"] == skeleton["layout"]
+            for topics in (["skeleton/"], ["frame/walker"]):
+                with Subscriber(topics, bus_config) as newcomer:
+                    assert first(newcomer, "skeleton", timeout=5)["layout"] == skeleton["layout"]
     finally:
         stop.set()
         thread.join(5)

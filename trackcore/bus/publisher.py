@@ -2,8 +2,9 @@
 
 The socket is an XPUB connected to the broker's XSUB, so the publisher sees the
 subscriptions the broker forwards: whenever one arrives that covers a retained
-message (a skeleton, a mesh definition), that message is sent again. A broker that
-restarts thus gets every skeleton back from its publishers without asking. Sending
+message (a skeleton, a mesh definition), that message is sent again, and so it is at
+the first heartbeat after each (re)connection. A broker that restarts thus gets every
+skeleton back from its publishers without asking. Sending
 never blocks: a full queue drops the message and counts it in ``dropped``.
 """
 
@@ -37,6 +38,7 @@ class Publisher:
         self._socket.setsockopt(zmq.XPUB_NODROP, 1)
         self._socket.setsockopt(zmq.IMMEDIATE, 1)
         self._socket.setsockopt(zmq.LINGER, int(linger * 1000))
+        self._connections = self._socket.get_monitor_socket(zmq.EVENT_HANDSHAKE_SUCCEEDED)
         security.connect(self._socket, config.pub, config.keys)
 
     def send(self, topic, fields, retain=False):
@@ -93,9 +95,19 @@ class Publisher:
             self.serve()
             return
         self._next_beat = now + HEARTBEAT_PERIOD
+        if self._connections.poll(0):
+            self._resend_after_connecting()
         stats = {"sent": self.sent, "dropped": self.dropped, **stats}
         self.send(f"heartbeat/{self.src}",
                   messages.heartbeat(self.src, os.getpid(), now - self._started, state, stats))
+
+    def _resend_after_connecting(self):
+        """Send the retained messages again: libzmq may not report the subscriptions a broker
+        hands over when the connection is made, so a new broker could otherwise miss them."""
+        while self._connections.poll(0):
+            self._connections.recv_multipart()
+        for frame in self._retained.values():
+            self._send(frame)
 
     def _send(self, frame):
         try:
@@ -108,6 +120,8 @@ class Publisher:
 
     def close(self):
         """Close the socket, giving queued messages up to ``linger`` seconds to leave."""
+        self._socket.disable_monitor()
+        self._connections.close(linger=0)
         self._socket.close()
 
     def __enter__(self):
