@@ -142,14 +142,22 @@ class Sequence:
                 out[:, columns] = 0.0 if derivative else [c.values[0] for c in chans]
                 continue
             values = np.column_stack([c.values for c in chans])
-            slopes = np.column_stack([c.slopes for c in chans])
             modes = np.column_stack([c.modes for c in chans])
+            slopes = np.column_stack([self._slopes(c) for c in chans])
             table = segment_table(key_times, values, slopes, modes)
             evaluated = evaluate_table(key_times, table, values[-1], times, derivative)
             if len(columns) == len(names):
                 return evaluated
             out[:, columns] = evaluated
         return out
+
+    def _slopes(self, channel):
+        """The channel's slopes, recomputed from its modes unless every key is FREE (edits may
+        have changed the values in place)."""
+        if np.all(channel.modes == SlopeMode.FREE):
+            return channel.slopes
+        return resolve_slopes(self.times[channel.index], channel.values, channel.modes, channel.slopes,
+                              channel.tension)
 
     def _keyed_everywhere(self, names):
         return all(n in self.channels and self.channels[n].index.size == self.times.size for n in names)

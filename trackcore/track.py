@@ -44,6 +44,16 @@ def parse_mode(mode):
     return SlopeMode(int(mode))
 
 
+def _mode_array(modes):
+    """An int8 array of slope modes from codes (checked at once) or names."""
+    array = np.asarray(modes).reshape(-1)
+    if array.dtype.kind in "iu":
+        if array.size and (array.min() < 0 or array.max() >= len(SlopeMode)):
+            raise EditError(f"slope mode codes run from 0 to {len(SlopeMode) - 1}")
+        return array.astype(np.int8)
+    return np.array([parse_mode(m) for m in array], dtype=np.int8)
+
+
 def chords(times, values):
     """Chord slopes of consecutive keys: (n - 1,) or (n - 1, k) for column values."""
     dt = np.diff(times)
@@ -212,7 +222,7 @@ class Track:
         elif isinstance(modes, (str, SlopeMode, int)):
             modes = np.full(times.size, parse_mode(modes), np.int8)
         else:
-            modes = np.array([parse_mode(m) for m in modes], dtype=np.int8)
+            modes = _mode_array(modes)
             if modes.shape != times.shape:
                 raise EditError(f"{times.size} keys but {modes.size} slope modes")
         if not -1.0 <= tension <= 1.0:
