@@ -83,6 +83,26 @@ def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, 
     raw.close()
 
 
+def test_frames_whose_time_starts_again_make_a_new_take(tmp_path, broker, processes, bus_config):
+    recorder = processes.start("record", "--out", tmp_path, "--json")
+    json_line(recorder)
+    raw = zmq.Context.instance().socket(zmq.PUB)
+    raw.connect(bus_config.pub)
+    skeleton = synthetic_skeleton("arm", 2)
+    time.sleep(1.0)
+    raw.send(wire.encode("skeleton/arm", {"v": 1, "src": "raw", "seq": 0, "stamp": 0, **skeleton}))
+    time.sleep(0.2)
+    for seq, n in enumerate([0, 1, 2, 0, 1]):
+        frame = messages.frame("arm", skeleton["layout"], n, n * 0.5, [seq, seq])
+        raw.send(wire.encode("frame/arm", {"v": 1, "src": "raw", "seq": seq, "stamp": 0, **frame}))
+    time.sleep(0.5)
+    assert processes.stop(recorder) == 0
+    takes = [take_of(json_line(recorder)) for _ in range(2)]
+    assert [t.sequence.times.tolist() for t in takes] == [[0.0, 0.5, 1.0], [0.0, 0.5]]
+    assert [t.sequence.sample(t.sequence.times)[:, 0].tolist() for t in takes] == [[0, 1, 2], [3, 4]]
+    raw.close()
+
+
 def test_kill_9_mid_take_then_recover_loses_at_most_the_last_second(tmp_path, broker, processes, bus_config):
     source = SHARED_BVH / "cmu_01_01.bvh"
     rate = 120

@@ -43,8 +43,7 @@ def run(args):
         event(args.json, event="ready", out=str(recorder.out))
         status(f"recording into {recorder.out} (Ctrl-C writes the takes)")
         record(subscriber, recorder, publisher, lambda: bool(stopping))
-        event(args.json, event="stopped", takes=recorder.count, skipped=recorder.skipped,
-              dropped=dict(subscriber.dropped))
+        event(args.json, event="stopped", takes=recorder.count, dropped=dict(subscriber.dropped))
     return 0
 
 

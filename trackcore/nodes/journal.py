@@ -39,7 +39,7 @@ class JournalWriter:
         self.sync(force=True)
 
     def append(self, message, lost):
-        """Append one frame message; False (nothing written) if its time does not increase."""
+        """Append one frame message; False (nothing written) if its time does not follow the last."""
         if self._last_t is not None and message["t"] <= self._last_t:
             return False
         record = {"n": message["n"], "t": message["t"], "values": message["values"], "lost": lost}

@@ -1,7 +1,7 @@
 """The recorder daemon: journals every frame of the figures it hears, writes takes when stopped.
 
-One take per figure and skeleton: a new layout for a figure closes its take and starts
-another. While recording, each take is a journal (see :mod:`trackcore.nodes.journal`);
+One take per figure, skeleton and stream: a new layout for a figure, or frames whose
+time starts again, close its take and start another. While recording, each take is a journal (see :mod:`trackcore.nodes.journal`);
 on stop it becomes ``<figure>-<stamp>-<k>.trk`` (and ``.bvh`` if asked), written
 atomically, and the journal is removed. Frames lost on the wire are counted from the
 publishers' ``seq`` and stored in the take's metadata as ``lost_frames``.
@@ -38,24 +38,30 @@ class Recorder:
         self.on_take = on_take or (lambda path, meta: None)
         self.takes = {}
         self.count = 0
-        self.skipped = 0
 
     def handle(self, message):
-        """Journal one message: a skeleton opens a take, a frame is appended to its figure's take."""
+        """Journal one message: a skeleton opens a take, a frame is appended to its figure's take.
+
+        A frame whose time does not follow the take's last one starts a new stream (a
+        restarted player, a reset generator): the take is closed and a new one opened.
+        """
         if message.kind == "skeleton":
-            self.finish(message.name)
-            self.count += 1
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            path = self.out / f"{message.name}-{stamp}-{self.count}.journal"
-            topic = f"frame/{message.name}"
-            self.takes[message.name] = Take(journal.JournalWriter(path, message.fields), topic,
-                                            self.subscriber.lost[topic])
+            self._open(message.name, message.fields)
         elif message.kind == "frame" and message.name in self.takes:
             take = self.takes[message.name]
-            if message["layout"] == take.writer.skeleton["layout"]:
-                lost = self.subscriber.lost[take.topic] - take.lost_before
-                if not take.writer.append(message, lost):
-                    self.skipped += 1
+            if message["layout"] != take.writer.skeleton["layout"]:
+                return
+            if not take.writer.append(message, self.subscriber.lost[take.topic] - take.lost_before):
+                take = self._open(message.name, take.writer.skeleton)
+                take.writer.append(message, 0)
+
+    def _open(self, figure, skeleton):
+        self.finish(figure)
+        self.count += 1
+        path = self.out / f"{figure}-{time.strftime('%Y%m%d-%H%M%S')}-{self.count}.journal"
+        topic = f"frame/{figure}"
+        take = self.takes[figure] = Take(journal.JournalWriter(path, skeleton), topic, self.subscriber.lost[topic])
+        return take
 
     def sync(self):
         for take in self.takes.values():
