@@ -54,6 +54,23 @@ def test_a_long_loop_never_drifts(monkeypatch, cost, speed):
     assert np.all(np.diff(t) > 0) and np.allclose(np.diff(t), 1 / 60)
 
 
+def test_frames_follow_the_hierarchy_and_mark_the_keyed_instants():
+    from trackcore.sequence import Motion, Sequence
+    from trackcore.track import Track
+
+    original = formats.read(SHARED_BVH / "sinusoidal_4joint.bvh")
+    times, values = original.sequence.frames()
+    dofs = original.hierarchy.dofs
+    tracks = {dofs[0]: Track(times[::2], values[::2, 0]), dofs[2]: Track(times, values[:, 2])}
+    sparse = Motion(original.hierarchy, Sequence.from_tracks(tracks, rate=60.0))
+    played_times, played, velocities, keyed = player.frames(sparse)
+    assert np.array_equal(played_times, times)
+    assert np.array_equal(played[::2, 0], values[::2, 0]) and np.array_equal(played[:, 2], values[:, 2])
+    assert np.all(played[:, 1] == 0) and np.all(velocities[:, 1] == 0)
+    assert keyed[:, 0].tolist() == [1, 0] * (len(times) // 2)
+    assert keyed[:, 1].sum() == 0 and keyed[:, 2].all()
+
+
 VERBS = ["bus", "keys", "play", "run", "record", "recover", "deform", "up"]
 
 

@@ -120,7 +120,7 @@ class Subscriber:
             if dofs is None:
                 self.dropped["no_skeleton"] += 1
                 return None
-            if len(message["values"]) != 8 * dofs:
+            if len(message["values"]) != 8 * dofs or len(message.get("keyed", b"\0" * dofs)) != dofs:
                 self.dropped["bad_length"] += 1
                 return None
         self.received += 1

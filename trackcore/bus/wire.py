@@ -40,7 +40,7 @@ _FIELDS = {
     "control": {"set": dict},
     "heartbeat": {"node": str, "pid": int, "uptime": _NUMBER, "state": str},
 }
-_OPTIONAL = {"frame": {"velocities": bytes}, "heartbeat": {"stats": dict},
+_OPTIONAL = {"frame": {"velocities": bytes, "keyed": bytes}, "heartbeat": {"stats": dict},
              "input": {"motion": list, "info": dict}}
 
 

@@ -7,6 +7,8 @@ across loops and ``t`` keeps increasing, so a recorder sees one continuous take.
 
 import time
 
+import numpy as np
+
 from trackcore.bus import messages
 
 
@@ -15,13 +17,40 @@ def skeleton_of(motion, figure):
     return messages.skeleton(figure, motion.hierarchy, motion.sequence.rate or 0.0)
 
 
+def frames(motion):
+    """(times, values, velocities, keyed) at the motion's nominal rate, in its hierarchy's DOF order.
+
+    DOFs without a track hold their rest value; ``keyed`` (F, D) is 1 where a DOF's track
+    has a key at that frame's instant (within 0.5 ms).
+    """
+    sequence, hierarchy = motion.sequence, motion.hierarchy
+    times = sequence.frame_times()
+    columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
+    names = [hierarchy.dofs[j] for j in columns]
+    values = np.tile(np.asarray(hierarchy.pose, dtype=float), (len(times), 1))
+    velocities = np.zeros_like(values)
+    keyed = np.zeros(values.shape, dtype=np.uint8)
+    if names and len(times):
+        values[:, columns] = sequence.sample(times, names)
+        velocities[:, columns] = sequence.sample(times, names, derivative=True)
+        for j, name in zip(columns, names):
+            keyed[:, j] = _keyed_at(sequence.times[sequence.channels[name].index], times)
+    return times, values, velocities, keyed
+
+
+def _keyed_at(key_times, times, tolerance=5e-4):
+    if not len(key_times):
+        return np.zeros(len(times), dtype=bool)
+    right = np.searchsorted(key_times, times).clip(0, len(key_times) - 1)
+    left = (right - 1).clip(0)
+    return np.minimum(np.abs(key_times[left] - times), np.abs(key_times[right] - times)) <= tolerance
+
+
 def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: False, progress=None):
     """Publish ``motion`` as ``figure`` until it ends (or for ever with ``loop``); return frames sent."""
-    sequence = motion.sequence
-    times, values = sequence.frames()
-    velocities = sequence.sample(times, derivative=True)
+    times, values, velocities, keyed = frames(motion)
     count = len(times)
-    rate = sequence.rate or (1.0 / (times[1] - times[0]) if count > 1 else 1.0)
+    rate = motion.sequence.rate or (1.0 / (times[1] - times[0]) if count > 1 else 1.0)
     cycle = (times[-1] - times[0]) + 1.0 / rate if count else 0.0
     skeleton = skeleton_of(motion, figure)
     publisher.send(f"skeleton/{figure}", skeleton, retain=True)
@@ -32,8 +61,9 @@ def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: Fa
         if delay > 0:
             time.sleep(delay)
         i, lap = n % count, n // count
-        publisher.send(topic, messages.frame(figure, skeleton["layout"], n, times[i] + lap * cycle,
-                                             values[i], velocities[i]))
+        fields = messages.frame(figure, skeleton["layout"], n, times[i] + lap * cycle, values[i], velocities[i])
+        fields["keyed"] = keyed[i].tobytes()
+        publisher.send(topic, fields)
         publisher.beat("playing", frame=n)
         if progress:
             progress(n, count)
