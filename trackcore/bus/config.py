@@ -7,11 +7,11 @@
 
 import ipaddress
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from trackcore.errors import ParameterError
+from trackcore.params import read_values
 
 DEFAULT_FILE = Path(__file__).resolve().parents[2] / "configs" / "bus.toml"
 _BUILTIN = {
@@ -48,11 +48,7 @@ def load(pub=None, sub=None, path=None):
     path = Path(path or os.environ.get("TRACK_BUS_CONFIG") or DEFAULT_FILE)
     table = {section: dict(values) for section, values in _BUILTIN.items()}
     if path.exists():
-        try:
-            read = tomllib.loads(path.read_text())
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise ParameterError(f"{path}: {error}") from None
-        for section, values in read.items():
+        for section, values in read_values(path).items():
             if section not in table or not isinstance(values, dict):
                 raise ParameterError(f"{path}: unknown section [{section}]")
             for key, value in values.items():

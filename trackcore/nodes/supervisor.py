@@ -28,10 +28,10 @@ import signal
 import subprocess
 import sys
 import time
-import tomllib
 from dataclasses import dataclass, field
 
 from trackcore.errors import ParameterError
+from trackcore.params import read_values
 
 POLICIES = ("on-failure", "always", "never")
 _BUS_KEYS = ("pub", "sub", "server_secret", "authorized", "server_public", "client_secret")
@@ -75,13 +75,7 @@ class Child:
 
 def load(path, verbs):
     """Read and check a setup file; ``verbs`` are the `track` verbs that exist."""
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except OSError as error:
-        raise ParameterError(f"{path}: {error.strerror or error}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise ParameterError(f"{path}: {error}") from None
+    data = read_values(path)
     unknown = set(data) - {"bus", "supervisor", "node"}
     if unknown:
         raise ParameterError(f"{path}: unknown section(s) {', '.join(sorted(unknown))}")
