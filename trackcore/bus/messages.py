@@ -9,12 +9,17 @@ def skeleton(figure, hierarchy, rate):
             "hierarchy": hierarchy.to_dict(), "rate": float(rate)}
 
 
-def frame(figure, layout_hash, n, t, values, velocities=None):
-    """Fields of ``frame/<figure>``: one pose, values little-endian float64 in ``dofs`` order."""
+def frame(figure, layout_hash, n, t, values, velocities=None, keyed=None):
+    """Fields of ``frame/<figure>``: one pose, values little-endian float64 in ``dofs`` order.
+
+    ``keyed`` (optional) flags, one per DOF, the DOFs whose track has a key at ``t``.
+    """
     fields = {"figure": figure, "layout": layout_hash, "n": int(n), "t": float(t),
               "values": np.ascontiguousarray(values, dtype="<f8").tobytes()}
     if velocities is not None:
         fields["velocities"] = np.ascontiguousarray(velocities, dtype="<f8").tobytes()
+    if keyed is not None:
+        fields["keyed"] = np.asarray(keyed, dtype=np.uint8).tobytes()
     return fields
 
 

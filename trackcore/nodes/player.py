@@ -61,9 +61,8 @@ def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: Fa
         if delay > 0:
             time.sleep(delay)
         i, lap = n % count, n // count
-        fields = messages.frame(figure, skeleton["layout"], n, times[i] + lap * cycle, values[i], velocities[i])
-        fields["keyed"] = keyed[i].tobytes()
-        publisher.send(topic, fields)
+        publisher.send(topic, messages.frame(figure, skeleton["layout"], n, times[i] + lap * cycle,
+                                             values[i], velocities[i], keyed[i]))
         publisher.beat("playing", frame=n)
         if progress:
             progress(n, count)
