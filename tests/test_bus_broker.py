@@ -68,6 +68,7 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
             b"no terminator " * 40,
             b"frame/walker\0" + msgpack.packb(frame)[:-5],
             b"frame/walker\0" + msgpack.packb({**frame, "values": b"1234567"}),
+            b"frame/walker\0" + msgpack.packb({**frame, "keyed": b"\1\1\1"}),
             b"frame/nobody\0" + msgpack.packb({**frame, "layout": "unknown"}),
             b"weather/today\0" + msgpack.packb(frame),
             b"frame/walker\0" + b"\xdd\xff\xff\xff\xff",
@@ -79,7 +80,7 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
         raw.send(wire.encode("frame/walker", {**frame, "seq": 1}))
         got = first(subscriber, "frame")
         assert messages.values_of(got).tolist() == [4.0, 5.0]
-        assert subscriber.dropped == {"bad_topic": 1, "no_topic": 1, "bad_msgpack": 2, "bad_length": 1, "no_skeleton": 1,
+        assert subscriber.dropped == {"bad_topic": 1, "no_topic": 1, "bad_msgpack": 2, "bad_length": 2, "no_skeleton": 1,
                                       "foreign": 1, "oversized": 1}
         beat = first(subscriber, "heartbeat", timeout=3)
         assert beat.name == "bus" and broker.poll() is None
