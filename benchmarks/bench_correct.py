@@ -1,12 +1,15 @@
 """Coach-Trainee benchmark: the two-leg floor case at 100 Hz, against real time.
 
-Two inputs: a walk of the built-in humanoid (the walking generator) with the floor raised
-1 cm, and walk01_zxy.bvh (a real walk, centimetres) with the floor at y = 9. Heel and
-toe of both legs are constrained. Prints seconds of motion corrected per second of
-computation, the penetration before and after, and the largest frame-to-frame joint
-velocity jump at the constraint boundaries (the trainee's own, and that of its deviation
-from the coach, which leaves out the coach's own accelerations) with the transition zone
-and with hard switching, at several sampling rates. Run: ``python benchmarks/bench_correct.py``.
+Two inputs: the walking generator's model walk of the built-in humanoid at 1.2 m/s (its
+C1 curves as they are: heels and toes sink through the floor y = 0), and walk01_zxy.bvh
+(a real walk, centimetres) with the floor raised to y = 9. Heel and toe of both legs are
+constrained. Prints seconds of motion corrected per second of computation, the
+penetration before and after, and, at several sampling rates (the model walk recorded at
+each, the file resampled), the largest frame-to-frame joint velocity jump at the chains'
+boundary events with the transition zone and with hard switching: the trainee's own (the
+case study's figure), the correction's (trainee - coach, which leaves out the coach's own
+accelerations) and the coach's, with the coach's fastest crossing of the floor and the
+bound it sets. Run: ``python benchmarks/bench_correct.py``.
 """
 
 import argparse
@@ -16,37 +19,35 @@ from pathlib import Path
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.correct import boundary_frames, coach_trainee, velocity_jumps
+from trackcore.correct import boundary_jumps, coach_trainee, crossing_speed
 
 BVH = Path(__file__).resolve().parents[2] / "shared" / "data" / "bvh" / "walk01_zxy.bvh"
 
 
 def humanoid_case(seconds):
-    from generators.walking import Walking
     from trackcore.figure import humanoid
+    from trackcore.generator import create
     from trackcore.sequence import record
 
     h = humanoid()
-    return "humanoid walk, floor raised 1 cm, zone 1 cm", h, record(Walking(h), seconds, 100.0), \
-        ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"], 0.01, 0.01
+
+    def at(rate):
+        return record(create("walking", h, {"feet": "model", "speed": 1.2}), seconds, rate), None
+
+    return "humanoid model walk at 1.2 m/s, floor y = 0, zone 1 cm", h, at, \
+        ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"], 0.0, 0.01
 
 
 def bvh_case(path):
     motion = formats.read(path)
-    return f"{path.name}, floor y = 9, zone 3 (cm)", motion.hierarchy, motion.sequence, \
+    return f"{path.name}, floor y = 9, zone 3 (cm)", motion.hierarchy, lambda rate: (motion.sequence, rate), \
         ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"], 9.0, 3.0
 
 
-def boundary_jumps(result):
-    """The trainee's joint velocity jump, and that of its deviation from the coach, at the boundary frames."""
-    near = boundary_frames(result.coach_distance)
-    return (float(velocity_jumps(result.times, result.trainee)[near].max()),
-            float(velocity_jumps(result.times, result.trainee - result.coach)[near].max()))
-
-
-def report(label, h, sequence, effectors, level, thickness, rates):
+def report(label, h, sequence_at, effectors, level, thickness, rates):
+    sequence, rate = sequence_at(100.0)
     began, began_cpu = time.perf_counter(), time.process_time()
-    result = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=100.0)
+    result = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=rate)
     seconds, cpu = time.perf_counter() - began, time.process_time() - began_cpu
     duration = float(result.times[-1] - result.times[0])
     summary = result.summary()
@@ -57,12 +58,18 @@ def report(label, h, sequence, effectors, level, thickness, rates):
           f"after {summary['after']['deepest_penetration']:.4g}; violating frames "
           f"{summary['before']['violating_frames']} -> {summary['after']['violating_frames']}; "
           f"largest joint deviation {summary['after']['largest_deviation']:.3f} rad")
+    print(f"  velocity jumps at the boundary (rad/s per frame): trainee | correction (trainee - coach) | coach")
     for rate in rates:
-        zone = boundary_jumps(coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=rate))
-        hard = boundary_jumps(coach_trainee(sequence, h, [floor(level, 0.0)], effectors, rate=rate))
-        print(f"  {rate:5.0f} Hz: joint velocity jump at the boundary, zone {zone[0]:.3f} rad/s, hard switching "
-              f"{hard[0]:.3f} rad/s: {hard[0] / zone[0]:.1f}x smaller with the zone; jump of the deviation "
-              f"from the coach {zone[1]:.3f} vs {hard[1]:.3f}: {hard[1] / zone[1]:.1f}x")
+        sequence, resample = sequence_at(rate)
+        soft = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=resample)
+        zone = boundary_jumps(soft)
+        hard = boundary_jumps(coach_trainee(sequence, h, [floor(level, 0.0)], effectors, rate=resample))
+        speed = crossing_speed(soft)
+        print(f"  {rate:5.0f} Hz: zone {zone['trainee']:.3f} | {zone['correction']:.3f} | {zone['coach']:.3f}; "
+              f"hard {hard['trainee']:.3f} | {hard['correction']:.3f} | {hard['coach']:.3f}; "
+              f"{hard['trainee'] / zone['trainee']:.1f}x | {hard['correction'] / zone['correction']:.1f}x smaller "
+              f"with the zone (crossing at up to {speed:.3g}/s, {speed / rate:.3g} per frame: at most "
+              f"{2 * thickness * rate / speed:.1f}x for any zone this thick)")
 
 
 def main(argv=None):

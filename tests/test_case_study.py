@@ -1,8 +1,10 @@
-"""The paper's walking example: heel and toe of both legs kept above a raised floor.
+"""The paper's walking example: heel and toe of both legs kept above a floor.
 
-Two inputs: a walk of the built-in humanoid (metres) with the floor raised 1 cm, and the
-real walking file walk01_zxy.bvh (centimetres) with the floor at y = 9, which its feet
-go below by up to 3 cm. 1 mm is 0.001 in the first and 0.1 in the second.
+Two inputs: the walking generator's model walk of the built-in humanoid at 1.2 m/s (metres;
+the model's C1 curves as they are, whose heels sink 1.7 cm and toes 9.9 cm through the
+floor y = 0; the coach of ``track demo``), and the real walking file walk01_zxy.bvh
+(centimetres) with the floor raised to y = 9, which its feet go below by up to 3 cm.
+1 mm is 0.001 in the first and 0.1 in the second.
 """
 
 import numpy as np
@@ -10,19 +12,25 @@ import pytest
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.correct import boundary_frames, coach_trainee, compressed, velocity_jumps, write_plots
+from trackcore.correct import boundary_jumps, coach_trainee, compressed, write_plots
 from trackcore.kinematics import positions
 
 HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
 BVH_FEET = ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"]
 
 
-@pytest.fixture(scope="module")
-def humanoid_walk(humanoid):
-    walking = pytest.importorskip("generators.walking")
+def model_walk(humanoid, rate):
+    """Three seconds of the model walk, sampled at ``rate``."""
+    from trackcore.generator import create
     from trackcore.sequence import record
 
-    return humanoid, record(walking.Walking(humanoid), 3.0, 100.0)
+    return record(create("walking", humanoid, {"feet": "model", "speed": 1.2}), 3.0, rate)
+
+
+@pytest.fixture(scope="module")
+def humanoid_walk(humanoid):
+    pytest.importorskip("generators.walking")
+    return humanoid, model_walk(humanoid, 100.0)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +44,7 @@ def cases(humanoid_walk, bvh_walk):
     h1, walk = humanoid_walk
     h2, mocap = bvh_walk
     return {
-        "humanoid": (h1, coach_trainee(walk, h1, [floor(0.01, 0.01)], HUMANOID_FEET), 0.001, 0.01),
+        "humanoid": (h1, coach_trainee(walk, h1, [floor(0.0, 0.01)], HUMANOID_FEET), 0.001, 0.0),
         "bvh": (h2, coach_trainee(mocap, h2, [floor(9.0, 3.0)], BVH_FEET, rate=100.0), 0.1, 9.0),
     }
 
@@ -82,22 +90,42 @@ def test_the_trainee_path_is_the_coach_path_outside_the_zone(cases):
     assert (trainee_feet[..., 1] - level).min() > -0.1
 
 
-def jumps_at_boundaries(hierarchy, sequence, thickness, rate):
-    result = coach_trainee(sequence, hierarchy, [floor(9.0, thickness)], BVH_FEET, rate=rate)
-    jumps = velocity_jumps(result.times, result.trainee)
-    return jumps[boundary_frames(result.coach_distance)].max()
+def jumps(hierarchy, sequence, level, thickness, effectors, rate=None):
+    """The boundary jumps of the correction with ``thickness`` and with hard switching."""
+    zone, hard = (boundary_jumps(coach_trainee(sequence, hierarchy, [floor(level, width)], effectors, rate=rate))
+                  for width in (thickness, 0.0))
+    return zone, hard
 
 
 def test_the_transition_zone_removes_the_velocity_jump_of_hard_switching(bvh_walk):
     """Hard switching is a velocity discontinuity: its jump stays as the sampling gets finer;
     the zone's is a bounded acceleration: its jump shrinks with the frame time. At 400 Hz
-    (the input resampled) the zone's jump at the boundary is 10x smaller."""
+    (the input resampled) the zone's jump at the boundary is 10x smaller, in the trainee's
+    joint velocities and in the correction's (trainee - coach)."""
     h, mocap = bvh_walk
-    zone = {rate: jumps_at_boundaries(h, mocap, 3.0, rate) for rate in (200.0, 400.0)}
-    hard = {rate: jumps_at_boundaries(h, mocap, 0.0, rate) for rate in (200.0, 400.0)}
+    measured = {rate: jumps(h, mocap, 9.0, 3.0, BVH_FEET, rate) for rate in (200.0, 400.0)}
+    zone = {rate: z["trainee"] for rate, (z, _) in measured.items()}
+    hard = {rate: d["trainee"] for rate, (_, d) in measured.items()}
     assert hard[400.0] > 0.8 * hard[200.0]
     assert zone[400.0] < 0.65 * zone[200.0]
     assert hard[400.0] >= 10 * zone[400.0]
+    z, d = measured[400.0]
+    assert d["correction"] >= 10 * z["correction"]
+
+
+def test_on_the_model_walk_the_zone_smooths_the_correction_and_more_so_at_finer_sampling(humanoid):
+    """The model walk's toes cross the floor at up to 1.5 m/s, 1.5 cm per frame at 100 Hz,
+    more than the 1 cm zone: there the zone gains little. Finer sampling leaves hard
+    switching's jump as it is and shrinks the zone's."""
+    pytest.importorskip("generators.walking")
+    measured = {rate: jumps(humanoid, model_walk(humanoid, rate), 0.0, 0.01, HUMANOID_FEET)
+                for rate in (100.0, 200.0, 400.0)}
+    for zone, hard in measured.values():
+        assert zone["trainee"] < hard["trainee"] and zone["correction"] < hard["correction"]
+    assert measured[400.0][1]["trainee"] > 0.8 * measured[200.0][1]["trainee"]
+    assert measured[400.0][0]["correction"] < 0.75 * measured[200.0][0]["correction"]
+    gain = {rate: hard["correction"] / zone["correction"] for rate, (zone, hard) in measured.items()}
+    assert gain[100.0] < gain[200.0] < gain[400.0]
 
 
 def test_the_corrected_walk_compresses_to_few_keys(cases):

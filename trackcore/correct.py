@@ -39,7 +39,8 @@ from trackcore.sequence import Sequence
 class Correction:
     """A correction's frames: the coach and trainee values (F, C) of the ``dofs`` corrected,
     each effector's activity f (F, E) and its signed distance to the nearest boundary
-    for the coach and the trainee (F, E), and the recorded trainee ``sequence``."""
+    for the coach and the trainee (F, E), the recorded trainee ``sequence``; ``chains``
+    maps each chain's root to its effectors, ``columns`` to the columns of ``dofs`` it drives."""
 
     times: np.ndarray
     dofs: list
@@ -52,6 +53,7 @@ class Correction:
     sequence: Sequence
     chains: dict = field(default_factory=dict)
     tolerance: float = 0.0
+    columns: dict = field(default_factory=dict)
 
     def summary(self):
         """Before (the coach) and after (the trainee): violating frames, deepest penetration, largest deviation."""
@@ -119,7 +121,8 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         times, [h.dofs[d] for d in corrected], effectors, coach[:, corrected], trainee[:, corrected], activity,
         nearest_distance(positions(h, coach, effectors), constraints),
         nearest_distance(positions(h, trainee, effectors), constraints), sequence_out,
-        sequence_out.meta["correction"]["chains"], tolerance if tolerance is not None else _tolerance(built[0]))
+        sequence_out.meta["correction"]["chains"], tolerance if tolerance is not None else _tolerance(built[0]),
+        {h.nodes[c.root].name: [corrected.index(int(d)) for d in c.dofs] for c in built})
 
 
 def _record(sequence, times, trainee, names, columns, rate):
@@ -200,11 +203,47 @@ def velocity_jumps(times, values):
     return np.abs(np.diff(velocity, axis=0)).max(axis=1)
 
 
-def boundary_frames(distance, window=2):
-    """Frames within ``window`` of a frame where a distance (F, E) changes sign: where the coach crosses a boundary."""
-    crossing = np.nonzero((np.sign(distance[1:]) != np.sign(distance[:-1])).any(axis=1))[0]
-    near = crossing[:, None] + np.arange(-window, window + 1)[None]
+def boundary_frames(distance, window=2, activity=None):
+    """Frames within ``window`` of a boundary event: a distance (F, E) changing sign (the coach
+    crossing a boundary) or, given ``activity`` (F, E), the constraints switching on or off
+    (the trainee meeting its boundary: the zone's outer edge, or the boundary itself when hard)."""
+    events = [np.nonzero((np.sign(distance[1:]) != np.sign(distance[:-1])).any(axis=1))[0]]
+    if activity is not None:
+        events.append(np.nonzero(np.diff((activity > 0).any(axis=1).astype(np.int8)))[0])
+    near = np.concatenate(events)[:, None] + np.arange(-window, window + 1)[None]
     return np.unique(np.clip(near, 0, max(distance.shape[0] - 2, 0)))
+
+
+def boundary_jumps(correction, window=2):
+    """The largest frame-to-frame velocity change of a chain's joints within ``window`` frames of
+    that chain's boundary events, over all chains: of the trainee (the case study's figure), of
+    the correction, trainee - coach (what the switching adds), and of the coach itself (its own
+    curvature, which the trainee inherits)."""
+    c = correction
+    out = dict.fromkeys(("trainee", "correction", "coach"), 0.0)
+    for root, members in c.chains.items():
+        feet = [c.effectors.index(m) for m in members]
+        near = boundary_frames(c.coach_distance[:, feet], window, c.activity[:, feet])
+        if near.size == 0 or c.times.size < 3:
+            continue
+        columns = c.columns[root]
+        for key, values in (("trainee", c.trainee), ("correction", c.trainee - c.coach), ("coach", c.coach)):
+            out[key] = max(out[key], float(velocity_jumps(c.times, values[:, columns])[near].max()))
+    return out
+
+
+def crossing_speed(correction):
+    """The coach's fastest approach to or departure from a boundary where it crosses one (distance per second).
+
+    Any zone that leaves the coach untouched outside it and the trainee on the allowed side
+    must stop that speed v within its thickness W: the jump per frame is at least v^2 dt / 2W,
+    so the zone's jump is 10x smaller than hard switching's only if W >= 5 v dt."""
+    c = correction
+    if c.times.size < 2:
+        return 0.0
+    speed = np.abs(np.gradient(c.coach_distance, c.times, axis=0))
+    crossing = np.sign(c.coach_distance[1:]) != np.sign(c.coach_distance[:-1])
+    return float(np.maximum(speed[1:], speed[:-1])[crossing].max()) if crossing.any() else 0.0
 
 
 def nearest_distance(points, constraints):
@@ -378,5 +417,5 @@ def _resolve_penetration(chain, theta, base_r, base_t, constraints, limits, tole
     return theta
 
 
-__all__ = ["Correction", "boundary_frames", "coach_trainee", "compressed", "correct", "nearest_distance",
-           "velocity_jumps", "write_plots"]
+__all__ = ["Correction", "boundary_frames", "boundary_jumps", "coach_trainee", "compressed", "correct",
+           "crossing_speed", "nearest_distance", "velocity_jumps", "write_plots"]
