@@ -208,3 +208,16 @@ def test_a_second_broker_on_the_same_endpoints_is_refused_in_one_line(broker, pr
     assert second.wait(20) == 2
     assert wait_until(lambda: second.errors, 2)
     assert "".join(second.errors).startswith("track: error: cannot bind the bus") and broker.poll() is None
+
+
+def test_a_conflating_subscriber_gets_the_skeleton_then_only_the_newest_frame(broker, bus_config):
+    skeleton = synthetic_skeleton("walker", 3)
+    with Publisher("pub", bus_config) as publisher, \
+            Subscriber(["frame/walker"], bus_config, latest=True) as viewer:
+        assert publisher.wait_for_subscriber("frame/walker", 5)
+        publisher.send("skeleton/walker", skeleton, retain=True)
+        for n in range(500):
+            publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, n / 100, [n] * 3))
+        time.sleep(0.5)
+        got = [(m.kind, m.get("n")) for m in viewer.messages(0.5)]
+    assert got == [("skeleton", None), ("frame", 499)]
