@@ -77,6 +77,22 @@ def test_blended_path_never_crosses_the_boundary_and_rejoins_the_coach(thickness
         assert trainee == coach
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-3, 1.0), st.floats(0.3, 100.0), st.floats(0.0, 1.0))
+def test_the_blended_path_turns_a_velocity_jump_into_a_bounded_acceleration(thickness, frames, phase):
+    """A coach crossing the zone at constant speed v, sampled every dt: hard switching stops it
+    at once (a velocity jump of v); the blended path's velocity changes by at most
+    0.555 v^2 dt / W from a frame to the next (0.5 is the least any zone can do)."""
+    speed, dt = 1.0, thickness / (frames * 1.0)
+    coach = thickness + speed * dt * (3 - phase - np.arange(int(3 * frames) + 8))  # from above the zone to below
+    f = transition(coach, thickness)
+    trainee = (1 - f) * coach + f * thickness
+    change = np.abs(np.diff(trainee, 2)) / dt
+    assert change.max() <= 0.555 * speed ** 2 * dt / thickness * (1 + 1e-6) + 1e-9 * speed
+    hard = np.maximum(coach, 0.0)
+    assert np.abs(np.diff(hard, 2)).max() / dt > 0.4 * speed
+
+
 def test_bad_shapes_are_refused_in_one_line():
     with pytest.raises(ParameterError, match="normal"):
         Plane((0, 0, 0), (0, 0, 0))

@@ -3,19 +3,17 @@
 Each constraint is a signed distance d (positive on the allowed side, negative inside
 the forbidden region) with its unit gradient, and a transition zone of ``thickness`` W
 on the allowed side. The activity f is 0 outside the zone (d >= W) and grows with the
-penetration depth p = W - d into it toward 1, leaving 0 with zero slope (C1 at the
-zone's edge, smooth inside):
-
-    f(p) = 1 - tanh(p / W) / (p / W)
-
-Thickness 0 is hard switching: f is a step at the boundary.
+penetration depth p = W - d into it toward 1, leaving 0 with zero slope (C1 everywhere).
 
 The correction blends the coach's displacement with the one that brings the effector
-to the zone's outer edge, weighted by f. An effector whose coach is at distance x then
-ends at (1 - f) x + f W = W (1 - tanh(p / W)): the coach's own path outside the zone,
-a smooth curve inside it that never crosses the boundary, whose curvature is at most
-0.77 / W, so a joint's velocity changes by at most about 0.77 v^2 dt / W per frame
-where hard switching jumps by v (v the coach's speed across the boundary).
+to the zone's outer edge, weighted by f: an effector whose coach is at distance x ends at
+(1 - f) x + f W = W - g(p), its depth g(p) into the zone. f is chosen for that path: g
+leaves the coach's path with its slope, bends at the constant curvature A / W after a
+short ramp (the ramp makes f leave 0 with zero slope) until it runs along the boundary,
+which it reaches when the coach is about 0.9 W beyond it. Stopping the effector's
+approach speed v within the zone needs a curvature of at least 0.5 / W; A = 0.555 is
+near that, so a joint's velocity changes by about 0.555 v^2 dt / W per frame where hard
+switching jumps by the whole v. Thickness 0 is hard switching: f is a step at the boundary.
 """
 
 import copy
@@ -25,15 +23,24 @@ import numpy as np
 from trackcore.errors import ParameterError
 
 
+_RAMP = 0.2  # zone thicknesses over which the path's curvature grows from 0 to A
+# A: the curvature (in 1 / W) with which g, after the ramp, reaches the boundary with zero slope
+_BEND = (12 * _RAMP - 24 + np.sqrt((24 - 12 * _RAMP) ** 2 + 48 * _RAMP ** 2)) / (2 * _RAMP ** 2)
+_LANDED = _RAMP / 2 + 1 / _BEND  # the coach's depth into the zone (in W) from which g = W
+_AFTER_RAMP = (_RAMP - _BEND * _RAMP ** 2 / 6, 1 - _BEND * _RAMP / 2)  # g and its slope at the ramp's end
+
+
 def transition(distance, thickness):
     """The activity f in [0, 1) at signed ``distance`` for a zone of ``thickness`` (array in, array out)."""
     distance = np.asarray(distance, dtype=float)
     if thickness <= 0:
         return (distance < 0).astype(float)
     s = np.maximum(thickness - distance, 0.0) / thickness
-    small = s < 1e-4
-    ratio = np.tanh(s) / np.where(small, 1.0, s)
-    return np.where(small, s * s / 3.0, 1.0 - ratio)
+    t = s - _RAMP
+    bending = _AFTER_RAMP[0] + _AFTER_RAMP[1] * t - _BEND * t * t / 2
+    ramp = _BEND * s * s / (6 * _RAMP)
+    safe = np.where(s > 0, s, 1.0)
+    return np.where(s < _RAMP, ramp, 1.0 - np.where(s < _LANDED, bending, 1.0) / safe)
 
 
 def _vector(value, name):
