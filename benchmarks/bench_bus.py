@@ -70,7 +70,7 @@ def bare_broker(pub, sub):
 
 
 # -- publishers --------------------------------------------------------------------------------
-def trackcore_publisher(pub, rate, seconds, up, ready):
+def trackcore_publisher(pub, rate, seconds, up, ready, spent):
     from trackcore.bus import Publisher, config, messages
 
     skeleton = skeleton_fields()
@@ -80,11 +80,13 @@ def trackcore_publisher(pub, rate, seconds, up, ready):
         up.set()
         ready.wait()
         values = np.zeros(DOFS)
+        start = time.process_time()
         _paced(rate, seconds, lambda n: publisher.send(
             f"frame/{FIGURE}", messages.frame(FIGURE, skeleton["layout"], n, n / 120, values)))
+        spent.put(time.process_time() - start)
 
 
-def bare_publisher(pub, rate, seconds, up, ready):
+def bare_publisher(pub, rate, seconds, up, ready, spent):
     import msgpack
     import zmq
 
@@ -95,8 +97,10 @@ def bare_publisher(pub, rate, seconds, up, ready):
     up.set()
     ready.wait()
     values = np.zeros(DOFS).tobytes()
+    start = time.process_time()
     _paced(rate, seconds, lambda n: socket_.send(b"frame/bench\0" + msgpack.packb(
         {"n": n, "stamp": time.time_ns(), "values": values}, use_bin_type=True)))
+    spent.put(time.process_time() - start)
     socket_.close()
     context.term()
 
@@ -118,12 +122,13 @@ def trackcore_subscriber(sub, results, connected):
 
     with Subscriber([f"frame/{FIGURE}"], config.load(None, sub)) as subscriber:
         connected.release()
-        latencies, numbers = [], []
+        begin, latencies, numbers = time.process_time(), [], []
         while (message := subscriber.recv(1.5)) is not None:
             if message.kind == "frame":
                 latencies.append(time.time_ns() - message["stamp"])
                 numbers.append((time.monotonic(), message["n"]))
-        results.put({"latencies": latencies, "numbers": numbers, "lost": sum(subscriber.lost.values())})
+        results.put({"latencies": latencies, "numbers": numbers, "lost": sum(subscriber.lost.values()),
+                     "cpu": time.process_time() - begin})
 
 
 def bare_subscriber(sub, results, connected):
@@ -136,13 +141,13 @@ def bare_subscriber(sub, results, connected):
     socket_.setsockopt(zmq.RCVHWM, 100000)
     socket_.connect(sub)
     connected.release()
-    latencies, numbers = [], []
+    begin, latencies, numbers = time.process_time(), [], []
     while socket_.poll(1500):
         topic, _, body = socket_.recv().partition(b"\0")
         message = msgpack.unpackb(body)
         latencies.append(time.time_ns() - message["stamp"])
         numbers.append((time.monotonic(), message["n"]))
-    results.put({"latencies": latencies, "numbers": numbers, "lost": None})
+    results.put({"latencies": latencies, "numbers": numbers, "lost": None, "cpu": time.process_time() - begin})
     socket_.close()
     context.term()
 
@@ -154,28 +159,36 @@ def cpu_seconds(pid):
 
 
 def run(kind, rate, seconds, subscribers):
-    """Start broker, subscribers and publisher of ``kind``; return their results and the broker's CPU."""
+    """Start broker, subscribers and publisher of ``kind``.
+
+    Returns the subscribers' results and the CPU shares (of one core, over the timed run) of
+    the broker and of all the pipeline's processes together.
+    """
     spawn = multiprocessing.get_context("spawn")
     pub, sub = free_endpoint(), free_endpoint()
     broker = spawn.Process(target=globals()[f"{kind}_broker"], args=(pub, sub), daemon=True)
     broker.start()
     time.sleep(0.5)
-    results, connected, up, ready = spawn.Queue(), spawn.Semaphore(0), spawn.Event(), spawn.Event()
+    results, spent = spawn.Queue(), spawn.Queue()
+    connected, up, ready = spawn.Semaphore(0), spawn.Event(), spawn.Event()
     readers = [spawn.Process(target=globals()[f"{kind}_subscriber"], args=(sub, results, connected))
                for _ in range(subscribers)]
     for reader in readers:
         reader.start()
     for _ in readers:
         connected.acquire()
-    writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, up, ready))
+    writer = spawn.Process(target=globals()[f"{kind}_publisher"], args=(pub, rate, seconds, up, ready, spent))
     writer.start()
     up.wait(60)
     time.sleep(0.5)
     cpu_before, started = cpu_seconds(broker.pid), time.monotonic()
     ready.set()
     writer.join()
-    cpu = (cpu_seconds(broker.pid) - cpu_before) / (time.monotonic() - started)
+    elapsed = time.monotonic() - started
+    broker_cpu = cpu_seconds(broker.pid) - cpu_before
     outcome = [results.get(timeout=60) for _ in readers]
+    everything = broker_cpu + spent.get(timeout=60) + sum(r["cpu"] for r in outcome)
+    cpu = {"broker": broker_cpu / elapsed, "all": everything / elapsed}
     for reader in readers:
         reader.join()
     broker.terminate()
@@ -275,7 +288,8 @@ def measure(kind, seconds):
     outcome, cpu = run(kind, 1000, seconds, 3)
     expected = max(max(n for _, n in r["numbers"]) for r in outcome) + 1
     figures["1khz_missing"] = sum(expected - len(r["numbers"]) for r in outcome)
-    figures["1khz_broker_cpu"] = cpu
+    figures["1khz_broker_cpu"] = cpu["broker"]
+    figures["1khz_all_cpu"] = cpu["all"]
     if kind == "trackcore":
         figures["1khz_seq_gaps"] = sum(r["lost"] for r in outcome)
     return figures
@@ -315,8 +329,9 @@ def main():
           f"{report['bare_frames_per_s']:.0f}/s -> ratio {report['throughput_ratio']:.2f} (target >= 0.5)")
     print(f"1 kHz, 3 subscribers:                 {report['trackcore_1khz_missing']} frames missing "
           f"({report['trackcore_1khz_seq_gaps']} seq gaps), broker {report['trackcore_1khz_broker_cpu']:.1%} "
-          f"of a core (bare proxy: {report['bare_1khz_missing']} missing, "
-          f"{report['bare_1khz_broker_cpu']:.1%}) (target: 0 lost, <= 35 %)")
+          f"of a core, all 5 processes {report['trackcore_1khz_all_cpu']:.1%} (bare: "
+          f"{report['bare_1khz_missing']} missing, {report['bare_1khz_broker_cpu']:.1%}, "
+          f"{report['bare_1khz_all_cpu']:.1%}) (target: 0 lost, <= 35 %)")
     print(f"late subscriber holds the skeleton:   median {report['late_join_ms_median']:.2f} ms, "
           f"p90 {report['late_join_ms_p90']:.2f} ms, max {report['late_join_ms_max']:.2f} ms "
           f"over 20 joins (target <= 2 ms)")
