@@ -53,7 +53,10 @@ def test_a_new_skeleton_layout_replaces_the_cached_one(broker, bus_config):
             assert [m for m in late.messages(0.3) if m.kind == "skeleton"] == []
 
 
-def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_dropped(broker, bus_config):
+def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_dropped(tmp_path, broker, processes,
+                                                                                   bus_config):
+    recorder = processes.start("record", "--out", tmp_path, "--json")
+    json_line(recorder)
     context = zmq.Context.instance()
     raw = context.socket(zmq.PUB)
     raw.setsockopt(zmq.LINGER, 0)
@@ -62,7 +65,11 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
     good = {"v": 1, "src": "raw", "seq": 0, "stamp": 0}
     frame = {**good, **messages.frame("walker", skeleton["layout"], 1, 0.0, [4.0, 5.0])}
     with Subscriber([""], bus_config) as subscriber:
-        assert wait_until(lambda: subscriber.recv(0.05) is not None, 5)  # the broker's heartbeat
+        def recorder_beats():
+            message = subscriber.recv(0.05)
+            return message is not None and message.kind == "heartbeat" and message.name.startswith("record-")
+
+        assert wait_until(recorder_beats, 5)
         bad = [
             b"\x00\x01\x02 not a message",
             b"no terminator " * 40,
@@ -85,6 +92,10 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
         beat = first(subscriber, "heartbeat", timeout=3)
         assert beat.name == "bus" and broker.poll() is None
     raw.close()
+    assert processes.stop(recorder) == 0
+    take, stopped = json_line(recorder), json_line(recorder)
+    assert take["frames"] == 1 and stopped["dropped"] == {"bad_msgpack": 2, "bad_length": 2, "no_skeleton": 1,
+                                                          "oversized": 1}
 
 
 def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(processes, bus_config):
