@@ -9,7 +9,7 @@ each, the file resampled), the largest frame-to-frame joint velocity jump at the
 boundary events with the transition zone and with hard switching: the trainee's own (the
 case study's figure), the correction's (trainee - coach, which leaves out the coach's own
 accelerations) and the coach's, with the coach's fastest crossing of the floor and the
-bound it sets. Run: ``python benchmarks/bench_correct.py``.
+bound that sets on any zone of that thickness. Run: ``python benchmarks/bench_correct.py``.
 """
 
 import argparse
@@ -68,8 +68,8 @@ def report(label, h, sequence_at, effectors, level, thickness, rates):
         print(f"  {rate:5.0f} Hz: zone {zone['trainee']:.3f} | {zone['correction']:.3f} | {zone['coach']:.3f}; "
               f"hard {hard['trainee']:.3f} | {hard['correction']:.3f} | {hard['coach']:.3f}; "
               f"{hard['trainee'] / zone['trainee']:.1f}x | {hard['correction'] / zone['correction']:.1f}x smaller "
-              f"with the zone (crossing at up to {speed:.3g}/s, {speed / rate:.3g} per frame: at most "
-              f"{2 * thickness * rate / speed:.1f}x for any zone this thick)")
+              f"with the zone (the coach crosses at up to {speed:.3g}/s, {speed / rate:.3g} per frame: a zone "
+              f"this thick can do at most {2 * thickness * rate / speed:.1f}x against a steady crossing)")
 
 
 def main(argv=None):

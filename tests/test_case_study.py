@@ -12,7 +12,7 @@ import pytest
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.correct import boundary_jumps, coach_trainee, compressed, write_plots
+from trackcore.correct import boundary_jumps, coach_trainee, compressed, crossing_speed, write_plots
 from trackcore.kinematics import positions
 
 HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
@@ -113,11 +113,12 @@ def test_the_transition_zone_removes_the_velocity_jump_of_hard_switching(bvh_wal
     assert d["correction"] >= 10 * z["correction"]
 
 
-def test_on_the_model_walk_the_zone_smooths_the_correction_and_more_so_at_finer_sampling(humanoid):
-    """The model walk's toes cross the floor at up to 1.5 m/s, 1.5 cm per frame at 100 Hz,
-    more than the 1 cm zone: there the zone gains little. Finer sampling leaves hard
-    switching's jump as it is and shrinks the zone's."""
+def test_on_the_model_walk_the_zone_smooths_the_correction_and_more_so_at_finer_sampling(humanoid, cases):
+    """The model walk's toes cross the floor at about 1.6 m/s: at 100 Hz the 1 cm zone is
+    crossed within a frame, and the zone gains little (against a steady crossing no zone
+    this thin could gain more than 1.2x). Finer sampling leaves hard switching's jump as it is and shrinks the zone's."""
     pytest.importorskip("generators.walking")
+    assert crossing_speed(cases["humanoid"][1]) / 100.0 > 0.01
     measured = {rate: jumps(humanoid, model_walk(humanoid, rate), 0.0, 0.01, HUMANOID_FEET)
                 for rate in (100.0, 200.0, 400.0)}
     for zone, hard in measured.values():
@@ -125,7 +126,7 @@ def test_on_the_model_walk_the_zone_smooths_the_correction_and_more_so_at_finer_
     assert measured[400.0][1]["trainee"] > 0.8 * measured[200.0][1]["trainee"]
     assert measured[400.0][0]["correction"] < 0.75 * measured[200.0][0]["correction"]
     gain = {rate: hard["correction"] / zone["correction"] for rate, (zone, hard) in measured.items()}
-    assert gain[100.0] < gain[200.0] < gain[400.0]
+    assert gain[100.0] < gain[200.0] < gain[400.0] and gain[400.0] >= 2
 
 
 def test_the_corrected_walk_compresses_to_few_keys(cases):

@@ -8,7 +8,7 @@ import pytest
 from trackcore import formats
 from trackcore.cli import main
 from trackcore.constraints import Sphere, floor
-from trackcore.correct import boundary_frames, coach_trainee, correct, velocity_jumps
+from trackcore.correct import boundary_frames, boundary_jumps, coach_trainee, correct, crossing_speed, velocity_jumps
 from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.kinematics import positions
@@ -84,6 +84,29 @@ def test_at_100_hz_a_smooth_coach_keeps_its_smoothness_through_the_zone():
     coach_jump = velocity_jumps(seq.times, seq.sample(seq.times, ["hip.flexion", "knee.flexion"])).max()
     assert boundary_jump(0.0) > 20 * coach_jump
     assert boundary_jump(0.0) >= 10 * boundary_jump(0.04)
+
+
+def test_crossing_speed_is_the_coach_speed_through_the_boundary():
+    h = leg()
+    times = np.arange(101) / 100.0
+    ty = 0.1 - 0.3 * times  # the whole leg sinks at 0.3 m/s, the tip through y = 0.05 at t = 0.5 s
+    values = np.column_stack([ty, np.zeros_like(times), np.zeros_like(times)])
+    seq = Sequence.from_frames(times, ["pelvis.ty", "hip.flexion", "knee.flexion"], values, rate=100)
+    result = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
+    assert crossing_speed(result) == pytest.approx(0.3, rel=1e-9)
+
+
+def test_boundary_jumps_are_measured_per_chain_at_its_own_events():
+    """The correction's jump is the trainee's minus the coach's; frames where the zone's edge is met count."""
+    h, seq = leg(), bobbing()
+    result = coach_trainee(seq, h, [floor(0.05, 0.04)], ["tip"])
+    jumps = boundary_jumps(result)
+    near = boundary_frames(result.coach_distance, 2, result.activity)
+    assert near.size > boundary_frames(result.coach_distance).size  # the zone's edge is met before the floor
+    assert jumps["trainee"] == pytest.approx(velocity_jumps(result.times, result.trainee)[near].max())
+    assert jumps["correction"] == pytest.approx(
+        velocity_jumps(result.times, result.trainee - result.coach)[near].max())
+    assert jumps["coach"] == pytest.approx(velocity_jumps(result.times, result.coach)[near].max())
 
 
 def test_tracks_back_at_the_step_limit_once_the_constraint_vanishes():

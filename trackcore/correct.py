@@ -235,9 +235,10 @@ def boundary_jumps(correction, window=2):
 def crossing_speed(correction):
     """The coach's fastest approach to or departure from a boundary where it crosses one (distance per second).
 
-    Any zone that leaves the coach untouched outside it and the trainee on the allowed side
-    must stop that speed v within its thickness W: the jump per frame is at least v^2 dt / 2W,
-    so the zone's jump is 10x smaller than hard switching's only if W >= 5 v dt."""
+    Hard switching stops (or starts) that speed v at once. A coach that keeps it through a
+    zone of thickness W, which the trainee must leave only with the coach's own velocity and
+    never cross, needs at least v^2 dt / 2W per frame: such a zone's jump is 10x smaller only
+    if W >= 5 v dt (a coach that turns round inside the zone asks less)."""
     c = correction
     if c.times.size < 2:
         return 0.0
