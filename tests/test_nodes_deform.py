@@ -58,9 +58,23 @@ def test_obj_faces_are_split_into_triangles_with_relative_indices(tmp_path):
         obj.read(path)
 
 
-def test_the_deformer_process_publishes_the_skin_of_every_played_pose(broker, processes, bus_config):
+@pytest.mark.parametrize("mesh", ["capsules", "obj"])
+def test_the_deformer_process_publishes_the_skin_of_every_played_pose(mesh, tmp_path, broker, processes,
+                                                                      bus_config):
     source = SHARED_BVH / "sinusoidal_4joint.bvh"
-    deformer = processes.start("deform", "--figure", "sine", "--json")
+    motion = formats.read(source)
+    hierarchy = Hierarchy.from_dict(motion.hierarchy.to_dict())
+    vertices, faces = skin.capsules(hierarchy, sides=5, rings=2)
+    options = []
+    if mesh == "obj":
+        path = tmp_path / "skin.obj"
+        path.write_text("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in vertices.tolist())
+                        + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces))
+        options = ["--mesh", path]
+    else:
+        vertices, faces = skin.capsules(hierarchy)
+    bound = skin.bind(hierarchy, vertices, faces)
+    deformer = processes.start("deform", "--figure", "sine", "--json", *options)
     json_line(deformer)
     meshes, definitions = [], []
     with Subscriber(["mesh/sine"], bus_config) as viewer:
@@ -70,9 +84,6 @@ def test_the_deformer_process_publishes_the_skin_of_every_played_pose(broker, pr
             (definitions if message.kind == "meshdef" else meshes).append(message)
             if len(meshes) == 20:
                 break
-    motion = formats.read(source)
-    hierarchy = Hierarchy.from_dict(motion.hierarchy.to_dict())
-    bound = skin.bind(hierarchy, *skin.capsules(hierarchy))
     assert len(meshes) == 20 and definitions and definitions[0].kind == "meshdef"
     assert {m["vertices"] for m in definitions} == {bound.vertices.astype("<f4").tobytes()}
     assert np.array_equal(np.frombuffer(definitions[0]["faces"], "<u4").reshape(-1, 3), bound.faces)
