@@ -24,7 +24,8 @@ from trackcore.errors import ParameterError
 
 
 _RAMP = 0.2  # zone thicknesses over which the path's curvature grows from 0 to A
-# A: the curvature (in 1 / W) with which g, after the ramp, reaches the boundary with zero slope
+# A, the curvature (in 1 / W) after the ramp: the positive root of r^2 A^2 + (24 - 12 r) A - 12 = 0,
+# with which g reaches the boundary (g = 1) just as its slope reaches 0
 _BEND = (12 * _RAMP - 24 + np.sqrt((24 - 12 * _RAMP) ** 2 + 48 * _RAMP ** 2)) / (2 * _RAMP ** 2)
 _LANDED = _RAMP / 2 + 1 / _BEND  # the coach's depth into the zone (in W) from which g = W
 _AFTER_RAMP = (_RAMP - _BEND * _RAMP ** 2 / 6, 1 - _BEND * _RAMP / 2)  # g and its slope at the ramp's end

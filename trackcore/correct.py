@@ -235,10 +235,10 @@ def boundary_jumps(correction, window=2):
 def crossing_speed(correction):
     """The coach's fastest approach to or departure from a boundary where it crosses one (distance per second).
 
-    Hard switching stops (or starts) that speed v at once. A coach that keeps it through a
-    zone of thickness W, which the trainee must leave only with the coach's own velocity and
-    never cross, needs at least v^2 dt / 2W per frame: such a zone's jump is 10x smaller only
-    if W >= 5 v dt (a coach that turns round inside the zone asks less)."""
+    Hard switching stops (or starts) that speed v at once. Against a coach that keeps it
+    through a zone of thickness W, which the trainee enters with the coach's velocity and
+    must not cross, the trainee's velocity changes by at least v^2 dt / 2W per frame: the
+    zone's jump is 10x smaller only if W >= 5 v dt (a coach turning round inside asks less)."""
     c = correction
     if c.times.size < 2:
         return 0.0
