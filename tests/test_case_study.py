@@ -138,8 +138,9 @@ def test_the_corrected_walk_compresses_to_few_keys(cases):
     assert (feet[..., 1] - level).min() > -3 * millimetre  # within the 0.1 % (1.75 mm) position bound
 
 
-def test_pictures_are_written(cases, tmp_path):
-    h, result, _, _ = cases["bvh"]
+@pytest.mark.parametrize("name", ["humanoid", "bvh"])
+def test_pictures_are_written(cases, tmp_path, name):
+    h, result, _, _ = cases[name]
     written = write_plots(result, h, tmp_path / "pictures")
     assert len(written) == 3
     for path in written:
