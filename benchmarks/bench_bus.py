@@ -298,8 +298,8 @@ def measure(kind, seconds):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="length of each timed run (default 4)")
-    parser.add_argument("--rounds", type=int, default=3,
-                        help="rounds of bare and trackcore runs, interleaved; medians are reported (default 3)")
+    parser.add_argument("--rounds", type=int, default=5,
+                        help="rounds of bare and trackcore runs, interleaved; medians are reported (default 5)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args()
     rounds = {"bare": [], "trackcore": []}
