@@ -159,3 +159,20 @@ def test_record_samples_values_and_velocities(velocities):
 def test_record_refuses_bad_rates():
     with pytest.raises(EditError, match="rate"):
         record(Pendulum(True), 1.0, rate=0)
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    import os
+    from trackcore.formats.atomic import atomic_writer
+    path = tmp_path / "take.trk"
+    umask = os.umask(0o022)
+    try:
+        with atomic_writer(path) as handle:
+            handle.write(b"new")
+        assert path.stat().st_mode & 0o777 == 0o644  # as open() would make it, not mkstemp's 0600
+        path.chmod(0o640)
+        with atomic_writer(path) as handle:
+            handle.write(b"again")
+        assert path.stat().st_mode & 0o777 == 0o640  # a replaced file keeps its permissions
+    finally:
+        os.umask(umask)

@@ -178,6 +178,20 @@ class Sequence:
         return times, self.sample(times, names)
 
 
+def dof_values(hierarchy, sequence, times, derivative=False):
+    """Values (or velocities) (F, D) of every DOF of ``hierarchy`` at ``times``, in its DOF order.
+
+    A DOF without a track in ``sequence`` holds the hierarchy's pose (velocity zero).
+    """
+    times = np.asarray(times, dtype=float).reshape(-1)
+    rest = np.zeros(len(hierarchy.dofs)) if derivative else np.asarray(hierarchy.pose, dtype=float)
+    out = np.tile(rest, (times.size, 1))
+    columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
+    if columns and times.size:
+        out[:, columns] = sequence.sample(times, [hierarchy.dofs[j] for j in columns], derivative)
+    return out
+
+
 def record(source, duration, rate=100.0, inputs=None, start=0.0):
     """Sample ``source`` (``dofs``, ``step(t, dt, inputs)``) into a Sequence of value + velocity keys.
 

@@ -5,6 +5,7 @@ import sys
 import numpy as np
 
 from trackcore import kinematics
+from trackcore.sequence import dof_values
 from trackcore.commands._common import add_scale, frame_range, positive, print_json, read_motion
 
 VERB = "positions"
@@ -28,11 +29,7 @@ def joint_positions(motion, rate=None, frames=None):
     times = seq.frame_times(rate)
     numbers = frame_range(frames, times.size)
     times = times[numbers]
-    values = np.zeros((times.size, len(h.dofs)))
-    bound = [d for d in h.dofs if d in seq.channels]
-    if bound and times.size:
-        values[:, h.dof_index(bound)] = seq.sample(times, bound)
-    return numbers, times, kinematics.positions(h, values)
+    return numbers, times, kinematics.positions(h, dof_values(h, seq, times))
 
 
 def run(args):

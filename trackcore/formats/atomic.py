@@ -18,6 +18,7 @@ def atomic_writer(path, mode="wb"):
     except OSError as error:
         raise FormatError(f"cannot write here: {error.strerror or error}", path) from None
     try:
+        os.fchmod(fd, _mode_for(path))
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as handle:
             yield handle
             handle.flush()
@@ -27,3 +28,13 @@ def atomic_writer(path, mode="wb"):
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
+
+
+def _mode_for(path):
+    """The permissions the file would get from a plain open(): the old file's, or 0666 less the umask."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask

@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from trackcore.bus import messages
+from trackcore.sequence import dof_values
 
 
 def skeleton_of(motion, figure):
@@ -25,15 +26,11 @@ def frames(motion):
     """
     sequence, hierarchy = motion.sequence, motion.hierarchy
     times = sequence.frame_times()
-    columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
-    names = [hierarchy.dofs[j] for j in columns]
-    values = np.tile(np.asarray(hierarchy.pose, dtype=float), (len(times), 1))
-    velocities = np.zeros_like(values)
+    values = dof_values(hierarchy, sequence, times)
+    velocities = dof_values(hierarchy, sequence, times, derivative=True)
     keyed = np.zeros(values.shape, dtype=np.uint8)
-    if names and len(times):
-        values[:, columns] = sequence.sample(times, names)
-        velocities[:, columns] = sequence.sample(times, names, derivative=True)
-        for j, name in zip(columns, names):
+    for j, name in enumerate(hierarchy.dofs):
+        if name in sequence.channels and len(times):
             keyed[:, j] = _keyed_at(sequence.times[sequence.channels[name].index], times)
     return times, values, velocities, keyed
 
