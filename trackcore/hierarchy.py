@@ -214,10 +214,9 @@ class Hierarchy:
         return rigid_inverse(self.world(name, values))
 
     def set_motion_root(self, name, values=None):
-        """Hold ``name``'s current world transform fixed and propagate the figure from it."""
+        """Hold ``name``'s current world transform fixed and propagate the figure from it (None: from the world)."""
         from trackcore.kinematics import MotionRoot
-        world = self.world(name, values)
-        self.motion_root = None if name is None else MotionRoot(self.index(name), world)
+        self.motion_root = None if name is None else MotionRoot(self.index(name), self.world(name, values))
         return self.motion_root
 
     # -- serialization ----------------------------------------------------------------
