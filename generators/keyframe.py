@@ -10,16 +10,13 @@ Keys come from Python (``Keyframe.from_keys``) or from a TOML/JSON file naming, 
 Every DOF not keyed holds 0. Slopes follow the ``slope`` parameter (a track slope mode).
 """
 
-import json
 import math
-import tomllib
-from pathlib import Path
 
 import numpy as np
 
 from trackcore.errors import ParameterError, TrackError
 from trackcore.generator import Generator
-from trackcore.params import Param, Schema
+from trackcore.params import Param, Schema, read_values
 from trackcore.plugins import hookimpl
 from trackcore.sequence import Sequence
 from trackcore.track import SlopeMode, Track
@@ -27,19 +24,8 @@ from trackcore.track import SlopeMode, Track
 
 def read_keys(path):
     """DOF -> [(time, value), ...] from the ``keys`` table of a TOML or JSON file."""
-    path = Path(path)
-    try:
-        if path.suffix.lower() == ".json":
-            data = json.loads(path.read_text(encoding="utf-8"))
-        else:
-            with open(path, "rb") as handle:
-                data = tomllib.load(handle)
-    except OSError as error:
-        raise ParameterError(f"{path}: {error.strerror or error}") from None
-    except (ValueError, tomllib.TOMLDecodeError) as error:
-        raise ParameterError(f"{path}: {error}") from None
-    keys = data.get("keys") if isinstance(data, dict) else None
-    if not isinstance(keys, dict) or not keys:
+    keys = read_values(path, table="keys")
+    if not keys:
         raise ParameterError(f"{path}: expected a table 'keys' of DOF = [[time, value], ...]")
     try:
         return {str(dof): [(float(t), float(v)) for t, v in pairs] for dof, pairs in keys.items()}
