@@ -17,6 +17,8 @@ def _format_for(path):
 
 def read(path, **options):
     """Read a motion file of any registered format, by extension."""
+    if not Path(path).is_file():
+        raise FormatError("No such file" if not Path(path).exists() else "not a file", path)
     fmt = _format_for(path)
     if not hasattr(fmt, "read"):
         raise FormatError(f"{fmt.name} files can be written, not read", path)
