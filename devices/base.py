@@ -88,3 +88,26 @@ class Device:
             released=released,
             stamp=time.time_ns(),
         )
+
+
+class SerialDevice(Device):
+    """A device on a serial link whose parser turns bytes into packets; ``_handle(packet)`` makes events."""
+
+    def __init__(self, link, identity, parser):
+        super().__init__(identity)
+        self.link = link
+        self.parser = parser
+
+    def fileno(self):
+        return self.link.fileno()
+
+    def read(self, timeout=0.0):
+        """Events decoded from what arrived within ``timeout`` seconds."""
+        events = (self._handle(packet) for packet in self.parser.feed(self.link.read(timeout)))
+        return [event for event in events if event is not None]
+
+    def _handle(self, packet):
+        raise NotImplementedError
+
+    def close(self):
+        self.link.close()

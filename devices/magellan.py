@@ -2,7 +2,7 @@
 
 import logging
 
-from devices.base import Device, DeviceError, Identity
+from devices.base import DeviceError, Identity, SerialDevice
 from devices.serial_port import SerialLink
 from devices.spaceball import serial_device_id
 from devices import magellan_protocol as proto
@@ -17,17 +17,12 @@ def to_spaceball_frame(axes):
     return (x, y, -z, a, b, -c)
 
 
-class Magellan(Device):
+class Magellan(SerialDevice):
     """Serial Magellan protocol: SpaceMouse Classic/Plus/XT, serial Spaceball 5000, CadMan (9600 8N2 RTS/CTS)."""
 
     name = "magellan"
     #: Device units mapped to 1.0; the real range follows the device's own ``q`` sensitivity.
     full_scale = (1000.0,) * 6
-
-    def __init__(self, link, identity, parser):
-        super().__init__(identity)
-        self.link = link
-        self.parser = parser
 
     @classmethod
     def probe(cls):
@@ -65,27 +60,16 @@ class Magellan(Device):
         log.info("%s: %s (%d buttons): %s", spec, name, buttons, versions[0])
         return cls(link, identity, parser)
 
-    def fileno(self):
-        return self.link.fileno()
-
-    def read(self, timeout=0.0):
-        """Events decoded from what arrived within ``timeout`` seconds."""
-        events = []
-        for packet in self.parser.feed(self.link.read(timeout)):
-            if isinstance(packet, proto.Motion):
-                events.append(self._motion(packet.axes, to_spaceball_frame(packet.axes)))
-            elif isinstance(packet, proto.Keys):
-                event = self._buttons(packet.mask)
-                if event is not None:
-                    events.append(event)
-            elif isinstance(packet, proto.Fault):
-                log.warning("%s: device reports: %s", self.identity.path, packet.problem)
-            elif isinstance(packet, Exception):
-                log.warning("%s", packet)
-        return events
-
-    def close(self):
-        self.link.close()
+    def _handle(self, packet):
+        if isinstance(packet, proto.Motion):
+            return self._motion(packet.axes, to_spaceball_frame(packet.axes))
+        if isinstance(packet, proto.Keys):
+            return self._buttons(packet.mask)
+        if isinstance(packet, proto.Fault):
+            log.warning("%s: device reports: %s", self.identity.path, packet.problem)
+        elif isinstance(packet, Exception):
+            log.warning("%s", packet)
+        return None
 
 
 @hookimpl

@@ -3,7 +3,7 @@
 import logging
 import os
 
-from devices.base import Device, DeviceError, Identity
+from devices.base import DeviceError, Identity, SerialDevice
 from devices.serial_port import SerialLink
 from devices import spaceball_protocol as proto
 from trackcore.plugins import hookimpl
@@ -16,7 +16,7 @@ def serial_device_id(kind, path):
     return f"{kind}-{os.path.basename(path)}"
 
 
-class Spaceball(Device):
+class Spaceball(SerialDevice):
     """Serial Spaceball 1003/2003/3003/4000 FLX (9600 8N1 XON/XOFF).
 
     The host waits ``startup_delay`` (some units need about a second after open), sends
@@ -30,9 +30,7 @@ class Spaceball(Device):
     full_scale = (8000.0,) * 3 + (1600.0,) * 3
 
     def __init__(self, link, identity, parser):
-        super().__init__(identity)
-        self.link = link
-        self.parser = parser
+        super().__init__(link, identity, parser)
         self.advanced = False
         self.right_handed = None
 
@@ -69,18 +67,6 @@ class Spaceball(Device):
         log.info("%s: %s (%d buttons)", spec, name, buttons)
         return cls(link, identity, parser)
 
-    def fileno(self):
-        return self.link.fileno()
-
-    def read(self, timeout=0.0):
-        """Events decoded from what arrived within ``timeout`` seconds."""
-        events = []
-        for packet in self.parser.feed(self.link.read(timeout)):
-            event = self._handle(packet)
-            if event is not None:
-                events.append(event)
-        return events
-
     def _handle(self, packet):
         if isinstance(packet, proto.Motion):
             return self._motion(packet.axes, packet.axes)
@@ -113,10 +99,6 @@ class Spaceball(Device):
         elif text.startswith("@2") and not self.advanced:
             name, buttons, devtype = proto.model_from_firmware(text)
             self.identity.name, self.identity.buttons, self.identity.devtype = name, buttons, devtype
-
-    def close(self):
-        self.link.close()
-
 
 @hookimpl
 def trackcore_devices():
