@@ -5,6 +5,15 @@ from pathlib import Path
 from trackcore.errors import FormatError
 
 
+def read_bytes(path):
+    """The bytes of a file, or a FormatError naming it and why it cannot be read."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read()
+    except OSError as error:
+        raise FormatError(error.strerror or str(error), path) from None
+
+
 def _format_for(path):
     from trackcore import plugins
     suffix = Path(path).suffix.lower()

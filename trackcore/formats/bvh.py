@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from trackcore.errors import FormatError, HierarchyError
+from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence
@@ -44,12 +45,7 @@ def _decode(data):
 
 def read(path, scale=1.0):
     """Read a BVH file into a Motion; raises FormatError naming the file and line."""
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except OSError as error:
-        raise FormatError(error.strerror or str(error), path) from None
-    return parse(_decode(data), path=str(path), scale=scale)
+    return parse(_decode(read_bytes(path)), path=str(path), scale=scale)
 
 
 def parse(text, path="<bvh>", scale=1.0):

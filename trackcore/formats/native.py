@@ -11,6 +11,7 @@ import msgpack
 import numpy as np
 
 from trackcore.errors import FormatError, TrackError
+from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
 from trackcore.hierarchy import Hierarchy
 from trackcore.sequence import Channel, Motion, Sequence
@@ -72,11 +73,7 @@ def _plain(value):
 
 def read(path):
     """Read a .trk file; refuses newer versions and truncated or foreign files clearly."""
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except OSError as error:
-        raise FormatError(error.strerror or str(error), path) from None
+    data = read_bytes(path)
     try:
         payload = msgpack.unpackb(data, raw=False, strict_map_key=False, max_bin_len=_LIMIT,
                                   max_str_len=_LIMIT, max_array_len=_LIMIT, max_map_len=_LIMIT)

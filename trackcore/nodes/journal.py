@@ -14,6 +14,7 @@ import msgpack
 import numpy as np
 
 from trackcore.errors import FormatError
+from trackcore.formats import read_bytes
 from trackcore.hierarchy import Hierarchy
 from trackcore.sequence import Motion, Sequence
 
@@ -69,11 +70,7 @@ class JournalWriter:
 
 def read(path):
     """(skeleton, frames, clean) of a journal: ``frames`` are the complete frame records."""
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except OSError as error:
-        raise FormatError(error.strerror or str(error), path) from None
+    data = read_bytes(path)
     unpacker = msgpack.Unpacker(raw=False, **_LIMITS)
     unpacker.feed(data)
     records, clean = [], True

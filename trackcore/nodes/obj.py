@@ -3,15 +3,13 @@
 import numpy as np
 
 from trackcore.errors import FormatError
+from trackcore.formats import read_bytes
 
 
 def read(path):
     """(vertices (V, 3) float, faces (T, 3) int) of an OBJ file; texture and normal indices are ignored."""
     vertices, faces = [], []
-    try:
-        lines = open(path, encoding="utf-8", errors="replace").read().splitlines()
-    except OSError as error:
-        raise FormatError(error.strerror or str(error), path) from None
+    lines = read_bytes(path).decode("utf-8", errors="replace").splitlines()
     for number, line in enumerate(lines, 1):
         fields = line.split("#", 1)[0].split()
         if not fields:
