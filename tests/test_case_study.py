@@ -1,10 +1,18 @@
 """The paper's walking example: heel and toe of both legs kept above a floor.
 
 Two inputs: the walking generator's model walk of the built-in humanoid at 1.2 m/s (metres;
-the model's C1 curves as they are, whose heels sink 1.7 cm and toes 9.9 cm through the
-floor y = 0; the coach of ``track demo``), and the real walking file walk01_zxy.bvh
-(centimetres) with the floor raised to y = 9, which its feet go below by up to 3 cm.
-1 mm is 0.001 in the first and 0.1 in the second.
+the model's C1 curves as they are, the coach of ``track demo``, whose heels reach 1.7 cm and
+toes 9.9 cm below y = 0) with the floor at y = -0.01 and a 2 cm zone, and the real walking
+file walk01_zxy.bvh (centimetres) with the floor raised to y = 9, which its feet go below by
+up to 3 cm, and a 3 cm zone. 1 mm is 0.001 in the first and 0.1 in the second.
+
+Velocity jumps are measured with the velocities of the frame intervals, over the frames
+where a constraint comes or goes (``boundary_jumps``). They depend on the sampling: hard
+switching is a velocity step, the same at any rate, while the zone's change per frame is an
+acceleration times the frame time. At 100 Hz the coach's own change per frame at those
+frames is already a quarter to a half of hard switching's jump, and the trainee follows the
+coach: the 10x shows at finer sampling of the same input, 400 Hz for the file (resampled)
+and 800 Hz for the humanoid (recorded at that rate).
 """
 
 import numpy as np
@@ -12,11 +20,12 @@ import pytest
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.correct import boundary_jumps, coach_trainee, compressed, crossing_speed, write_plots
+from trackcore.correct import boundary_jumps, coach_trainee, compressed, velocity_jumps, write_plots
 from trackcore.kinematics import positions
 
 HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
 BVH_FEET = ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"]
+HUMANOID_FLOOR, HUMANOID_ZONE = -0.01, 0.02
 
 
 def model_walk(humanoid, rate):
@@ -44,7 +53,8 @@ def cases(humanoid_walk, bvh_walk):
     h1, walk = humanoid_walk
     h2, mocap = bvh_walk
     return {
-        "humanoid": (h1, coach_trainee(walk, h1, [floor(0.0, 0.01)], HUMANOID_FEET), 0.001, 0.0),
+        "humanoid": (h1, coach_trainee(walk, h1, [floor(HUMANOID_FLOOR, HUMANOID_ZONE)], HUMANOID_FEET), 0.001,
+                     HUMANOID_FLOOR),
         "bvh": (h2, coach_trainee(mocap, h2, [floor(9.0, 3.0)], BVH_FEET, rate=100.0), 0.1, 9.0),
     }
 
@@ -97,36 +107,46 @@ def jumps(hierarchy, sequence, level, thickness, effectors, rate=None):
     return zone, hard
 
 
-def test_the_transition_zone_removes_the_velocity_jump_of_hard_switching(bvh_walk):
-    """Hard switching is a velocity discontinuity: its jump stays as the sampling gets finer;
-    the zone's is a bounded acceleration: its jump shrinks with the frame time. At 400 Hz
-    (the input resampled) the zone's jump at the boundary is 10x smaller, in the trainee's
-    joint velocities and in the correction's (trainee - coach)."""
+def test_on_the_file_the_zone_makes_the_velocity_jump_10x_smaller(bvh_walk):
+    """Hard switching is a velocity step: its jump stays as the sampling gets finer; the
+    zone's is a bounded acceleration: its jump shrinks with the frame time. At 400 Hz (the
+    input resampled) the zone's jump is 10x smaller, in the trainee's joint velocities and
+    in the correction's (trainee - coach)."""
     h, mocap = bvh_walk
     measured = {rate: jumps(h, mocap, 9.0, 3.0, BVH_FEET, rate) for rate in (200.0, 400.0)}
     zone = {rate: z["trainee"] for rate, (z, _) in measured.items()}
     hard = {rate: d["trainee"] for rate, (_, d) in measured.items()}
     assert hard[400.0] > 0.8 * hard[200.0]
     assert zone[400.0] < 0.65 * zone[200.0]
-    assert hard[400.0] >= 10 * zone[400.0]
     z, d = measured[400.0]
+    assert d["trainee"] >= 10 * z["trainee"]
     assert d["correction"] >= 10 * z["correction"]
 
 
-def test_on_the_model_walk_the_zone_smooths_the_correction_and_more_so_at_finer_sampling(humanoid, cases):
-    """The model walk's toes cross the floor at about 1.6 m/s: at 100 Hz the 1 cm zone is
-    crossed within a frame, and the zone gains little (against a steady crossing no zone
-    this thin could gain more than 1.2x). Finer sampling leaves hard switching's jump as it is and shrinks the zone's."""
+def test_on_the_humanoid_the_zone_makes_the_velocity_jump_10x_smaller(humanoid, cases):
+    """The model walk's toes cross the floor at about 1.4 m/s. At 100 Hz the coach's own
+    velocity changes at the boundary frames are already near half of hard switching's jump,
+    so no zone could make the trainee's 10x smaller; recorded at 800 Hz, the same walk's is."""
     pytest.importorskip("generators.walking")
-    assert crossing_speed(cases["humanoid"][1]) / 100.0 > 0.01
-    measured = {rate: jumps(humanoid, model_walk(humanoid, rate), 0.0, 0.01, HUMANOID_FEET)
-                for rate in (100.0, 200.0, 400.0)}
-    for zone, hard in measured.values():
-        assert zone["trainee"] < hard["trainee"] and zone["correction"] < hard["correction"]
-    assert measured[400.0][1]["trainee"] > 0.8 * measured[200.0][1]["trainee"]
-    assert measured[400.0][0]["correction"] < 0.75 * measured[200.0][0]["correction"]
-    gain = {rate: hard["correction"] / zone["correction"] for rate, (zone, hard) in measured.items()}
-    assert gain[100.0] < gain[200.0] < gain[400.0] and gain[400.0] >= 2
+    coarse = jumps(humanoid, model_walk(humanoid, 100.0), HUMANOID_FLOOR, HUMANOID_ZONE, HUMANOID_FEET)
+    assert coarse[0]["coach"] > 0.4 * coarse[1]["trainee"]
+    measured = {rate: jumps(humanoid, model_walk(humanoid, rate), HUMANOID_FLOOR, HUMANOID_ZONE, HUMANOID_FEET)
+                for rate in (400.0, 800.0)}
+    assert measured[800.0][1]["trainee"] > 0.8 * measured[400.0][1]["trainee"]
+    assert measured[800.0][0]["trainee"] < 0.65 * measured[400.0][0]["trainee"]
+    zone, hard = measured[800.0]
+    assert hard["trainee"] >= 10 * zone["trainee"]
+    assert hard["correction"] >= 10 * zone["correction"]
+
+
+def test_a_correction_that_starts_inside_a_zone_starts_smoothly(bvh_walk):
+    """walk01's toes are in the zone at its first frame: the trainee starts on the step's fixed
+    point, so its first frames change velocity no more than its later ones."""
+    h, mocap = bvh_walk
+    result = coach_trainee(mocap, h, [floor(9.0, 3.0)], BVH_FEET, rate=400.0)
+    assert result.transition[0].any()
+    correction = velocity_jumps(result.times, result.trainee - result.coach)
+    assert correction[1:4].max() < 2 * correction[4:].max()
 
 
 def test_the_corrected_walk_compresses_to_few_keys(cases):

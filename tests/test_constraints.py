@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trackcore.constraints import Cylinder, Plane, Sphere, floor, transition
+from trackcore.constraints import Cylinder, Plane, Sphere, floor, in_transition, transition
 from trackcore.errors import ParameterError
 
 point = st.lists(st.floats(-5, 5), min_size=3, max_size=3).map(np.array)
@@ -107,3 +107,19 @@ def test_with_thickness_keeps_the_shape():
     hard = ball.with_thickness(0.0)
     assert hard.thickness == 0.0 and ball.thickness == 0.1
     assert hard.distance([1, 2, 3.2]) == ball.distance([1, 2, 3.2])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-5, 5), st.floats(0.01, 2))
+def test_in_transition_is_where_the_trainee_is_between_free_and_on_the_boundary(scaled, thickness):
+    distance = scaled * thickness
+    f = transition(distance, thickness)
+    trainee = (1 - f) * distance + f * thickness  # where the correction puts an effector whose coach is at distance
+    passing = bool(in_transition(distance, thickness))
+    if distance >= thickness:
+        assert not passing and f == 0  # free: on the coach
+    elif passing:
+        assert 0 < f < 1 and trainee > 0
+    else:
+        assert trainee == pytest.approx(0.0, abs=1e-12 * thickness)  # landed on the boundary
+    assert not in_transition(distance, 0.0)

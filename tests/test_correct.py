@@ -7,7 +7,7 @@ import pytest
 
 from trackcore import formats
 from trackcore.cli import main
-from trackcore.constraints import Sphere, floor
+from trackcore.constraints import Sphere, floor, in_transition
 from trackcore.correct import boundary_frames, boundary_jumps, coach_trainee, correct, crossing_speed, velocity_jumps
 from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
@@ -97,16 +97,31 @@ def test_crossing_speed_is_the_coach_speed_through_the_boundary():
 
 
 def test_boundary_jumps_are_measured_per_chain_at_its_own_events():
-    """The correction's jump is the trainee's minus the coach's; frames where the zone's edge is met count."""
+    """The correction's jump is the trainee's minus the coach's; every frame of the zone's passage counts."""
     h, seq = leg(), bobbing()
     result = coach_trainee(seq, h, [floor(0.05, 0.04)], ["tip"])
+    expected = in_transition(result.coach_distance, 0.04)
+    assert np.array_equal(result.transition, expected)
+    assert expected.any() and not expected.all()
+    near = boundary_frames(result.coach_distance, 2, result.transition)
+    assert set(np.nonzero(expected[:, 0])[0]) <= set(near)
+    assert near.size > boundary_frames(result.coach_distance).size  # the zone is met before the floor
     jumps = boundary_jumps(result)
-    near = boundary_frames(result.coach_distance, 2, result.activity)
-    assert near.size > boundary_frames(result.coach_distance).size  # the zone's edge is met before the floor
     assert jumps["trainee"] == pytest.approx(velocity_jumps(result.times, result.trainee)[near].max())
     assert jumps["correction"] == pytest.approx(
         velocity_jumps(result.times, result.trainee - result.coach)[near].max())
     assert jumps["coach"] == pytest.approx(velocity_jumps(result.times, result.coach)[near].max())
+    hard = coach_trainee(seq, h, [floor(0.05)], ["tip"])
+    assert not hard.transition.any()  # hard switching has no passage: only the crossings count
+
+
+def test_velocity_jumps_show_a_velocity_step_whole_at_its_frame():
+    times = np.arange(11) / 10.0
+    values = np.column_stack([np.where(times < 0.4, 0.0, 2.0 * (times - 0.4)), 0.5 * times])  # a kink at frame 4
+    jumps = velocity_jumps(times, values)
+    assert jumps.shape == (11,)
+    assert jumps[4] == pytest.approx(2.0)
+    assert np.allclose(np.delete(jumps, 4), 0.0, atol=1e-12)
 
 
 def test_tracks_back_at_the_step_limit_once_the_constraint_vanishes():

@@ -44,6 +44,16 @@ def transition(distance, thickness):
     return np.where(s < _RAMP, ramp, 1.0 - np.where(s < _LANDED, bending, 1.0) / safe)
 
 
+def in_transition(distance, thickness):
+    """Where a coach at signed ``distance`` has its trainee on the way between free and on the
+    boundary: from the zone's outer edge to the depth (0.9 W beyond the boundary) at which the
+    trainee lands on it. Nowhere for hard switching (thickness 0)."""
+    distance = np.asarray(distance, dtype=float)
+    if thickness <= 0:
+        return np.zeros(distance.shape, dtype=bool)
+    return (distance < thickness) & (distance > thickness * (1 - _LANDED))
+
+
 def _vector(value, name):
     vector = np.asarray(value, dtype=float).reshape(-1)
     if vector.shape != (3,) or not np.all(np.isfinite(vector)):
@@ -169,4 +179,4 @@ def floor(height=0.0, thickness=0.0):
     return Plane((0.0, height, 0.0), (0.0, 1.0, 0.0), thickness)
 
 
-__all__ = ["Constraint", "Cylinder", "Plane", "Sphere", "floor", "transition"]
+__all__ = ["Constraint", "Cylinder", "Plane", "Sphere", "floor", "in_transition", "transition"]

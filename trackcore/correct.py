@@ -28,11 +28,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from trackcore.errors import EditError, HierarchyError, ParameterError
-from trackcore.constraints import transition
+from trackcore.constraints import in_transition, transition
 from trackcore.ik import Damping, clip_norm, limited_step
 from trackcore.jacobian import Chain
 from trackcore.kinematics import forward_transforms, positions
 from trackcore.sequence import Sequence
+
+_SETTLE_ROUNDS = 8  # at most, for the first frame of a correction to reach the step's fixed point
 
 
 @dataclass
@@ -40,7 +42,9 @@ class Correction:
     """A correction's frames: the coach and trainee values (F, C) of the ``dofs`` corrected,
     each effector's activity f (F, E) and its signed distance to the nearest boundary
     for the coach and the trainee (F, E), the recorded trainee ``sequence``; ``chains``
-    maps each chain's root to its effectors, ``columns`` to the columns of ``dofs`` it drives."""
+    maps each chain's root to its effectors, ``columns`` to the columns of ``dofs`` it drives;
+    ``transition`` (F, E) marks where an effector's trainee is on its way through a
+    transition zone (between free and on the boundary)."""
 
     times: np.ndarray
     dofs: list
@@ -54,6 +58,7 @@ class Correction:
     chains: dict = field(default_factory=dict)
     tolerance: float = 0.0
     columns: dict = field(default_factory=dict)
+    transition: np.ndarray = None
 
     def summary(self):
         """Before (the coach) and after (the trainee): violating frames, deepest penetration, largest deviation."""
@@ -107,9 +112,10 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
     world_r, world_t = forward_transforms(h, coach)
     trainee = coach.copy()
     activity = np.zeros((times.size, len(effectors)))
+    passing = np.zeros((times.size, len(effectors)), dtype=bool)
     for chain in built:
         columns = [effectors.index(h.nodes[e].name) for e in chain.effectors]
-        trainee[:, chain.dofs], activity[:, columns] = _track(
+        trainee[:, chain.dofs], activity[:, columns], passing[:, columns] = _track(
             chain, coach[:, chain.dofs], chain.base_transforms(world_r, world_t), world_t[:, chain.effectors],
             constraints, max_step, tolerance, damping)
     corrected = sorted(int(d) for chain in built for d in chain.dofs)
@@ -122,7 +128,7 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         nearest_distance(positions(h, coach, effectors), constraints),
         nearest_distance(positions(h, trainee, effectors), constraints), sequence_out,
         sequence_out.meta["correction"]["chains"], tolerance if tolerance is not None else _tolerance(built[0]),
-        {h.nodes[c.root].name: [corrected.index(int(d)) for d in c.dofs] for c in built})
+        {h.nodes[c.root].name: [corrected.index(int(d)) for d in c.dofs] for c in built}, passing)
 
 
 def _record(sequence, times, trainee, names, columns, rate):
@@ -198,32 +204,40 @@ def _plotted_dofs(correction, hierarchy):
 
 
 def velocity_jumps(times, values):
-    """The largest change of any joint's velocity from a frame to the next (F - 1,); central differences."""
-    velocity = np.gradient(values, times, axis=0)
-    return np.abs(np.diff(velocity, axis=0)).max(axis=1)
+    """Each frame's largest change of a joint's velocity (F,): the velocities are those of the
+    frame intervals, (theta[k+1] - theta[k]) / dt, so a velocity step shows whole at the frame
+    where it happens (central differences would split it in two halves); 0 at the end frames."""
+    out = np.zeros(np.shape(values)[0])
+    if out.size > 2:
+        velocity = np.diff(values, axis=0) / np.diff(times)[:, None]
+        out[1:-1] = np.abs(np.diff(velocity, axis=0)).max(axis=1)
+    return out
 
 
-def boundary_frames(distance, window=2, activity=None):
-    """Frames within ``window`` of a boundary event: a distance (F, E) changing sign (the coach
-    crossing a boundary) or, given ``activity`` (F, E), the constraints switching on or off
-    (the trainee meeting its boundary: the zone's outer edge, or the boundary itself when hard)."""
-    events = [np.nonzero((np.sign(distance[1:]) != np.sign(distance[:-1])).any(axis=1))[0]]
-    if activity is not None:
-        events.append(np.nonzero(np.diff((activity > 0).any(axis=1).astype(np.int8)))[0])
-    near = np.concatenate(events)[:, None] + np.arange(-window, window + 1)[None]
-    return np.unique(np.clip(near, 0, max(distance.shape[0] - 2, 0)))
+def boundary_frames(distance, window=2, transition=None):
+    """The frames where a constraint comes or goes: within ``window`` frames on either side of
+    the frame interval where a distance (F, E) changes sign (the coach crossing a boundary)
+    and, given ``transition`` (F, E), of every frame where an effector is on its way through
+    a transition zone."""
+    marked = np.zeros(distance.shape[0], dtype=bool)
+    marked[:-1] = (np.sign(distance[1:]) != np.sign(distance[:-1])).any(axis=1)
+    if transition is not None:
+        marked |= transition.any(axis=1)
+    frames = np.nonzero(marked)[0]
+    near = frames[:, None] + np.arange(1 - window, window + 1)[None]
+    return np.unique(np.clip(near, 0, distance.shape[0] - 1))
 
 
 def boundary_jumps(correction, window=2):
-    """The largest frame-to-frame velocity change of a chain's joints within ``window`` frames of
-    that chain's boundary events, over all chains: of the trainee (the case study's figure), of
-    the correction, trainee - coach (what the switching adds), and of the coach itself (its own
-    curvature, which the trainee inherits)."""
+    """The largest frame-to-frame velocity change of a chain's joints where that chain's
+    constraints come or go (:func:`boundary_frames`), over all chains: of the trainee (the
+    case study's figure), of the correction, trainee - coach (what the switching adds), and
+    of the coach itself (its own curvature, which the trainee inherits)."""
     c = correction
     out = dict.fromkeys(("trainee", "correction", "coach"), 0.0)
     for root, members in c.chains.items():
         feet = [c.effectors.index(m) for m in members]
-        near = boundary_frames(c.coach_distance[:, feet], window, c.activity[:, feet])
+        near = boundary_frames(c.coach_distance[:, feet], window, c.transition[:, feet])
         if near.size == 0 or c.times.size < 3:
             continue
         columns = c.columns[root]
@@ -307,7 +321,7 @@ def _tolerance(chain):
 
 
 def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, damping):
-    """The trainee's chain values (F, D) and each effector's activity (F, E)."""
+    """The trainee's chain values (F, D), each effector's activity (F, E), and where it is in transition (F, E)."""
     base_r, base_t = base
     frames = coach.shape[0]
     tolerance = _tolerance(chain) if tolerance is None else tolerance
@@ -315,6 +329,8 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
     coach_activity = np.stack([transition(coach_distance[..., k], c.thickness)
                                for k, c in enumerate(constraints)], axis=-1)
     quiet = ~(coach_activity > 0).any(axis=(1, 2))
+    passing = np.stack([in_transition(coach_distance[..., k], c.thickness)
+                        for k, c in enumerate(constraints)], axis=-1).any(axis=-1)
     trainee = np.empty_like(coach)
     activity = np.zeros((frames, len(chain.effectors)))
     theta = None
@@ -326,6 +342,14 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
             limits = _envelope(chain.limits, target)
             wanted = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k], base_t[k],
                                           constraints, limits, tolerance, damping, last)
+            for _ in range(_SETTLE_ROUNDS if last is None else 0):
+                # the first frame of a correction: on to the fixed point of the step, where the next frame starts
+                settled = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k],
+                                               base_t[k], constraints, limits, tolerance, damping, wanted - target)
+                moved = float(np.abs(settled - wanted).max())
+                wanted = settled
+                if moved <= 1e-12:
+                    break
             activity[k] = coach_activity[k].max(axis=1)
         if theta is not None and float(np.linalg.norm(wanted - theta)) > max_step:
             # too far for one step (the coach jumped, or a constraint vanished far away): track back
@@ -337,7 +361,7 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
         theta = wanted.copy()
         trainee[k] = theta
         last = None if quiet[k] else theta - target
-    return trainee, activity
+    return trainee, activity, passing
 
 
 def _envelope(limits, values):
