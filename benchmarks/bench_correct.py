@@ -1,15 +1,17 @@
 """Coach-Trainee benchmark: the two-leg floor case at 100 Hz, against real time.
 
 Two inputs: the walking generator's model walk of the built-in humanoid at 1.2 m/s (its
-C1 curves as they are: heels and toes sink through the floor y = 0), and walk01_zxy.bvh
-(a real walk, centimetres) with the floor raised to y = 9. Heel and toe of both legs are
-constrained. Prints seconds of motion corrected per second of computation, the
-penetration before and after, and, at several sampling rates (the model walk recorded at
-each, the file resampled), the largest frame-to-frame joint velocity jump at the chains'
-boundary events with the transition zone and with hard switching: the trainee's own (the
-case study's figure), the correction's (trainee - coach, which leaves out the coach's own
-accelerations) and the coach's, with the coach's fastest crossing of the floor and the
-bound that sets on any zone of that thickness. Run: ``python benchmarks/bench_correct.py``.
+C1 curves as they are: heels and toes sink below y = 0) with the floor at y = -0.01 and a
+2 cm zone, and walk01_zxy.bvh (a real walk, centimetres) with the floor raised to y = 9 and
+a 3 cm zone. Heel and toe of both legs are constrained. Prints seconds of motion corrected
+per second of computation at 100 Hz (bar: 10x real time), the penetration before and
+after, and, at several sampling rates (the model walk recorded at each, the file
+resampled), the largest frame-to-frame joint velocity jump where the chains' constraints
+come or go, with the transition zone and with hard switching (bar: 10x smaller): the
+trainee's own (the case study's figure), the correction's (trainee - coach, which leaves
+out the coach's own accelerations) and the coach's, with the coach's fastest crossing of
+the floor and the bound that sets on any zone of that thickness.
+Run: ``python benchmarks/bench_correct.py``.
 """
 
 import argparse
@@ -34,8 +36,8 @@ def humanoid_case(seconds):
     def at(rate):
         return record(create("walking", h, {"feet": "model", "speed": 1.2}), seconds, rate), None
 
-    return "humanoid model walk at 1.2 m/s, floor y = 0, zone 1 cm", h, at, \
-        ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"], 0.0, 0.01
+    return "humanoid model walk at 1.2 m/s, floor y = -0.01, zone 2 cm", h, at, \
+        ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"], -0.01, 0.02
 
 
 def bvh_case(path):
@@ -45,6 +47,7 @@ def bvh_case(path):
 
 
 def report(label, h, sequence_at, effectors, level, thickness, rates):
+    """Print the case's figures; return its real-time factor and, per rate, the trainee's jump ratio."""
     sequence, rate = sequence_at(100.0)
     began, began_cpu = time.perf_counter(), time.process_time()
     result = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=rate)
@@ -59,6 +62,7 @@ def report(label, h, sequence_at, effectors, level, thickness, rates):
           f"{summary['before']['violating_frames']} -> {summary['after']['violating_frames']}; "
           f"largest joint deviation {summary['after']['largest_deviation']:.3f} rad")
     print(f"  velocity jumps at the boundary (rad/s per frame): trainee | correction (trainee - coach) | coach")
+    ratios = {}
     for rate in rates:
         sequence, resample = sequence_at(rate)
         soft = coach_trainee(sequence, h, [floor(level, thickness)], effectors, rate=resample)
@@ -70,18 +74,31 @@ def report(label, h, sequence_at, effectors, level, thickness, rates):
               f"{hard['trainee'] / zone['trainee']:.1f}x | {hard['correction'] / zone['correction']:.1f}x smaller "
               f"with the zone (the coach crosses at up to {speed:.3g}/s, {speed / rate:.3g} per frame: a zone "
               f"this thick can do at most {2 * thickness * rate / speed:.1f}x against a steady crossing)")
+        ratios[rate] = hard["trainee"] / zone["trainee"]
+    return duration / seconds, ratios
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="length of the humanoid walk")
     parser.add_argument("--bvh", type=Path, default=BVH)
-    parser.add_argument("--rates", default="100,200,400", help="rates for the velocity-jump comparison")
+    parser.add_argument("--rates", default="100,200,400,800", help="rates for the velocity-jump comparison")
     args = parser.parse_args(argv)
     rates = [float(r) for r in args.rates.split(",")]
-    report(*humanoid_case(args.seconds), rates)
-    report(*bvh_case(args.bvh), rates)
-    return 0
+    missed = []
+    for case in (humanoid_case(args.seconds), bvh_case(args.bvh)):
+        speed, ratios = report(*case, rates)
+        name = case[0].split(",")[0]
+        if speed < 10:
+            missed.append(f"{name}: {speed:.1f}x real time at 100 Hz (bar 10x)")
+        best = max(ratios, key=ratios.get)
+        if ratios[best] < 10:
+            missed.append(f"{name}: the zone's velocity jump is at best {ratios[best]:.1f}x smaller (bar 10x)")
+        else:
+            print(f"  the zone's jump is 10x smaller from {min(r for r in ratios if ratios[r] >= 10):.0f} Hz")
+    for line in missed:
+        print(f"MISSED {line}")
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":
