@@ -15,6 +15,7 @@ def main(names):
     failed = []
     for script in scripts:
         print(f"== {script.stem}", flush=True)
+        sys.argv = [str(script)]  # each benchmark with its own defaults, not this command's names
         try:
             runpy.run_path(str(script), run_name="__main__")
         except SystemExit as done:
