@@ -38,7 +38,6 @@ def model_walk(humanoid, rate):
 
 @pytest.fixture(scope="module")
 def humanoid_walk(humanoid):
-    pytest.importorskip("generators.walking")
     return humanoid, model_walk(humanoid, 100.0)
 
 
@@ -127,7 +126,6 @@ def test_on_the_humanoid_the_zone_makes_the_velocity_jump_10x_smaller(humanoid, 
     """The model walk's toes cross the floor at about 1.4 m/s. At 100 Hz the coach's own
     velocity changes at the boundary frames are already near half of hard switching's jump,
     so no zone could make the trainee's 10x smaller; recorded at 800 Hz, the same walk's is."""
-    pytest.importorskip("generators.walking")
     coarse = jumps(humanoid, model_walk(humanoid, 100.0), HUMANOID_FLOOR, HUMANOID_ZONE, HUMANOID_FEET)
     assert coarse[0]["coach"] > 0.4 * coarse[1]["trainee"]
     measured = {rate: jumps(humanoid, model_walk(humanoid, rate), HUMANOID_FLOOR, HUMANOID_ZONE, HUMANOID_FEET)
