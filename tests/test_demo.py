@@ -39,9 +39,8 @@ def test_the_coach_sinks_into_the_floor_and_the_trainee_does_not(demo):
     out, _, _ = demo
     report = json.loads((out / "report.json").read_text())
     assert report["coach"]["deepest_penetration_m"] > 0.01
-    if "before" not in report["correction"]:
-        pytest.skip(report["correction"]["why"])
     assert report["trainee"]["deepest_penetration_m"] <= 0.001
+    assert report["correction"]["zone_m"] > 0  # corrected with a transition zone, not hard switching
     assert report["correction"]["after"]["violating_frames"] < report["correction"]["before"]["violating_frames"]
     trainee = formats.read(out / "trainee.bvh")
     assert trainee.sequence.frame_times().size == report["walk"]["frames"]
@@ -51,8 +50,6 @@ def test_the_compression_keeps_few_keys_within_its_bound(demo):
     out, _, _ = demo
     report = json.loads((out / "report.json").read_text())
     compression = report["compression"]
-    if "keys_before" not in compression:
-        pytest.skip(compression["why"])
     assert compression["keys_after"] < compression["keys_before"] / 5
     assert compression["max_position_error"] <= 0.005 * 1.75 + 1e-9
     compressed = formats.read(out / "trainee_compressed.trk")
@@ -70,8 +67,7 @@ def test_the_plots_are_pictures(demo):
     out, _, _ = demo
     for name in ("tracks_coach_vs_trainee.png", "tracks_compressed.png", "foot_path.png"):
         path = out / name
-        if path.exists():
-            assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
+        assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
 
 
 def test_demo_json_reports_files_and_figures(tmp_path, capsys):

@@ -20,6 +20,7 @@ from trackcore.formats.atomic import atomic_writer
 FEET = ("l_heel", "l_toe_tip", "r_heel", "r_toe_tip")
 LEG_TRACKS = ("r_hip.flexion", "r_knee.flexion", "r_ankle.flexion", "r_toe.flexion")
 COMPRESSION_TOLERANCE = "0.5%"  # of the body height, on every joint's position
+CORRECTION_ZONE = 0.01  # m: the transition zone above the floor, so the correction is C1 (docs/ik.md)
 
 # key poses of the reach and wave: DOF -> [(time s, degrees), ...]
 REACH_AND_WAVE = {
@@ -97,26 +98,21 @@ def _walk(figure, speed, duration, rate, feet):
 
 
 def _correct(coach):
-    """The trainee (a Motion) and the correction's before/after summary, or (None, reason)."""
-    try:
-        from trackcore.constraints import floor
-        from trackcore.correct import coach_trainee
-    except ImportError as error:
-        return None, f"the Coach-Trainee correction is not available yet ({error})"
+    """The trainee (a Motion) and the correction's before/after summary, with its floor and zone."""
+    from trackcore.constraints import floor
+    from trackcore.correct import coach_trainee
     from trackcore.sequence import Motion
 
-    correction = coach_trainee(coach.sequence, coach.hierarchy, [floor()], list(FEET))
+    correction = coach_trainee(coach.sequence, coach.hierarchy, [floor(0.0, CORRECTION_ZONE)], list(FEET))
     trainee = Motion(coach.hierarchy, correction.sequence, source="coach_trainee",
                      meta={**coach.meta, "corrected": "floor, heels and toe tips"})
-    return trainee, correction.summary()
+    return trainee, {"floor_m": 0.0, "zone_m": CORRECTION_ZONE, **correction.summary()}
 
 
 def _compress(motion):
-    """The compressed Motion and its figures, or (None, reason)."""
-    try:
-        from trackcore.compress import compress_motion, resolve_tolerance
-    except ImportError as error:
-        return None, f"the compression filter is not available yet ({error})"
+    """The compressed Motion and its figures."""
+    from trackcore.compress import compress_motion, resolve_tolerance
+
     tolerance = resolve_tolerance(motion.hierarchy, motion.sequence.names, COMPRESSION_TOLERANCE, "position")
     compressed, measured = compress_motion(motion, tolerance, metric="position")
     return compressed, {"tolerance": f"{COMPRESSION_TOLERANCE} of the body height ({tolerance * 1000:.1f} mm) "
@@ -124,20 +120,17 @@ def _compress(motion):
 
 
 def _plots(out, coach, trainee, compressed, planted):
-    """Track and path pictures; returns name -> path (empty when the plotting module is missing)."""
-    try:
-        from trackcore import plot
-    except ImportError:
-        return {}
+    """Track and path pictures; returns name -> path."""
+    from trackcore import plot
+
     files = {}
-    pairs = {"coach": coach, **({"trainee": trainee} if trainee is not None else {})}
+    pairs = {"coach": coach, "trainee": trainee}
     files["tracks: coach vs trainee"] = plot.plot_tracks(
         pairs, dofs=list(LEG_TRACKS), out=out / "tracks_coach_vs_trainee.png", keys=False,
         title="hip, knee, ankle and toe flexion: coach (the model) and trainee (corrected)")["out"]
-    if compressed is not None:
-        files["tracks: compressed keys"] = plot.plot_tracks(
-            {"trainee": trainee, "compressed": compressed}, dofs=list(LEG_TRACKS),
-            out=out / "tracks_compressed.png", title="the trainee and its compressed keys")["out"]
+    files["tracks: compressed keys"] = plot.plot_tracks(
+        {"trainee": trainee, "compressed": compressed}, dofs=list(LEG_TRACKS),
+        out=out / "tracks_compressed.png", title="the trainee and its compressed keys")["out"]
     heels = {f"{label} {foot}": path for label, motion in {**pairs, "planted walk": planted}.items()
              for foot, path in _foot_paths(motion).items()}
     files["foot path"] = plot.plot_paths(heels, out=out / "foot_path.png", plane="zy", width=1200, height=500,
@@ -192,22 +185,18 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
     began = time.perf_counter()
     trainee, correction = _correct(coach)
     stage("correction", began)
-    compressed, compression = None, "nothing to compress: no trainee"
-    if trainee is not None:
-        say("compression filter")
-        began = time.perf_counter()
-        compressed, compression = _compress(trainee)
-        stage("compression", began)
+    say("compression filter")
+    began = time.perf_counter()
+    compressed, compression = _compress(trainee)
+    stage("compression", began)
     say("writing files and plots")
     began = time.perf_counter()
     for role, motion in (("coach", coach), ("trainee", trainee)):
-        if motion is not None:
-            for ext in (".bvh", ".trk"):
-                formats.write(out / f"{role}{ext}", motion)
-                result.files[f"{role} {ext[1:]}"] = str(out / f"{role}{ext}")
-    if compressed is not None:
-        formats.write(out / "trainee_compressed.trk", compressed)
-        result.files["trainee compressed trk"] = str(out / "trainee_compressed.trk")
+        for ext in (".bvh", ".trk"):
+            formats.write(out / f"{role}{ext}", motion)
+            result.files[f"{role} {ext[1:]}"] = str(out / f"{role}{ext}")
+    formats.write(out / "trainee_compressed.trk", compressed)
+    result.files["trainee compressed trk"] = str(out / "trainee_compressed.trk")
     formats.write(out / "walk_planted.bvh", planted)
     result.files["planted walk bvh"] = str(out / "walk_planted.bvh")
     result.files.update(_plots(out, coach, trainee, compressed, planted))
@@ -225,9 +214,9 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
                  "duration_s": coach.sequence.duration, "rate_hz": rate,
                  "frames": int(coach.sequence.frame_times().size)},
         "coach": foot_figures(coach),
-        "correction": correction if trainee is not None else {"available": False, "why": correction},
-        "trainee": foot_figures(trainee) if trainee is not None else None,
-        "compression": compression if compressed is not None else {"available": False, "why": compression},
+        "correction": correction,
+        "trainee": foot_figures(trainee),
+        "compression": compression,
         "planted_walk": {**foot_figures(planted),
                          "note": "the walking generator's own planted feet (closed-form leg IK), for comparison"},
         "seconds": {**seconds, "total": round(time.perf_counter() - started, 3)},

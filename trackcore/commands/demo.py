@@ -36,16 +36,9 @@ def run(args):
     for role, path in result.files.items():
         print(f"{role:<{width}}  {path}")
     report = result.report
-    correction = report["correction"]
-    if "before" in correction:
-        print(f"floor penetration of heels and toes: {report['coach']['deepest_penetration_m'] * 1000:.1f} mm "
-              f"before, {report['trainee']['deepest_penetration_m'] * 1000:.1f} mm after the correction")
-    else:
-        print(f"correction: {correction['why']}")
+    print(f"floor penetration of heels and toes: {report['coach']['deepest_penetration_m'] * 1000:.1f} mm "
+          f"before, {report['trainee']['deepest_penetration_m'] * 1000:.1f} mm after the correction")
     compression = report["compression"]
-    if "keys_before" in compression:
-        print(f"keys: {compression['keys_before']} before, {compression['keys_after']} after the compression")
-    else:
-        print(f"compression: {compression['why']}")
+    print(f"keys: {compression['keys_before']} before, {compression['keys_after']} after the compression")
     print(f"done in {report['seconds']['total']:.1f} s")
     return 0
