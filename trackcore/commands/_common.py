@@ -22,16 +22,9 @@ def read_motion(path, scale=1.0):
 
 
 def print_json(data):
-    json.dump(data, sys.stdout, separators=(",", ":"), default=_plain)
+    json.dump(data, sys.stdout, separators=(",", ":"), default=formats.plain)
     sys.stdout.write("\n")
 
-
-def _plain(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON: {type(value).__name__}")
 
 
 def frame_range(text, count):

@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import numpy as np
+
 from trackcore.errors import FormatError
 
 
@@ -12,6 +14,15 @@ def read_bytes(path):
             return handle.read()
     except OSError as error:
         raise FormatError(error.strerror or str(error), path) from None
+
+
+def plain(value):
+    """A numpy scalar or array as the Python value JSON and msgpack can hold (their ``default`` hook)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not plain data (numbers, strings, lists, maps)")
 
 
 def _format_for(path):

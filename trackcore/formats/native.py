@@ -11,7 +11,7 @@ import msgpack
 import numpy as np
 
 from trackcore.errors import FormatError, TrackError
-from trackcore.formats import read_bytes
+from trackcore.formats import plain, read_bytes
 from trackcore.formats.atomic import atomic_writer
 from trackcore.hierarchy import Hierarchy
 from trackcore.sequence import Channel, Motion, Sequence
@@ -60,15 +60,7 @@ def write(path, motion, extra_sequences=()):
                "meta": dict(motion.meta),
                "sequences": [sequence_to_dict(s) for s in (motion.sequence, *extra_sequences)]}
     with atomic_writer(path) as handle:
-        handle.write(msgpack.packb(payload, use_bin_type=True, default=_plain))
-
-
-def _plain(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot store {type(value).__name__}")
+        handle.write(msgpack.packb(payload, use_bin_type=True, default=plain))
 
 
 def read(path):
