@@ -342,14 +342,6 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
             limits = _envelope(chain.limits, target)
             wanted = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k], base_t[k],
                                           constraints, limits, tolerance, damping, last)
-            for _ in range(_SETTLE_ROUNDS if last is None else 0):
-                # the first frame of a correction: on to the fixed point of the step, where the next frame starts
-                settled = target + _correction(chain, target, coach_activity[k], coach_distance[k], base_r[k],
-                                               base_t[k], constraints, limits, tolerance, damping, wanted - target)
-                moved = float(np.abs(settled - wanted).max())
-                wanted = settled
-                if moved <= 1e-12:
-                    break
             activity[k] = coach_activity[k].max(axis=1)
         if theta is not None and float(np.linalg.norm(wanted - theta)) > max_step:
             # too far for one step (the coach jumped, or a constraint vanished far away): track back
@@ -410,21 +402,35 @@ def _correction(chain, coach, f, distance, base_r, base_t, constraints, limits, 
     It starts from the last frame's change ``last`` and takes the step
     J+ (goal - now) + (I - J+ J) dz with dz = -last: the main task by damped least squares,
     the secondary one (back onto the coach) in its null space; then Newton rounds on the
-    main task's remainder.
+    main task's remainder. The first frame of a correction (no ``last``) repeats the step
+    from its own result until it stops moving: the step's fixed point, where the next frame
+    starts, so the correction begins without a velocity jump.
     """
     rows = _row_set(f, distance)
     effector, constraint = np.nonzero(rows)
     weight = f[effector, constraint]
     edge = np.array([c.thickness for c in constraints])[constraint]
     goal = (1 - weight) * distance[effector, constraint] + weight * edge
-    change = np.zeros(coach.size) if last is None else last.copy()
-    for round_ in range(rounds):
-        jacobian, now = _rows(chain, chain.pose(coach + change, base_r, base_t), constraints, rows)
-        residual = goal - now
-        secondary = -change if round_ == 0 and last is not None else None
-        if secondary is None and np.abs(residual).max() <= tolerance:
-            break
-        change = change + limited_step(jacobian, residual, secondary, coach + change, limits, damping)
+
+    def step_from(start):
+        change = np.zeros(coach.size) if start is None else start.copy()
+        for round_ in range(rounds):
+            jacobian, now = _rows(chain, chain.pose(coach + change, base_r, base_t), constraints, rows)
+            residual = goal - now
+            secondary = -change if round_ == 0 and start is not None else None
+            if secondary is None and np.abs(residual).max() <= tolerance:
+                break
+            change = change + limited_step(jacobian, residual, secondary, coach + change, limits, damping)
+        return change
+
+    if last is not None:
+        return step_from(last)
+    change = step_from(None)
+    for _ in range(_SETTLE_ROUNDS):
+        settled = step_from(change)
+        if np.abs(settled - change).max() <= 1e-12:
+            return settled
+        change = settled
     return change
 
 
