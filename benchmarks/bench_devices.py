@@ -20,10 +20,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from devices.config import Config, DaemonSettings  # noqa: E402
-from devices.daemon import Daemon  # noqa: E402
-from devices.serial_probe import SerialTiming  # noqa: E402
-from devices.spaceball_protocol import escape  # noqa: E402
+from trackcore_devices.config import Config, DaemonSettings  # noqa: E402
+from trackcore_devices.daemon import Daemon  # noqa: E402
+from trackcore_devices.serial_probe import SerialTiming  # noqa: E402
+from trackcore_devices.spaceball_protocol import escape  # noqa: E402
 
 ROUNDS, PER_ROUND = 5, 400
 BAR_MS = 2.0
@@ -135,7 +135,7 @@ class Bus:
 
     def __init__(self):
         from trackcore.bus import config as bus_config
-        from devices.bus_sink import BusSink
+        from trackcore_devices.bus_sink import BusSink
 
         pub, sub = free_endpoint(), free_endpoint()
         self.broker = subprocess.Popen([sys.executable, "-m", "trackcore.cli", "bus", "--pub", pub, "--sub", sub,

@@ -3,7 +3,7 @@
 import sys
 
 from _timing import best_time, report
-from generators.walking import Walking
+from trackcore_generators.walking import Walking
 from trackcore.figure import humanoid
 from trackcore.sequence import record
 

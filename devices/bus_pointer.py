@@ -9,8 +9,8 @@ moves it. A message with anything else in ``set``, or a bad value, is refused wh
 import logging
 import threading
 
-from devices.base import Identity
-from devices.trackball import Trackball
+from .base import Identity
+from .trackball import Trackball
 from trackcore.bus import Subscriber
 from trackcore.errors import ParameterError
 

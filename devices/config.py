@@ -11,8 +11,8 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 
-from devices.pipeline import ACTIONS
-from devices.serial_probe import parse_serial_spec
+from .pipeline import ACTIONS
+from .serial_probe import parse_serial_spec
 from trackcore.errors import FormatError, TrackError
 from trackcore.input import AXES
 

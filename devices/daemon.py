@@ -15,14 +15,14 @@ import signal
 import threading
 import time
 
-from devices.base import DeviceError
-from devices.config import Config, ConfigError, load
-from devices.pipeline import Pipeline
-from devices.serial_probe import SerialTiming, open_serial, parse_serial_spec
-from devices.spacemouse import SpaceMouse
-from devices.spnav_server import SpnavServer
-from devices.trackball import Trackball
-from devices.workers import Mailbox, Worker
+from .base import DeviceError
+from .config import Config, ConfigError, load
+from .pipeline import Pipeline
+from .serial_probe import SerialTiming, open_serial, parse_serial_spec
+from .spacemouse import SpaceMouse
+from .spnav_server import SpnavServer
+from .trackball import Trackball
+from .workers import Mailbox, Worker
 from trackcore.input import InputEvent
 
 log = logging.getLogger("devices")

@@ -8,7 +8,7 @@ logical -350..350 through hidraw, so one full scale serves old and new devices a
 
 from dataclasses import dataclass
 
-from devices.base import ProtocolError
+from .base import ProtocolError
 
 FULL_SCALE = 350.0
 LOGITECH, THREEDCONNEXION = 0x046D, 0x256F

@@ -2,10 +2,10 @@
 
 import logging
 
-from devices.base import DeviceError, Identity, SerialDevice
-from devices.serial_port import SerialLink
-from devices.spaceball import serial_device_id
-from devices import magellan_protocol as proto
+from .base import DeviceError, Identity, SerialDevice
+from .serial_port import SerialLink
+from .spaceball import serial_device_id
+from . import magellan_protocol as proto
 from trackcore.plugins import hookimpl
 
 log = logging.getLogger(__name__)

@@ -8,7 +8,7 @@ or 4 nibbles; echoes of host commands are replies.
 
 from dataclasses import dataclass
 
-from devices.base import ProtocolError
+from .base import ProtocolError
 
 CR = 0x0D
 MAX_LINE = 128

@@ -6,7 +6,7 @@ import time
 
 import serial
 
-from devices.base import DeviceError, DeviceGone
+from .base import DeviceError, DeviceGone
 
 
 class _KeepInput(serial.Serial):

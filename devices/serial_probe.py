@@ -2,10 +2,10 @@
 
 from dataclasses import dataclass
 
-from devices.base import DeviceError
-from devices.magellan import Magellan
-from devices.serial_port import SerialLink
-from devices.spaceball import Spaceball
+from .base import DeviceError
+from .magellan import Magellan
+from .serial_port import SerialLink
+from .spaceball import Spaceball
 
 PROTOCOLS = ("spaceball", "magellan")
 

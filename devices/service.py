@@ -8,11 +8,11 @@ import signal
 import sys
 from pathlib import Path
 
-from devices.base import DeviceError
-from devices.config import Config, load
-from devices.daemon import Daemon
-from devices.serial_probe import parse_serial_spec
-from devices.spacemouse import SpaceMouse
+from .base import DeviceError
+from .config import Config, load
+from .daemon import Daemon
+from .serial_probe import parse_serial_spec
+from .spacemouse import SpaceMouse
 
 DEFAULT_CONFIG = Path("configs") / "devices.toml"
 
@@ -75,7 +75,7 @@ def serve(options):
     bus = None
     if config.daemon.bus and not options.no_bus:
         from trackcore.bus import config as bus_config
-        from devices.bus_sink import BusSink
+        from .bus_sink import BusSink
 
         bus = bus_config.load(options.pub, None)
         sinks.append(BusSink(config=bus))
@@ -88,7 +88,7 @@ def serve(options):
         raise
     pointer = None
     if bus is not None:
-        from devices.bus_pointer import ViewerPointer
+        from .bus_pointer import ViewerPointer
 
         pointer = ViewerPointer(daemon.mailbox, bus)
     signal.signal(signal.SIGINT, lambda *_: daemon.stop())

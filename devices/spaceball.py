@@ -3,9 +3,9 @@
 import logging
 import os
 
-from devices.base import DeviceError, Identity, SerialDevice
-from devices.serial_port import SerialLink
-from devices import spaceball_protocol as proto
+from .base import DeviceError, Identity, SerialDevice
+from .serial_port import SerialLink
+from . import spaceball_protocol as proto
 from trackcore.plugins import hookimpl
 
 log = logging.getLogger(__name__)

@@ -11,7 +11,7 @@ next CR.
 import re
 from dataclasses import dataclass
 
-from devices.base import ProtocolError
+from .base import ProtocolError
 
 CR = 0x0D
 ESCAPE = 0x5E

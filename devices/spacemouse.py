@@ -2,8 +2,8 @@
 
 import logging
 
-from devices.base import Device, DeviceError, DeviceGone, Identity
-from devices import hid_reports
+from .base import Device, DeviceError, DeviceGone, Identity
+from . import hid_reports
 from trackcore.plugins import hookimpl
 
 log = logging.getLogger(__name__)
@@ -143,6 +143,6 @@ def trackcore_devices():
 @hookimpl
 def trackcore_device_daemon():
     """The device daemon's entry point: ``track devices`` reaches it through the plugin manager."""
-    from devices.service import serve
+    from .service import serve
 
     return serve

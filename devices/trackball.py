@@ -13,7 +13,7 @@ import math
 import queue
 from dataclasses import dataclass
 
-from devices.base import Device, DeviceError, DeviceGone, Identity
+from .base import Device, DeviceError, DeviceGone, Identity
 from trackcore.plugins import hookimpl
 
 #: Linux input codes (linux/input-event-codes.h) the evdev source understands.

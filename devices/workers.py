@@ -10,7 +10,7 @@ import logging
 import os
 import threading
 
-from devices.base import DeviceError
+from .base import DeviceError
 
 log = logging.getLogger(__name__)
 

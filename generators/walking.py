@@ -25,10 +25,10 @@ import math
 
 import numpy as np
 
-from generators import walking_leg as leg
-from generators import walking_model as model
-from generators.walking_curves import CurveSet
-from generators.walking_path import Path
+from . import walking_leg as leg
+from . import walking_model as model
+from .walking_curves import CurveSet
+from .walking_path import Path
 from trackcore.errors import ParameterError
 from trackcore.generator import Generator
 from trackcore.kinematics import positions

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from generators import walking_model as model
+from . import walking_model as model
 from trackcore.errors import ParameterError
 
 CURVES = ("hip", "knee", "ankle", "elbow", "thorax")

@@ -5,8 +5,8 @@ import time
 
 import pytest
 
-from devices.config import DeviceSettings
-from devices.daemon import Daemon
+from trackcore_devices.config import DeviceSettings
+from trackcore_devices.daemon import Daemon
 from devices_helpers import emulators
 from devices_helpers.running import Collector, config, daemon, running
 
@@ -102,7 +102,7 @@ def test_repeat_interval_resends_a_held_puck_in_milliseconds():
 def test_sighup_reload_applies_a_valid_file_and_keeps_the_previous_one_on_error(tmp_path, caplog):
     path = tmp_path / "devices.toml"
     path.write_text("[daemon]\nhid = true\nscan_interval = 0.2\n[defaults]\ndead_zone = 0\nsensitivity = 1.0\n")
-    from devices.config import load
+    from trackcore_devices.config import load
 
     hub = emulators.FakeHid()
     hub.plug(WIRELESS, 0x256F, 0xC62E)

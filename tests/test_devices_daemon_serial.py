@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-from devices.base import DeviceError
-from devices.magellan_protocol import encode_axes
-from devices.serial_probe import open_serial, parse_serial_spec
+from trackcore_devices.base import DeviceError
+from trackcore_devices.magellan_protocol import encode_axes
+from trackcore_devices.serial_probe import open_serial, parse_serial_spec
 from devices_helpers import emulators
 from devices_helpers.running import FAST, Collector, daemon, running
 

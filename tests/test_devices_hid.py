@@ -3,10 +3,10 @@
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from devices import hid_reports
-from devices.base import DeviceGone, ProtocolError
-from devices.hid_reports import MODELS, ReportDecoder, model_of, to_spaceball_frame
-from devices.spacemouse import LED_OFF, LED_ON, SpaceMouse
+from trackcore_devices import hid_reports
+from trackcore_devices.base import DeviceGone, ProtocolError
+from trackcore_devices.hid_reports import MODELS, ReportDecoder, model_of, to_spaceball_frame
+from trackcore_devices.spacemouse import LED_OFF, LED_ON, SpaceMouse
 from devices_helpers.emulators import FakeHid
 
 NAVIGATOR = MODELS[(0x046D, 0xC626)]
@@ -134,7 +134,7 @@ def test_identical_devices_get_distinct_ids():
 
 
 def test_the_real_hidapi_module_is_the_default_transport():
-    from devices.spacemouse import HidapiTransport
+    from trackcore_devices.spacemouse import HidapiTransport
 
     assert isinstance(SpaceMouse.transport, HidapiTransport)
     assert isinstance(SpaceMouse.probe(), list)  # enumerates through hidapi; none may be plugged in

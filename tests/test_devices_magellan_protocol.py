@@ -2,9 +2,9 @@
 
 from hypothesis import given, settings, strategies as st
 
-from devices.base import ProtocolError
-from devices.magellan import to_spaceball_frame
-from devices.magellan_protocol import (
+from trackcore_devices.base import ProtocolError
+from trackcore_devices.magellan import to_spaceball_frame
+from trackcore_devices.magellan_protocol import (
     NIBBLES, Fault, Keys, MagellanParser, Motion, Reply, Version, encode_axes, model_from_version,
 )
 

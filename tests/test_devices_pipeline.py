@@ -2,8 +2,8 @@
 
 import pytest
 
-from devices.config import ConfigError, DeviceSettings, load, parse
-from devices.pipeline import (
+from trackcore_devices.config import ConfigError, DeviceSettings, load, parse
+from trackcore_devices.pipeline import (
     Pipeline, dead_zone, dominant, invert, map_axes, remap_buttons, scale,
 )
 from trackcore.input import InputEvent

@@ -2,8 +2,8 @@
 
 from hypothesis import given, settings, strategies as st
 
-from devices.base import ProtocolError
-from devices.spaceball_protocol import (
+from trackcore_devices.base import ProtocolError
+from trackcore_devices.spaceball_protocol import (
     Announcement, Fault, Keys, Motion, Reply, SpaceballParser, escape, model_from_firmware,
 )
 

@@ -13,7 +13,7 @@ SB_HELLO_242 = emulators.SPACEBALL_HELLO.replace(b"{firmware}", b"2.42")
 
 
 def d_packet(*axes):
-    from devices.spaceball_protocol import escape
+    from trackcore_devices.spaceball_protocol import escape
 
     payload = (16).to_bytes(2, "big") + b"".join(a.to_bytes(2, "big", signed=True) for a in axes)
     return b"D" + escape(payload) + b"\r"

@@ -4,11 +4,11 @@ import math
 
 import pytest
 
-from devices.trackball import (
+from trackcore_devices.trackball import (
     BTN_LEFT, BTN_RIGHT, EV_KEY, EV_REL, EV_SYN, KEY_LEFTSHIFT, REL_WHEEL, REL_X, REL_Y,
     Trackball, drag_rotation, sphere_point,
 )
-from devices.base import DeviceError
+from trackcore_devices.base import DeviceError
 
 
 def test_virtual_trackball_surface_is_continuous_at_the_seam():

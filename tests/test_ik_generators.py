@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from generators.coach_trainee import CoachTrainee
-from generators.ik import PostureIK
+from trackcore_generators.coach_trainee import CoachTrainee
+from trackcore_generators.ik import PostureIK
 from trackcore import formats, plugins
 from trackcore.constraints import floor
 from trackcore.correct import coach_trainee

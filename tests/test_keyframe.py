@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from generators.keyframe import Keyframe
+from trackcore_generators.keyframe import Keyframe
 from trackcore.errors import ParameterError
 from trackcore.generator import create
 from trackcore.sequence import record

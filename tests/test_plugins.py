@@ -26,12 +26,12 @@ def run_json(capsys, *argv):
 def test_track_plugins_lists_the_built_ins_with_modules_and_parameters(capsys):
     found = run_json(capsys, "plugins", "--json")
     generators = {g["name"]: g for g in found["generators"]}
-    assert generators["walking"]["module"] == "generators.walking"
-    assert generators["keyframe"]["module"] == "generators.keyframe"
+    assert generators["walking"]["module"] == "trackcore_generators.walking"
+    assert generators["keyframe"]["module"] == "trackcore_generators.keyframe"
     rv = {p["name"]: p for p in generators["walking"]["params"]}["rv"]
     assert (rv["type"], rv["range"], rv["unit"], rv["default"]) == ("float", "(0, 3]", "1/s", 1.0)
     for device in found["devices"]:
-        assert device["module"].startswith("devices.") and isinstance(device["params"], list)
+        assert device["module"].startswith("trackcore_devices.") and isinstance(device["params"], list)
     formats_by_name = {f["name"]: f for f in found["formats"]}
     assert ".bvh" in formats_by_name["bvh"]["extensions"] and formats_by_name["bvh"]["read"]
     assert all({"name", "module", "error"} <= set(f) for f in found["failed"])
@@ -40,7 +40,7 @@ def test_track_plugins_lists_the_built_ins_with_modules_and_parameters(capsys):
 def test_track_plugins_text_shows_each_generator_and_its_parameters(capsys):
     assert cli.main(["plugins"]) == 0
     text = capsys.readouterr().out
-    assert "walking  (generators.walking)" in text
+    assert "walking  (trackcore_generators.walking)" in text
     assert "rv = 1.0 (float, (0, 3], 1/s)" in text
     assert "formats:" in text and ".trk" in text
 

@@ -183,7 +183,7 @@ def test_pages_from_other_origins_and_other_host_names_are_refused(processes):
 def test_with_a_daemon_named_drags_go_to_it_as_control_messages_it_accepts(broker, bus_config, processes):
     import aiohttp
 
-    from devices.bus_pointer import pointer_of
+    from trackcore_devices.bus_pointer import pointer_of
     from trackcore.bus import Subscriber
 
     viewer = processes.start("view", "--port", "0", "--json", "--trackball-daemon", "devices")

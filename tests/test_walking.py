@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from generators import walking_model as model
-from generators.walking import Walking
+from trackcore_generators import walking_model as model
+from trackcore_generators.walking import Walking
 from trackcore import cli
 from trackcore.errors import ParameterError
 from trackcore.kinematics import forward, positions

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from generators.walking import Walking
+from trackcore_generators.walking import Walking
 from trackcore.errors import ParameterError
 from trackcore.sequence import record
 

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from generators import walking_leg as leg
-from generators import walking_model as model
+from trackcore_generators import walking_leg as leg
+from trackcore_generators import walking_model as model
 from trackcore.figure import humanoid
 from trackcore.kinematics import forward
 

@@ -9,8 +9,8 @@ jump must roughly halve each time the rate doubles.
 import numpy as np
 import pytest
 
-from generators import walking_model as model
-from generators.walking import Walking
+from trackcore_generators import walking_model as model
+from trackcore_generators.walking import Walking
 from trackcore.sequence import record
 
 RATES = (100.0, 200.0, 400.0)

@@ -1,4 +1,4 @@
-"""Figures described in TOML (``configs/figures``): joints of 1-DOF chains, sized by a height.
+"""Figures described in TOML (the humanoid ships in ``trackcore/data/figures``): joints of 1-DOF chains, sized by a height.
 
 Offsets are fractions of the figure's height; a joint or effector with ``sides = true``
 is written for the left side and mirrored into ``l_`` and ``r_`` copies.
@@ -6,6 +6,7 @@ is written for the left side and mirrored into ``l_`` and ``r_`` copies.
 
 import math
 import tomllib
+from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +14,7 @@ import numpy as np
 from trackcore.errors import FormatError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, Group, Hierarchy, Node, NodeType
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-HUMANOID = CONFIGS / "figures" / "humanoid.toml"
+HUMANOID = files("trackcore.data") / "figures" / "humanoid.toml"
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 
@@ -27,7 +27,7 @@ def humanoid(height=None):
 def load_figure(path, height=None):
     """A Hierarchy from a figure TOML file; errors name the file and the entry."""
     try:
-        with open(path, "rb") as handle:
+        with (path if hasattr(path, "open") else Path(path)).open("rb") as handle:
             spec = tomllib.load(handle)
     except OSError as error:
         raise FormatError(error.strerror or str(error), path) from None

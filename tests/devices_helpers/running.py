@@ -4,9 +4,9 @@ import contextlib
 import threading
 import time
 
-from devices.config import Config, DaemonSettings
-from devices.daemon import Daemon
-from devices.serial_probe import SerialTiming
+from trackcore_devices.config import Config, DaemonSettings
+from trackcore_devices.daemon import Daemon
+from trackcore_devices.serial_probe import SerialTiming
 
 FAST = SerialTiming(startup_delay=0.05, spaceball_reply=0.6, magellan_reply=0.25)
 NO_DEAD_ZONE = {"dead_zone": (0.0,) * 6}

@@ -1,6 +1,7 @@
-"""Bus settings: flags over environment (``TRACK_BUS_*``) over ``configs/bus.toml`` over built-ins.
+"""Bus settings: flags over environment (``TRACK_BUS_*``) over a settings file over the package's defaults.
 
-``TRACK_BUS_CONFIG`` names another settings file. Every setting has a variable:
+The defaults are ``trackcore/data/bus.toml``; a settings file (``--config`` or ``TRACK_BUS_CONFIG``,
+for example a copy of ``configs/bus.toml``) overrides them setting by setting. Every setting has a variable:
 ``TRACK_BUS_PUB``, ``TRACK_BUS_SUB`` for the endpoints, ``TRACK_BUS_SERVER_SECRET``,
 ``TRACK_BUS_AUTHORIZED``, ``TRACK_BUS_SERVER_PUBLIC``, ``TRACK_BUS_CLIENT_SECRET`` for keys.
 """
@@ -8,17 +9,13 @@
 import ipaddress
 import os
 from dataclasses import dataclass, replace
+from importlib.resources import files
 from pathlib import Path
 
 from trackcore.errors import ParameterError
 from trackcore.params import read_values
 
-DEFAULT_FILE = Path(__file__).resolve().parents[2] / "configs" / "bus.toml"
-_BUILTIN = {
-    "endpoints": {"pub": "tcp://127.0.0.1:7410", "sub": "tcp://127.0.0.1:7411"},
-    "queues": {"broker_hwm": 10000, "publisher_hwm": 10000, "deep_hwm": 100000},
-    "security": {"server_secret": "", "authorized": "", "server_public": "", "client_secret": ""},
-}
+DEFAULTS = files("trackcore.data") / "bus.toml"
 
 
 @dataclass(frozen=True)
@@ -45,9 +42,12 @@ class BusConfig:
 
 def load(pub=None, sub=None, path=None):
     """The bus settings in force, with ``pub``/``sub`` flags (None: not given) on top."""
-    path = Path(path or os.environ.get("TRACK_BUS_CONFIG") or DEFAULT_FILE)
-    table = {section: dict(values) for section, values in _BUILTIN.items()}
-    if path.exists():
+    table = read_values(DEFAULTS)
+    path = path or os.environ.get("TRACK_BUS_CONFIG")
+    path = Path(path) if path else None
+    if path is not None:
+        if not path.is_file():
+            raise ParameterError(f"{path}: no such bus settings file")
         for section, values in read_values(path).items():
             if section not in table or not isinstance(values, dict):
                 raise ParameterError(f"{path}: unknown section [{section}]")
@@ -58,7 +58,8 @@ def load(pub=None, sub=None, path=None):
     for section in ("endpoints", "security"):
         for key in table[section]:
             table[section][key] = os.environ.get(f"TRACK_BUS_{key.upper()}", table[section][key])
-    keys = {k: _resolve(v, path.parent) for k, v in table["security"].items()}
+    base = path.parent if path is not None else Path.cwd()
+    keys = {k: _resolve(v, base) for k, v in table["security"].items()}
     config = BusConfig(**table["endpoints"], **table["queues"], keys=Keys(**keys))
     return replace(config, pub=pub or config.pub, sub=sub or config.sub)
 

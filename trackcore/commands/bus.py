@@ -9,11 +9,11 @@ EXAMPLE = "track bus --pub tcp://127.0.0.1:7410 --sub tcp://127.0.0.1:7411"
 
 
 def add_arguments(parser):
-    parser.add_argument("--pub", help="endpoint publishers connect to (default: $TRACK_BUS_PUB or configs/bus.toml)")
-    parser.add_argument("--sub", help="endpoint subscribers connect to (default: $TRACK_BUS_SUB or configs/bus.toml)")
+    parser.add_argument("--pub", help="endpoint publishers connect to (default: $TRACK_BUS_PUB, then the bus settings)")
+    parser.add_argument("--sub", help="endpoint subscribers connect to (default: $TRACK_BUS_SUB, then the bus settings)")
     parser.add_argument("--secret", help="the broker's CURVE secret key file (required off loopback)")
     parser.add_argument("--authorized", help="directory of the public keys of admitted clients")
-    parser.add_argument("--config", help="bus settings file (default: configs/bus.toml)")
+    parser.add_argument("--config", help="bus settings file overriding the defaults (default: $TRACK_BUS_CONFIG; example: configs/bus.toml)")
     parser.add_argument("--json", action="store_true", help="print a JSON line when ready and when stopped")
 
 

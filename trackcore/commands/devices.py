@@ -18,7 +18,7 @@ def add_arguments(parser):
                         help="a pointer device to emulate a 6-DOF device with (needs the evdev package); repeatable")
     parser.add_argument("--spnav-socket", metavar="PATH",
                         help="also serve libspnav programs on this UNIX socket (spacenavd protocol; default off)")
-    parser.add_argument("--pub", help="bus endpoint to publish to (default: $TRACK_BUS_PUB or configs/bus.toml)")
+    parser.add_argument("--pub", help="bus endpoint to publish to (default: $TRACK_BUS_PUB, then the bus settings)")
     parser.add_argument("--no-bus", action="store_true", help="do not publish on the bus")
     parser.add_argument("--no-hid", action="store_true", help="do not open USB/Bluetooth devices")
     parser.add_argument("--print", action="store_true", help="print one line per event on stdout")
@@ -30,6 +30,6 @@ def add_arguments(parser):
 def run(args):
     entry = plugins.manager().hook.trackcore_device_daemon()
     if entry is None:
-        failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("devices"))
+        failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("trackcore_devices"))
         raise TrackError(f"no device daemon plugin is installed{': ' + failed if failed else ''}")
     return entry(args)

@@ -24,7 +24,7 @@ def node(text):
 def add_arguments(parser):
     parser.add_argument("--port", type=port, default=8765,
                         help="TCP port on 127.0.0.1 for the page (default 8765; 0: any free port)")
-    parser.add_argument("--sub", help="bus endpoint to subscribe to (default: $TRACK_BUS_SUB or configs/bus.toml)")
+    parser.add_argument("--sub", help="bus endpoint to subscribe to (default: $TRACK_BUS_SUB, then the bus settings)")
     parser.add_argument("--pub", help="bus endpoint to publish input/trackball to (default: $TRACK_BUS_PUB)")
     parser.add_argument("--trackball-daemon", metavar="NODE", type=node,
                         help="send Ctrl-drags to this device daemon (control/NODE, e.g. devices) instead of "

@@ -9,6 +9,7 @@ import asyncio
 import json
 import socket
 import time
+from importlib.resources import files
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -20,7 +21,7 @@ from trackcore.nodes.viewer import pointer
 from trackcore.nodes.viewer.feed import Feed
 from trackcore.nodes.viewer.outbox import Outbox
 
-STATIC = Path(__file__).resolve().parent / "static"
+STATIC = Path(str(files("trackcore.nodes.viewer") / "static"))
 HOST = "127.0.0.1"
 STATUS_PERIOD = 0.5
 _ORDER = ("skeleton", "meshdef", "frame", "mesh", "heartbeat")

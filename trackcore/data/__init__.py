@@ -1,0 +1,1 @@
+"""Package data: the built-in humanoid and the default settings, read with importlib.resources."""
