@@ -1,7 +1,8 @@
-"""Support for the bus tests: free loopback ports, `track` processes that are always cleaned up."""
+"""Support for the bus tests: free loopback ports, `track` processes that are always cleaned up, frames.
+
+The fixtures built on these (bus_config, processes, broker) live in conftest.py."""
 
 import json
-import os
 import queue
 import signal
 import socket
@@ -10,8 +11,6 @@ import sys
 import threading
 import time
 from pathlib import Path
-
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_BVH = ROOT.parent / "shared" / "data" / "bvh"
@@ -79,33 +78,6 @@ def wait_until(predicate, timeout, step=0.02):
             return True
         time.sleep(step)
     return predicate()
-
-
-@pytest.fixture
-def bus_config(monkeypatch):
-    """Fresh loopback endpoints for this test, exported as TRACK_BUS_PUB / TRACK_BUS_SUB."""
-    from trackcore.bus import config
-
-    pub, sub = free_endpoint(), free_endpoint()
-    monkeypatch.setenv("TRACK_BUS_PUB", pub)
-    monkeypatch.setenv("TRACK_BUS_SUB", sub)
-    return config.load()
-
-
-@pytest.fixture
-def processes(bus_config):
-    """Start `track` verbs as processes on this test's bus; all are killed afterwards."""
-    running = Processes({**os.environ, "PYTHONUNBUFFERED": "1"})
-    yield running
-    running.cleanup()
-
-
-@pytest.fixture
-def broker(processes):
-    """A running `track bus` process on this test's endpoints."""
-    process = processes.start("bus", "--json")
-    assert json_line(process)["event"] == "ready"
-    return process
 
 
 def synthetic_skeleton(figure, dofs):

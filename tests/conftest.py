@@ -1,12 +1,11 @@
-"""Shared test fixtures: where the shared motion-capture files are, and a figure or two."""
+"""Shared test fixtures: where the shared motion-capture files are, a figure, and a private bus per test."""
 
 import os
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-SHARED_BVH = ROOT.parent / "shared" / "data" / "bvh"
+from bus_helpers import SHARED_BVH, Processes, free_endpoint, json_line
+
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
@@ -28,3 +27,30 @@ def bvh_dir():
 def humanoid():
     from trackcore.figure import humanoid
     return humanoid()
+
+
+@pytest.fixture
+def bus_config(monkeypatch):
+    """Fresh loopback endpoints for this test, exported as TRACK_BUS_PUB / TRACK_BUS_SUB."""
+    from trackcore.bus import config
+
+    pub, sub = free_endpoint(), free_endpoint()
+    monkeypatch.setenv("TRACK_BUS_PUB", pub)
+    monkeypatch.setenv("TRACK_BUS_SUB", sub)
+    return config.load()
+
+
+@pytest.fixture
+def processes(bus_config):
+    """Start `track` verbs as processes on this test's bus; all are killed afterwards."""
+    running = Processes({**os.environ, "PYTHONUNBUFFERED": "1"})
+    yield running
+    running.cleanup()
+
+
+@pytest.fixture
+def broker(processes):
+    """A running `track bus` process on this test's endpoints."""
+    process = processes.start("bus", "--json")
+    assert json_line(process)["event"] == "ready"
+    return process

@@ -11,8 +11,7 @@ import msgpack
 import numpy as np
 import zmq
 
-from bus_helpers import (ROOT, broker, bus_config, free_endpoint, json_line, processes,  # noqa: F401
-                         synthetic_skeleton, wait_until)
+from bus_helpers import ROOT, free_endpoint, json_line, synthetic_skeleton, wait_until
 from trackcore.bus import Publisher, Subscriber, messages, wire
 
 

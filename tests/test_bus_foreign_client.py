@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bus_helpers import ROOT, SHARED_BVH, broker, bus_config, json_line, processes  # noqa: F401
+from bus_helpers import ROOT, SHARED_BVH, json_line
 
 
 def foreign_subscriber(figure, count, timeout_ms=20000):

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import zmq
 
-from bus_helpers import bus_config, free_endpoint, synthetic_skeleton  # noqa: F401
+from bus_helpers import free_endpoint, synthetic_skeleton
 from trackcore.bus import Publisher, messages, wire
 
 

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from bus_helpers import ROOT, broker, bus_config, processes  # noqa: F401
+from bus_helpers import ROOT
 from devices_helpers import emulators
 from trackcore.bus import Subscriber
 

@@ -4,7 +4,7 @@ import signal
 
 import numpy as np
 
-from bus_helpers import broker, bus_config, json_line, processes, wait_until  # noqa: F401
+from bus_helpers import json_line, wait_until
 from trackcore.bus import Publisher, Subscriber, messages
 from trackcore.figure import humanoid
 from trackcore.kinematics import positions

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bus_helpers import SHARED_BVH, broker, bus_config, json_line, processes  # noqa: F401
+from bus_helpers import SHARED_BVH, json_line
 from trackcore import formats
 from trackcore.bus import Subscriber
 from trackcore.figure import humanoid

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import zmq
 
-from bus_helpers import SHARED_BVH, broker, bus_config, json_line, processes, synthetic_skeleton  # noqa: F401
+from bus_helpers import SHARED_BVH, json_line, synthetic_skeleton
 from trackcore import formats
 from trackcore.bus import Subscriber, messages, wire
 

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from bus_helpers import ROOT, SHARED_BVH, bus_config, json_line, processes  # noqa: F401
+from bus_helpers import ROOT, SHARED_BVH, json_line
 from trackcore.nodes import supervisor
 
 

@@ -11,8 +11,7 @@ import time
 import numpy as np
 import zmq
 
-from bus_helpers import (ROOT, broker, bus_config, json_line, processes,  # noqa: F401
-                         synthetic_skeleton)
+from bus_helpers import ROOT, json_line, synthetic_skeleton
 from trackcore.bus import Publisher, messages, wire
 from trackcore.nodes.viewer.outbox import Outbox
 
