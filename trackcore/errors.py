@@ -28,3 +28,7 @@ class ParameterError(TrackError):
 
 class HierarchyError(TrackError):
     """An ill-formed hierarchy: unknown node, duplicate name, bad axis, cycle."""
+
+
+class DeviceError(TrackError):
+    """An input device that cannot be opened, does not answer, or fails while read."""
