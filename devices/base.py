@@ -3,7 +3,7 @@
 import time
 from dataclasses import dataclass
 
-from trackcore.errors import FormatError, TrackError
+from trackcore.errors import DeviceError, FormatError
 from trackcore.input import InputEvent, button_numbers
 
 
@@ -15,10 +15,6 @@ class ProtocolError(FormatError):
         where = f"byte {offset}" if offset is not None else None
         text = f"{where}: {message}" if where else message
         super().__init__(text, path=source)
-
-
-class DeviceError(TrackError):
-    """A device that cannot be opened, does not answer, or fails while read."""
 
 
 class DeviceGone(DeviceError):
