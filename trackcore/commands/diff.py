@@ -1,0 +1,50 @@
+"""`track diff`: how far apart two motions of one figure are; exit 1 above a tolerance."""
+
+VERB = "diff"
+HELP = ("compare two motions of one figure frame by frame: the largest and mean joint-position distance per "
+        "joint and overall, the largest value difference per DOF (rotations modulo 2 pi); exit status 1 when "
+        "the largest distance is above --tolerance, 0 otherwise")
+EXAMPLE = "track diff take1.bvh take2.bvh --tolerance 0.5% --json"
+
+DEFAULT_TOLERANCE = "1e-6%"
+
+
+def add_arguments(parser):
+    parser.add_argument("first", help="a motion file")
+    parser.add_argument("second", help="a motion file of the same figure")
+    parser.add_argument("--tolerance", default=DEFAULT_TOLERANCE,
+                        help="largest joint distance still 'the same': file units, or a percentage of the "
+                             f"first figure's height (default {DEFAULT_TOLERANCE.replace('%', '%%')})")
+    parser.add_argument("--rate", type=float, metavar="HZ",
+                        help="compare at this rate (default: the first motion's frames)")
+    parser.add_argument("--top", type=int, default=5, metavar="N", help="joints and DOFs listed (default 5)")
+    parser.add_argument("--json", action="store_true", help="every figure as JSON")
+
+
+def run(args):
+    from trackcore.commands._common import print_json, read_motion
+    from trackcore.compress import resolve_tolerance
+    from trackcore.diff import diff
+    from trackcore.errors import ParameterError
+
+    if args.rate is not None and not args.rate > 0:
+        raise ParameterError(f"--rate must be positive, not {args.rate:g}")
+    first, second = read_motion(args.first), read_motion(args.second)
+    tolerance = resolve_tolerance(first.hierarchy, [], args.tolerance, "position")
+    result = diff(first, second, args.rate)
+    same = result.max_distance <= tolerance
+    if args.json:
+        print_json({**result.as_dict(), "tolerance": tolerance, "same": same})
+        return 0 if same else 1
+    print(f"{result.frames} frames, {result.start:g}..{result.end:g} s: joint distance max "
+          f"{result.max_distance:.6g}, mean {result.mean_distance:.6g} (tolerance {tolerance:.6g}): "
+          f"{'same' if same else 'DIFFERENT'}")
+    worst = sorted(result.joints.items(), key=lambda item: -item[1]["max"])[:max(args.top, 0)]
+    for name, figures in worst:
+        print(f"  joint {name}: max {figures['max']:.6g}, mean {figures['mean']:.6g}")
+    for name, gap in sorted(result.dofs.items(), key=lambda item: -item[1])[:max(args.top, 0)]:
+        print(f"  dof {name}: max {gap:.6g}")
+    for label, names in (("only in the first", result.only_in_first), ("only in the second", result.only_in_second)):
+        if names:
+            print(f"  joints {label}: {', '.join(names)}")
+    return 0 if same else 1

@@ -1,0 +1,58 @@
+"""`track trim`: keep a span of a motion, the curves unchanged on it."""
+
+VERB = "trim"
+HELP = ("keep the span --from T --to T (seconds) or --frames A:B of a motion; keys are inserted at the cuts "
+        "from the curves, so the trimmed motion equals the original on the span")
+EXAMPLE = "track trim walk.bvh step.bvh --from 1.2 --to 2.4"
+
+
+def add_arguments(parser):
+    parser.add_argument("input", help="a motion file")
+    parser.add_argument("output", help="where to write the trimmed motion (any motion format, written atomically)")
+    parser.add_argument("--from", dest="start", type=float, metavar="T", help="first instant kept (seconds)")
+    parser.add_argument("--to", dest="end", type=float, metavar="T", help="last instant kept (seconds)")
+    parser.add_argument("--frames", metavar="A:B",
+                        help="frames A (included) to B (excluded) at the nominal rate, instead of --from/--to")
+    parser.add_argument("--rebase", action="store_true", help="shift the kept span to start at 0 s")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def run(args):
+    from trackcore import formats
+    from trackcore.commands._common import print_json, read_motion
+    from trackcore.errors import ParameterError
+    from trackcore.sequence import Motion
+    from trackcore.trim import frame_span, trim
+
+    motion = read_motion(args.input)
+    sequence = motion.sequence
+    if args.frames is not None:
+        if args.start is not None or args.end is not None:
+            raise ParameterError("give --frames or --from/--to, not both")
+        start, end = frame_span(sequence, *_frames(args.frames))
+    else:
+        start = sequence.start if args.start is None else args.start
+        end = sequence.end if args.end is None else args.end
+    trimmed = trim(sequence, start, end, rebase=args.rebase)
+    formats.write(args.output, Motion(motion.hierarchy, trimmed, motion.source, dict(motion.meta)))
+    result = {"output": args.output, "from": start, "to": end, "start": trimmed.start, "end": trimmed.end,
+              "frames": int(trimmed.frame_times().size), "keys_before": sequence.key_count(),
+              "keys_after": trimmed.key_count()}
+    if args.json:
+        print_json(result)
+    else:
+        print(f"kept {start:g}..{end:g} s ({result['frames']} frames, {result['keys_after']} keys); "
+              f"wrote {args.output}")
+    return 0
+
+
+def _frames(text):
+    from trackcore.errors import ParameterError
+
+    first, colon, last = text.partition(":")
+    try:
+        if not colon:
+            raise ValueError
+        return (int(first) if first else None), (int(last) if last else None)
+    except ValueError:
+        raise ParameterError(f"--frames {text!r}: expected A:B with whole numbers") from None

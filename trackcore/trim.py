@@ -1,0 +1,92 @@
+"""Trimming a sequence to a span of its time base, the kept curves unchanged.
+
+Every track keeps its keys inside the span and gets a key at each cut that falls inside
+its keyed range (unless it has one there, within ``edit.TIME_TOLERANCE``) holding the
+curve's value and slope; a track constant on the span (keyed only outside it) gets two
+flat keys at the cuts, so the time base always runs from cut to cut. A key
+whose slope was computed from a neighbour that the cut removes (cardinal, clamped) keeps
+the slope it had, as a FREE key, so the trimmed curve equals the original on the span.
+A key inserted inside a linear or stepped segment takes that segment's mode, which
+reproduces it exactly too.
+"""
+
+import numpy as np
+
+from trackcore.edit import TIME_TOLERANCE, Keys, assemble
+from trackcore.errors import EditError
+from trackcore.track import SlopeMode, resolve_slopes
+
+
+def trim(sequence, start, end, rebase=False):
+    """A new Sequence holding ``sequence`` from ``start`` to ``end`` seconds (``rebase``: from 0 s)."""
+    start, end = float(start), float(end)
+    if not np.isfinite(start) or not np.isfinite(end) or not start < end:
+        raise EditError(f"trim: the span must run forward, not from {start:g} s to {end:g} s")
+    if not sequence.times.size:
+        raise EditError("trim: the sequence has no keys")
+    if end < sequence.start - TIME_TOLERANCE or start > sequence.end + TIME_TOLERANCE:
+        raise EditError(f"trim: {start:g}..{end:g} s lies outside the sequence "
+                        f"({sequence.start:g}..{sequence.end:g} s)")
+    start, end = max(start, sequence.start), min(end, sequence.end)
+    if not end - start > TIME_TOLERANCE:
+        raise EditError(f"trim: {start:g}..{end:g} s is shorter than {TIME_TOLERANCE:g} s inside the sequence")
+    tracks = {name: _trim_track(sequence, name, start, end) for name in sequence.channels}
+    if rebase:
+        for keys in tracks.values():
+            keys.times = keys.times - start
+    return assemble(sequence, tracks)
+
+
+def _trim_track(sequence, name, start, end):
+    track = sequence.track(name)
+    if track.end <= start + TIME_TOLERANCE or track.start >= end - TIME_TOLERANCE:
+        return Keys(np.array([start, end]), np.full(2, float(track(start))), np.zeros(2),  # constant there
+                    np.full(2, SlopeMode.FREE, np.int8), track.tension)
+    inside = (track.times > start + TIME_TOLERANCE) & (track.times < end - TIME_TOLERANCE)
+    at_start = _key_near(track.times, start)
+    at_end = _key_near(track.times, end)
+    kept = np.flatnonzero(inside | _mask(track.times.size, at_start) | _mask(track.times.size, at_end))
+    times, values = track.times[kept], track.values[kept]
+    slopes, modes = track.slopes[kept], track.modes[kept].copy()
+    if at_start is None and track.start < start < track.end:
+        times, values, slopes, modes = _with_key(track, start, times, values, slopes, modes, first=True)
+    if at_end is None and track.start < end < track.end:
+        times, values, slopes, modes = _with_key(track, end, times, values, slopes, modes, first=False)
+    recomputed = resolve_slopes(times, values, modes, slopes, track.tension)
+    changed = ~np.isclose(recomputed, slopes, rtol=1e-12, atol=1e-12)
+    modes[changed] = SlopeMode.FREE
+    return Keys(times, values, slopes, modes, track.tension)
+
+
+def _key_near(times, at):
+    k = int(np.argmin(np.abs(times - at)))
+    return k if abs(times[k] - at) <= TIME_TOLERANCE else None
+
+
+def _mask(size, k):
+    mask = np.zeros(size, dtype=bool)
+    if k is not None:
+        mask[k] = True
+    return mask
+
+
+def _with_key(track, at, times, values, slopes, modes, first):
+    """The keys with one more at ``at``: the curve's value and slope, the mode of its segment."""
+    lead = np.searchsorted(track.times, at, side="right") - 1
+    lead_mode = track.modes[lead] if 0 <= lead < track.times.size - 1 else SlopeMode.FREE
+    mode = lead_mode if lead_mode in (SlopeMode.LINEAR, SlopeMode.STEPPED) else SlopeMode.FREE
+    value, slope = float(track(at)), float(track.derivative(at))
+    if first:
+        return (np.r_[at, times], np.r_[value, values], np.r_[slope, slopes],
+                np.r_[np.int8(mode), modes].astype(np.int8))
+    return (np.r_[times, at], np.r_[values, value], np.r_[slopes, slope],
+            np.r_[modes, np.int8(mode)].astype(np.int8))
+
+
+def frame_span(sequence, first, last, rate=None):
+    """The times of frames ``first`` (included) to ``last`` (excluded) at the nominal rate."""
+    times = sequence.frame_times(rate)
+    frames = np.arange(times.size)[slice(first, last)]
+    if frames.size < 2:
+        raise EditError(f"trim: frames {first}:{last} select fewer than two of the {times.size} frames")
+    return float(times[frames[0]]), float(times[frames[-1]])
