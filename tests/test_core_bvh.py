@@ -6,11 +6,13 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 from trackcore import kinematics
 from trackcore.errors import FormatError
 from trackcore.formats import bvh
+from trackcore.sequence import Motion, Sequence
 
 SHARED = ["bvhio_example.bvh", "cmu_01_01.bvh", "cmu_mixed_line_endings.bvh", "cmu_rest_1frame.bvh",
           "mocapbank_19joint_crlf.bvh", "simple_2joint.bvh", "sinusoidal_4joint.bvh", "walk01_zxy.bvh",
@@ -193,12 +195,15 @@ BAD = {
     "unclosed brace": (SIMPLE.replace("    }\n  }\n}", "    }\n  }"), "never closed", 2),
     "extra brace": (SIMPLE.replace("MOTION", "}\nMOTION"), "unbalanced '}'", 16),
     "duplicate names": (SIMPLE.replace("mixamorig:Spine", "mixamorig:Hips"), "duplicate joint name", 6),
-    "zero frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: 0"), "must be positive", 18),
-    "negative frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: -0.1"), "must be positive", 18),
+    "zero frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: 0"), "at least 1 us", 18),
+    "negative frame time": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: -0.1"), "at least 1 us", 18),
     "negative frames": (SIMPLE.replace("Frames: 2", "Frames: -2"), "not a whole number", 17),
     "channel count": (SIMPLE.replace("CHANNELS 3", "CHANNELS 4"), "declares 4 channels but lists 3", 9),
     "no hierarchy": ("MOTION\nFrames: 0\nFrame Time: 1\n", "expected HIERARCHY", 1),
     "infinite value": (SIMPLE.replace("2E-1", "inf"), "not a finite number", 20),
+    "frame time below 1 us": (SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e-9"), "at least 1 us", 18),
+    "rows misaligned": (SIMPLE.replace("0 0 0 0 0 0 0 0 0\n1", "0 0 0 0 0 0 0 0 0 1\n"),
+                        "holds 10 values where a frame has 9", 19),
     "empty file": ("", "no MOTION section", None),
 }
 
@@ -240,3 +245,114 @@ def test_scale_converts_lengths_but_not_angles(bvh_dir):
     plain = bvh.read(bvh_dir / "walk01_zxy.bvh")
     scaled = bvh.read(bvh_dir / "walk01_zxy.bvh", scale=0.01)
     assert np.allclose(our_positions(scaled), our_positions(plain) * 0.01)
+
+
+def motion_numbers(path):
+    """The frame time and every MOTION value of a BVH file, as the doubles its text reads as."""
+    after = path.read_text().split("Frame Time:")[1].split()
+    return float(after[0]), np.array(after[1:], float)
+
+
+def offsets(path):
+    words = path.read_text().split()
+    return [tuple(map(float, words[i + 1:i + 4])) for i, w in enumerate(words) if w == "OFFSET"]
+
+
+@pytest.mark.parametrize("name", [n for n in SHARED if n != "zero_frames.bvh"])
+def test_read_then_write_gives_back_the_files_own_numbers(bvh_dir, tmp_path, name):
+    bvh.write(tmp_path / name, bvh.read(bvh_dir / name))
+    source_time, source = motion_numbers(bvh_dir / name)
+    written_time, written = motion_numbers(tmp_path / name)
+    assert written_time == source_time
+    assert np.array_equal(written, source)
+    assert offsets(tmp_path / name) == offsets(bvh_dir / name)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-720, 720, allow_nan=False), min_size=9, max_size=9), st.integers(1, 7),
+       st.sampled_from([0.0417083750417, 0.033333333, 1 / 120, 0.0083333, 1 / 23.976]))
+def test_degrees_and_frame_time_come_back_as_the_same_doubles(tmp_path_factory, row, digits, frame_time):
+    short = [round(x, digits) for x in row]  # as files hold them: a few decimals
+    text = SIMPLE.replace("Frame Time: 0.5", f"Frame Time: {frame_time!r}").replace(
+        "0 0 0 0 0 0 0 0 0", " ".join(map(repr, short))).replace(
+        "1 2 3 10 20 30 -0 1e-005 2E-1", " ".join(map(repr, row)))
+    first = bvh.parse(text)
+    path = tmp_path_factory.mktemp("exact") / "again.bvh"
+    bvh.write(path, first)
+    written_time, written = motion_numbers(path)
+    assert written_time == frame_time
+    assert np.array_equal(written[:9], np.array(short))
+    # any double: the text read back gives the same radians, and is never longer than repr's
+    last_row = path.read_text().strip().splitlines()[-1].split()
+    assert all(len(t) <= len(repr(x)) for t, x in zip(last_row, row))
+    again = bvh.read(path)
+    for name, channel in first.sequence.channels.items():
+        assert np.array_equal(again.sequence.channels[name].values, channel.values)
+
+
+def test_precision_writes_that_many_digits_after_the_point(tmp_path):
+    bvh.write(tmp_path / "p.bvh", bvh.parse(SIMPLE.replace("2E-1", "0.123456789")), precision=3)
+    _, written = motion_numbers(tmp_path / "p.bvh")
+    last_row = (tmp_path / "p.bvh").read_text().strip().splitlines()[-1].split()
+    assert last_row[-1] == "0.123" and written[-1] == 0.123
+    with pytest.raises(FormatError, match="precision"):
+        bvh.write(tmp_path / "q.bvh", bvh.parse(SIMPLE), precision=40)
+
+
+def test_the_humanoids_sites_survive_a_bvh_round_trip(humanoid, tmp_path):
+    times = np.arange(5) / 10
+    values = np.random.default_rng(3).uniform(-0.4, 0.4, size=(times.size, len(humanoid.dofs)))
+    bvh.write(tmp_path / "h.bvh", Motion(humanoid, Sequence.from_frames(times, humanoid.dofs, values, rate=10)))
+    text = (tmp_path / "h.bvh").read_text()
+    assert "JOINT l_heel" in text and "End Site" not in text
+    back = bvh.read(tmp_path / "h.bvh")
+    sites = ["l_heel", "r_heel", "l_toe_tip", "r_toe_tip", "l_hand", "r_hand", "head_top"]
+    assert back.hierarchy.joint_names == humanoid.joint_names  # sites are not joints
+    expected = kinematics.positions(humanoid, values, sites)
+    found = kinematics.positions(back.hierarchy, back.sequence.frames(back.hierarchy.dofs)[1], sites)
+    assert np.abs(found - expected).max() < 1e-9
+
+
+def test_end_sites_are_sites_named_after_their_joint_and_written_back_as_end_sites(tmp_path):
+    two_ends = SIMPLE.replace("      OFFSET 0 5 0\n    }", "      OFFSET 0 5 0\n    }\n    End Site\n    {\n"
+                              "      OFFSET 1 0 0\n    }")
+    motion = bvh.parse(two_ends)
+    names = [n.name for n in motion.hierarchy.nodes]
+    assert "mixamorig:Spine.end" in names and "mixamorig:Spine.end2" in names
+    bvh.write(tmp_path / "e.bvh", motion)
+    text = (tmp_path / "e.bvh").read_text()
+    assert text.count("End Site") == 2 and "CHANNELS 0" not in text
+    assert [n.name for n in bvh.read(tmp_path / "e.bvh").hierarchy.nodes] == names
+
+
+def test_a_channel_less_joint_with_children_stays_a_joint():
+    fixed = SIMPLE.replace("CHANNELS 3 ZROTATION xrotation Yrotation", "CHANNELS 0")
+    fixed = fixed.replace("0 0 0 0 0 0 0 0 0", "0 0 0 0 0 0").replace(" -0 1e-005 2E-1", "")
+    motion = bvh.parse(fixed)
+    assert motion.hierarchy.joint_names == ["mixamorig:Hips", "mixamorig:Spine"]
+    assert our_positions(motion).shape == (2, 2, 3)
+
+
+def test_a_figure_without_any_channel_reads_and_writes(tmp_path):
+    still = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 0
+  JOINT Tip
+  {
+    OFFSET 0 5 0
+    CHANNELS 0
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.1
+"""
+    motion = bvh.parse(still)
+    assert motion.hierarchy.dofs == [] and motion.hierarchy.joint_names == ["Hips"]
+    assert motion.sequence.times.size == 3
+    bvh.write(tmp_path / "still.bvh", motion)
+    text = (tmp_path / "still.bvh").read_text()
+    assert "JOINT Tip" in text and "Frames: 3" in text
+    assert bvh.read(tmp_path / "still.bvh").sequence.times.size == 3

@@ -18,12 +18,14 @@ import numpy as np
 from trackcore.errors import FormatError, HierarchyError
 from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
+from trackcore.formats.budget import check_fits, frame_count
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence
 
 CHANNELS = {"xposition": (0, TRANSLATIONAL), "yposition": (1, TRANSLATIONAL), "zposition": (2, TRANSLATIONAL),
             "xrotation": (0, ROTATIONAL), "yrotation": (1, ROTATIONAL), "zrotation": (2, ROTATIONAL)}
 _UNIT_AXES = np.eye(3)
+MIN_FRAME_TIME = 1e-6  # seconds: a shorter frame time is a broken file, not a motion
 
 
 class _Lines:
@@ -167,6 +169,7 @@ def _build_hierarchy(joints, path, scale):
     nodes, groups, dofs = [], [], []
     frame_of = {}
     seen = set()
+    parents = {joint["parent"] for joint in joints}
     for joint in joints:
         name = joint["name"]
         if name in seen:
@@ -194,17 +197,28 @@ def _build_hierarchy(joints, path, scale):
                               axis=tuple(_UNIT_AXES[axis]), kind=kind))
         dofs.extend(f"{name}.{channel}" for channel in joint["channels"])
         frame_of[name] = len(nodes) - 1
+        if parent is not None and _is_site(joint, parents):
+            continue
         groups.append(Group(name, list(range(first, len(nodes))), len(nodes) - 1,
                             {"offset": [float(x) for x in offset], "channels": list(joint["channels"])}))
         for k, end in enumerate(joint["ends"]):
-            suffix = ".end" if k == 0 else f".end{k + 1}"
-            nodes.append(Node(f"{name}{suffix}", NodeType.NEUTRAL, nodes[frame_of[name]].name,
+            nodes.append(Node(end_site_name(name, k), NodeType.NEUTRAL, nodes[frame_of[name]].name,
                               tuple(np.array(end) * scale)))
     try:
         return Hierarchy(nodes, groups, dofs=dofs, name=Path(path).stem, units="",
                          meta={"format": "bvh", "scale": scale})
     except HierarchyError as error:
         raise FormatError(str(error), path) from None
+
+
+def end_site_name(joint, k=0):
+    """The site name of a joint's ``k``-th End Site: ``<joint>.end``, then ``.end2``, ``.end3``..."""
+    return f"{joint}.end" if k == 0 else f"{joint}.end{k + 1}"
+
+
+def _is_site(joint, parents):
+    """A JOINT without channels, End Site or child joint is a named site."""
+    return not joint["channels"] and not joint["ends"] and joint["name"] not in parents
 
 
 _HEADER = re.compile(r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)", re.I)
@@ -221,8 +235,9 @@ def _parse_motion(text, start, lines, path, hierarchy, scale):
         frame_time = float(dt_text)
     except ValueError:
         raise FormatError(f"Frame Time: {dt_text!r} is not a number", path, lines.at(header.start(2))) from None
-    if not frame_time > 0 or not math.isfinite(frame_time):
-        raise FormatError(f"Frame Time must be positive, not {dt_text}", path, lines.at(header.start(2)))
+    if not frame_time >= MIN_FRAME_TIME or not math.isfinite(frame_time):
+        raise FormatError(f"Frame Time {dt_text}: must be a finite number of seconds, at least 1 us",
+                          path, lines.at(header.start(2)))
     hierarchy.meta["frame_time"] = frame_time
     frames = int(frames_text)
     channels = len(hierarchy.dofs)
@@ -234,14 +249,37 @@ def _parse_motion(text, start, lines, path, hierarchy, scale):
         rows = sum(1 for row in body.split("\n") if row.strip())
         raise FormatError(f"Frames: {frames} x {channels} channels = {frames * channels} values declared, "
                           f"but {numbers.size} follow (in {rows} rows)", path, lines.at(header.start(1)))
+    if channels:
+        _check_rows(body, channels, lines.at(header.end()), path)
+    else:
+        check_fits(frames, 8, f"{path}: Frames: {frames}")
     values = numbers.reshape(frames, channels)
-    rotational = np.array([not d.lower().endswith("position") for d in hierarchy.dofs])
+    rotational = np.array([not d.lower().endswith("position") for d in hierarchy.dofs], dtype=bool)
     if frames:
         values[:, rotational] = np.radians(values[:, rotational])
         if scale != 1.0:
             values[:, ~rotational] *= scale
     times = np.arange(frames) / (1.0 / frame_time)
     return times, values
+
+
+def _check_rows(body, channels, first_line, path):
+    """Every frame is one row of ``channels`` values, or rows that add up to exactly one (a wrapped frame)."""
+    data = np.frombuffer(body.encode("utf-8", "replace"), dtype=np.uint8)
+    newline = data == 10
+    blank = newline | (data == 32) | (data == 9) | (data == 13) | (data == 11) | (data == 12)
+    starts = ~blank & np.concatenate(([True], blank[:-1]))
+    counts = np.bincount(np.cumsum(newline)[starts], minlength=int(newline.sum()) + 1)
+    rows = np.flatnonzero(counts)
+    if np.all(counts[rows] == channels):
+        return
+    filled = 0
+    for row in rows:
+        filled += int(counts[row])
+        if filled > channels:
+            raise FormatError(f"this MOTION row holds {counts[row]} values where a frame has {channels} "
+                              f"(or a frame's rest after a wrapped line)", path, first_line + int(row))
+        filled %= channels
 
 
 def _numbers(body):
@@ -316,60 +354,121 @@ def _group_offset(hierarchy, group):
     return offset
 
 
-def write(path, motion, rate=None, precision=6):
-    """Write a Motion as BVH at ``rate`` (default: the sequence's nominal rate), atomically."""
+def write(path, motion, rate=None, precision=None):
+    """Write a Motion as BVH at ``rate`` (default: the sequence's nominal rate), atomically.
+
+    Numbers are the shortest text that reads back the same double (angles: the same
+    radians), or ``precision`` digits after the point. Sites are written as End Sites
+    (``<joint>.end``) or as joints without channels (any other name).
+    """
     hierarchy, sequence = motion.hierarchy, motion.sequence
-    rate = rate or sequence.rate or 30.0
+    rate = rate or sequence.rate
+    if not rate:
+        raise FormatError("BVH holds frames at a fixed rate, and this motion has none: give a rate", path)
     frame_time = motion.meta.get("frame_time") if rate == sequence.rate else None
     frame_time = frame_time or 1.0 / rate
-    group_of_frame = {g.frame: g for g in hierarchy.groups}
+    number = _number_format(precision)
     group_of_first = {g.nodes[0]: g for g in hierarchy.groups}
-    in_group = {i for g in hierarchy.groups for i in g.nodes}
+    sites = _sites_by_frame(hierarchy, path)
     columns, signs, bases, rotational = [], [], [], []
     out = ["HIERARCHY"]
 
     def emit(group, depth):
         pad = "\t" * depth
-        keyword = "ROOT" if depth == 0 else "JOINT"
         channels, dofs, group_signs, group_bases = _group_channels(hierarchy, group)
-        offset = _group_offset(hierarchy, group)
-        out.append(f"{pad}{keyword} {group.name}")
-        out.append(f"{pad}{{")
-        out.append(f"{pad}\tOFFSET {_fmt(offset, precision)}")
-        out.append(f"{pad}\tCHANNELS {len(channels)} {' '.join(channels)}")
+        out.extend([f"{pad}{'ROOT' if depth == 0 else 'JOINT'} {group.name}", f"{pad}{{",
+                    f"{pad}\tOFFSET {number(_group_offset(hierarchy, group))}",
+                    f"{pad}\tCHANNELS {len(channels)} {' '.join(channels)}".rstrip()])
         columns.extend(dofs)
         signs.extend(group_signs)
         bases.extend(group_bases)
         rotational.extend(c.lower().endswith("rotation") for c in channels)
+        ends = {end_site_name(group.name, k) for k in range(len(sites.get(group.frame, ())))}
         for child in hierarchy.children[group.frame]:
             if child in group_of_first:
                 emit(group_of_first[child], depth + 1)
-            elif hierarchy.type[child] == NodeType.NEUTRAL and child not in in_group:
-                end = hierarchy.offset[child]
-                out.extend([f"{pad}\tEnd Site", f"{pad}\t{{", f"{pad}\t\tOFFSET {_fmt(end, precision)}",
-                            f"{pad}\t}}"])
+            elif child in sites.get(group.frame, ()):
+                offset = number(hierarchy.offset[child])
+                if hierarchy.nodes[child].name in ends:
+                    out.extend([f"{pad}\tEnd Site", f"{pad}\t{{", f"{pad}\t\tOFFSET {offset}", f"{pad}\t}}"])
+                else:
+                    out.extend([f"{pad}\tJOINT {hierarchy.nodes[child].name}", f"{pad}\t{{",
+                                f"{pad}\t\tOFFSET {offset}", f"{pad}\t\tCHANNELS 0", f"{pad}\t}}"])
         out.append(f"{pad}}}")
 
-    roots = [g for g in hierarchy.groups if hierarchy.parent[g.nodes[0]] < 0
-             or hierarchy.parent[g.nodes[0]] not in group_of_frame]
-    if len(roots) != 1:
-        raise FormatError(f"BVH holds one root joint; this figure has {len(roots)}", path)
-    emit(roots[0], 0)
-    times = sequence.start + np.arange(int(np.floor(sequence.duration * rate + 1e-6)) + 1) / rate \
+    emit(_root_group(hierarchy, path), 0)
+    times = sequence.start + np.arange(frame_count(sequence.duration, rate)) / rate \
         if sequence.times.size else np.zeros(0)
+    check_fits(times.size, 8 * len(columns), f"{path}: {rate:g} Hz")
     values = np.zeros((times.size, len(columns)))
     present = [j for j, d in enumerate(columns) if d in sequence.channels]
     if present and times.size:
         values[:, present] = sequence.sample(times, [columns[j] for j in present])
     values = values * np.array(signs) + np.array(bases)
     rot = np.array(rotational, dtype=bool)
-    values[:, rot] = np.degrees(values[:, rot])
-    out += ["MOTION", f"Frames: {times.size}", f"Frame Time: {frame_time:.7g}"]
+    if precision is None:
+        values[:, rot] = _exact_degrees(values[:, rot])
+    else:
+        values[:, rot] = np.degrees(values[:, rot])
+    out += ["MOTION", f"Frames: {times.size}", f"Frame Time: {_shortest(frame_time)}"]
     with atomic_writer(path, "w") as handle:
         handle.write("\n".join(out) + "\n")
-        if times.size:
-            np.savetxt(handle, values, fmt=f"%.{precision}f", delimiter=" ")
+        for row in values.tolist():
+            handle.write(number(row) + "\n")
 
 
-def _fmt(vector, precision):
-    return " ".join(f"{x:.{precision}f}" for x in vector)
+def _root_group(hierarchy, path):
+    frames = {g.frame for g in hierarchy.groups}
+    roots = [g for g in hierarchy.groups if hierarchy.parent[g.nodes[0]] not in frames]
+    if len(roots) != 1:
+        raise FormatError(f"BVH holds one root joint; this figure has {len(roots)}", path)
+    return roots[0]
+
+
+def _sites_by_frame(hierarchy, path):
+    """Site node indices by the joint frame they hang from; a site BVH cannot place is refused."""
+    in_group = {i for g in hierarchy.groups for i in g.nodes}
+    frames = {g.frame for g in hierarchy.groups}
+    found = {}
+    for i, node in enumerate(hierarchy.nodes):
+        if i in in_group or hierarchy.type[i] != NodeType.NEUTRAL:
+            continue
+        if hierarchy.children[i] or hierarchy.parent[i] not in frames:
+            raise FormatError(f"node {node.name!r}: BVH holds a site only as a leaf at the end of a joint", path)
+        found.setdefault(int(hierarchy.parent[i]), []).append(i)
+    return found
+
+
+def _exact_degrees(radians):
+    """Degrees whose shortest text reads back (through :func:`parse`) as exactly these radians.
+
+    ``degrees(radians(d))`` is an ulp away from ``d`` for about one value in eight, and
+    neighbouring degrees can share their radians; of a double and its two neighbours,
+    the shortest text that converts back exactly is kept, so a value read from a BVH
+    file is written as the text it was read from.
+    """
+    degrees = np.degrees(radians).reshape(-1)
+    target = np.asarray(radians).reshape(-1)
+    exact = np.radians(degrees) == target
+    for direction in (-np.inf, np.inf):
+        other = np.nextafter(degrees, direction)
+        for k in np.flatnonzero(np.radians(other) == target):
+            if not exact[k] or len(_shortest(other[k])) < len(_shortest(degrees[k])):
+                degrees[k], exact[k] = other[k], True
+    return degrees.reshape(np.shape(radians))
+
+
+def _shortest(value):
+    """The shortest text that reads back as ``value`` (``repr``), without a trailing ``.0``."""
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _number_format(precision):
+    """Numbers to text: shortest exact, or ``precision`` digits after the point."""
+    if precision is None:
+        return lambda numbers: " ".join(map(_shortest, numbers))
+    if not isinstance(precision, int) or not 0 <= precision <= 17:
+        raise FormatError(f"precision {precision!r}: expected a whole number of digits from 0 to 17")
+    text = f"%.{precision}f"
+    return lambda numbers: " ".join(text % x for x in numbers)

@@ -1,0 +1,40 @@
+"""Refuse a sampling that would not fit in memory before allocating it, saying how big it would be."""
+
+import math
+import os
+
+from trackcore.errors import ParameterError
+
+_FALLBACK = 8 << 30  # when the system does not say how much memory it has
+
+
+def available_bytes():
+    """Memory this process may reasonably use: half of what the system reports available."""
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (ValueError, OSError, AttributeError):
+        return _FALLBACK
+
+
+def frame_count(duration, rate, what="--rate"):
+    """Frames from 0 to ``duration`` seconds at ``rate`` Hz; refuses a rate that is not a positive finite number."""
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise ParameterError(f"{what} {rate}: must be a positive finite number of Hz")
+    count = math.floor(duration * rate + 1e-6) + 1
+    if not math.isfinite(count):
+        raise ParameterError(f"{what} {rate:g}: {duration:g} s at {rate:g} Hz is too many frames to count")
+    return int(count)
+
+
+def check_fits(frames, bytes_per_frame, what):
+    """Raise ParameterError when ``frames`` x ``bytes_per_frame`` exceeds the memory available."""
+    need = frames * bytes_per_frame
+    limit = available_bytes()
+    if need > limit:
+        raise ParameterError(f"{what}: {frames:,} frames would take about {_size(need)} of memory, "
+                             f"more than the {_size(limit)} available")
+
+
+def _size(count):
+    exponent = min(int(math.log(max(count, 1), 1024)), 5)
+    return f"{count / 1024 ** exponent:.1f} {('bytes', 'KiB', 'MiB', 'GiB', 'TiB', 'PiB')[exponent]}"
