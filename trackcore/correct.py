@@ -119,10 +119,10 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
             chain, coach[:, chain.dofs], chain.base_transforms(world_r, world_t), world_t[:, chain.effectors],
             constraints, max_step, tolerance, damping)
     corrected = sorted(int(d) for chain in built for d in chain.dofs)
-    sequence_out = _record(sequence, times, trainee, [h.dofs[d] for d in corrected], corrected, rate)
-    sequence_out.meta["correction"] = {
-        "constraints": [c.describe() for c in constraints], "effectors": effectors,
-        "chains": {h.nodes[c.root].name: [h.nodes[e].name for e in c.effectors] for c in built}}
+    described = {"constraints": [c.describe() for c in constraints], "effectors": effectors,
+                 "chains": {h.nodes[c.root].name: [h.nodes[e].name for e in c.effectors] for c in built}}
+    sequence_out = _record(sequence, times, trainee, [h.dofs[d] for d in corrected], corrected, rate,
+                           {**sequence.meta, "correction": described})
     return Correction(
         times, [h.dofs[d] for d in corrected], effectors, coach[:, corrected], trainee[:, corrected], activity,
         nearest_distance(positions(h, coach, effectors), constraints),
@@ -131,7 +131,7 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         {h.nodes[c.root].name: [corrected.index(int(d)) for d in c.dofs] for c in built}, passing)
 
 
-def _record(sequence, times, trainee, names, columns, rate):
+def _record(sequence, times, trainee, names, columns, rate, meta):
     """The input's tracks sampled at ``times``, the corrected DOFs replaced by the trainee's values and velocities."""
     all_names = sequence.names
     values = sequence.sample(times, all_names)
@@ -141,8 +141,7 @@ def _record(sequence, times, trainee, names, columns, rate):
     for name, column in zip(names, columns):
         values[:, where[name]] = trainee[:, column]
         velocities[:, where[name]] = recorded[:, column]
-    return Sequence.from_frames(times, all_names, values, velocities, rate=rate or sequence.rate,
-                                meta=dict(sequence.meta))
+    return Sequence.from_frames(times, all_names, values, velocities, rate=rate or sequence.rate, meta=meta)
 
 
 def compressed(correction, hierarchy, tolerance="0.1%"):
