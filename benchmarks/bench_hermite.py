@@ -34,11 +34,9 @@ def main():
     times = np.sort(rng.uniform(0, 10, KEYS))
     values, slopes = rng.normal(size=(KEYS, TRACKS)), rng.normal(size=(KEYS, TRACKS))
     names = [f"dof{j}" for j in range(TRACKS)]
-    recorded = Sequence.from_frames(times, names, values, slopes)
 
-    def ours_shared():
-        recorded.changed()
-        return recorded.sample(query)
+    def ours_shared():  # built each time, as the spline is: a Sequence's tables are built once, then kept
+        return Sequence.from_frames(times, names, values, slopes).sample(query)
 
     def scipy_shared():
         return CubicHermiteSpline(times, values, slopes)(query)

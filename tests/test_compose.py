@@ -1,6 +1,7 @@
 """Concatenation, blending and the Euler filter, from Python and from `track concat` / `track blend`."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -161,10 +162,10 @@ def test_the_filter_removes_turns_and_flips_but_not_the_pose(walk):
     broken[35:] = np.column_stack([broken[35:, 0] + np.pi, np.pi - broken[35:, 1], broken[35:, 2] + np.pi])
     fixed, _ = _filter_triple(broken, np.zeros_like(broken))
     np.testing.assert_allclose(fixed, triple, atol=1e-12)
-    sequence, hierarchy = walk.sequence.copy(), walk.hierarchy
-    name = "LeftLeg.Xrotation"
-    sequence.channels[name].values[30:] += 2 * np.pi
-    sequence.changed()
+    hierarchy, name = walk.hierarchy, "LeftLeg.Xrotation"
+    turned = walk.sequence.channel(name)
+    sequence = walk.sequence.replace(channels={**walk.sequence.channels, name: replace(
+        turned, values=turned.values + np.where(np.arange(turned.values.size) >= 30, 2 * np.pi, 0.0))})
     filtered = euler_filter(sequence, hierarchy)
     assert np.abs(np.diff(filtered.track(name).values)).max() < np.pi
     times = sequence.times

@@ -18,7 +18,7 @@ every joint and bone tip of the figure, with the DOFs of a joint keyed at the sa
 instants. Value tolerances are in each track's own units (radians for angles).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.integrate import simpson
@@ -360,7 +360,7 @@ def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, 
     names = sequence.names if names is None else list(names)
     times = sample_times(sequence)
     if times.size < 3 or not names:
-        return sequence.copy()
+        return sequence
     values, slopes = _samples(sequence, names, times)
     if metric == "position":
         if hierarchy is None:
@@ -419,13 +419,12 @@ def _build(sequence, names, problem, mask, slopes, linear):
     channels = {}
     for name, ch in sequence.channels.items():
         if name not in names:
-            channels[name] = Channel(np.searchsorted(base, sequence.times[ch.index]), ch.values.copy(),
-                                     ch.slopes.copy(), ch.modes.copy(), ch.tension)
+            channels[name] = replace(ch, index=np.searchsorted(base, sequence.times[ch.index]))
     for row, name in enumerate(names):
         keys = np.flatnonzero(keyed[row])
         modes = np.where(linear[row, keys], SlopeMode.LINEAR, SlopeMode.FREE).astype(np.int8)
-        channels[name] = Channel(np.searchsorted(base, times[keys]), problem.values[row, keys].copy(),
-                                 slopes[row, keys].copy(), modes)
+        channels[name] = Channel(np.searchsorted(base, times[keys]), problem.values[row, keys], slopes[row, keys],
+                                 modes)
     ordered = {name: channels[name] for name in sequence.channels}
     return Sequence(base, ordered, sequence.rate, dict(sequence.meta))
 

@@ -5,17 +5,26 @@ Each track's keys point to instants of the sequence's time base (``index`` into
 not DOFs of the hierarchy are scalar tracks (a walking velocity, a blend weight).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 import numpy as np
 
 from trackcore.errors import EditError
+from trackcore.metadata import FrozenDict, frozen_map
 from trackcore.track import SlopeMode, Track, evaluate_table, resolve_slopes, segment_table
 
 
-@dataclass
+def read_only(array, dtype):
+    """A read-only copy of ``array`` as a flat array of ``dtype``: what the model keeps of a caller's array."""
+    out = np.array(array, dtype=dtype).reshape(-1)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class Channel:
-    """The keys of one track, as indices into the sequence's time base."""
+    """The keys of one track, as indices into the sequence's time base; read-only copies of what it is given."""
 
     index: np.ndarray
     values: np.ndarray
@@ -23,33 +32,60 @@ class Channel:
     modes: np.ndarray
     tension: float = 0.0
 
+    def __post_init__(self):
+        for name, dtype in (("index", np.int64), ("values", float), ("slopes", float), ("modes", np.int8)):
+            object.__setattr__(self, name, read_only(getattr(self, name), dtype))
+        object.__setattr__(self, "tension", float(self.tension))
+        if not self.index.size == self.values.size == self.slopes.size == self.modes.size:
+            raise EditError(f"a channel's key arrays differ in length ({self.index.size} indices, "
+                            f"{self.values.size} values, {self.slopes.size} slopes, {self.modes.size} modes)")
 
-@dataclass
+
+@dataclass(frozen=True, eq=False)
 class Motion:
-    """What a file holds: a hierarchy and its sequence."""
+    """What a file holds: a hierarchy, its sequence and any further sequences (other takes), and metadata."""
 
     hierarchy: object
     sequence: "Sequence"
     source: str | None = None
-    meta: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=FrozenDict)
+    extra_sequences: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "meta", frozen_map(self.meta, "motion meta", EditError))
+        object.__setattr__(self, "extra_sequences", tuple(self.extra_sequences))
+
+    def replace(self, **changes):
+        """A new Motion with some fields replaced (``sequence=...``, ``meta=...``)."""
+        return replace(self, **changes)
 
 
 class Sequence:
-    """Tracks by name on the common time base ``times``; ``rate`` is the nominal rate (Hz)."""
+    """Tracks by name on the common time base ``times``; ``rate`` is the nominal rate (Hz).
+
+    A Sequence never changes: its arrays are read-only, its ``channels`` and ``meta`` are
+    read-only mappings, and every edit returns a new Sequence (see :meth:`replace`).
+    """
 
     def __init__(self, times, channels, rate=None, meta=None):
-        times = np.asarray(times, dtype=float).reshape(-1)
+        times = read_only(times, float)
         if times.size and np.any(np.diff(times) <= 0):
             raise EditError("the time base must increase strictly")
-        self.times = times
-        self.channels = dict(channels)
-        for name, ch in self.channels.items():
+        channels = dict(channels)
+        for name, ch in channels.items():
+            if not isinstance(ch, Channel):
+                raise EditError(f"track {name!r}: a {type(ch).__name__} is not a Channel")
             if ch.index.size and (ch.index.min() < 0 or ch.index.max() >= times.size
                                   or np.any(np.diff(ch.index) <= 0)):
                 raise EditError(f"track {name!r}: key indices must increase inside the time base")
-        self.rate = None if rate is None else float(rate)
-        self.meta = dict(meta or {})
-        self._tracks = {}
+        state = {"times": times, "_channels": channels, "rate": None if rate is None else float(rate),
+                 "meta": frozen_map(meta, "sequence meta", EditError), "_tracks": {}, "_tables": {}}
+        self.__dict__.update(state)
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"a Sequence is read-only (cannot set {name!r}): edits return a new one")
+
+    __delattr__ = __setattr__
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -59,35 +95,36 @@ class Sequence:
         values = np.asarray(values, dtype=float).reshape(times.size, len(names))
         if velocities is None:
             modes = np.full(values.shape, SlopeMode.CARDINAL, np.int8)
-            slopes = resolve_slopes(times, values, modes) if times.size else values.copy()
+            slopes = resolve_slopes(times, values, modes) if times.size else values
         else:
             slopes = np.asarray(velocities, dtype=float).reshape(values.shape)
             modes = np.full(values.shape, SlopeMode.FREE, np.int8)
         index = np.arange(times.size)
-        channels = {name: Channel(index, values[:, j].copy(), slopes[:, j].copy(), modes[:, j].copy())
-                    for j, name in enumerate(names)}
+        channels = {name: Channel(index, values[:, j], slopes[:, j], modes[:, j]) for j, name in enumerate(names)}
         return cls(times, channels, rate=rate, meta=meta)
 
     @classmethod
     def from_tracks(cls, tracks, rate=None, meta=None):
         """Merge standalone Tracks (name -> Track) onto the union of their key times."""
         times = np.unique(np.concatenate([t.times for t in tracks.values()])) if tracks else np.zeros(0)
-        channels = {}
-        for name, track in tracks.items():
-            index = np.searchsorted(times, track.times)
-            channels[name] = Channel(index, np.array(track.values), np.array(track.slopes),
-                                     np.array(track.modes), track.tension)
+        channels = {name: Channel(np.searchsorted(times, track.times), track.values, track.slopes, track.modes,
+                                  track.tension) for name, track in tracks.items()}
         return cls(times, channels, rate=rate, meta=meta)
 
-    def copy(self):
-        channels = {n: Channel(c.index.copy(), c.values.copy(), c.slopes.copy(), c.modes.copy(), c.tension)
-                    for n, c in self.channels.items()}
-        return Sequence(self.times.copy(), channels, self.rate, dict(self.meta))
+    def replace(self, times=None, channels=None, rate=None, meta=None):
+        """A new Sequence with some parts replaced (unchanged Channels are shared: they never change)."""
+        return Sequence(self.times if times is None else times, self._channels if channels is None else channels,
+                        self.rate if rate is None else rate, self.meta if meta is None else meta)
 
     # -- access ---------------------------------------------------------------------
     @property
+    def channels(self):
+        """The channels by name (a read-only mapping)."""
+        return MappingProxyType(self._channels)
+
+    @property
     def names(self):
-        return list(self.channels)
+        return list(self._channels)
 
     @property
     def start(self):
@@ -102,65 +139,71 @@ class Sequence:
         return self.end - self.start
 
     def key_count(self):
-        return sum(c.index.size for c in self.channels.values())
+        return sum(c.index.size for c in self._channels.values())
+
+    def channel(self, name):
+        """The Channel of a name, or an EditError saying there is none."""
+        try:
+            return self._channels[name]
+        except KeyError:
+            raise EditError(f"no track named {name!r}") from None
 
     def track(self, name):
-        """The Track of a name (cached until the sequence changes)."""
+        """The Track of a name (built once: the sequence never changes)."""
         if name not in self._tracks:
-            try:
-                ch = self.channels[name]
-            except KeyError:
-                raise EditError(f"no track named {name!r}") from None
+            ch = self.channel(name)
             self._tracks[name] = Track(self.times[ch.index], ch.values, ch.slopes, ch.modes, ch.tension)
         return self._tracks[name]
-
-    def changed(self):
-        """Forget cached Tracks after the channels were edited in place."""
-        self._tracks.clear()
 
     def sample(self, times, names=None, derivative=False):
         """Values (or derivatives) of tracks at ``times``: (len(times), len(names)).
 
-        Tracks keyed at the same instants are evaluated together.
+        Tracks keyed at the same instants are evaluated together, from segment tables built
+        once per group of tracks.
         """
         names = self.names if names is None else list(names)
         times = np.asarray(times, dtype=float).reshape(-1)
         if not derivative and self._keyed_everywhere(names) and np.array_equal(times, self.times):
-            return np.column_stack([self.channels[n].values for n in names]) if names \
+            return np.column_stack([self._channels[n].values for n in names]) if names \
                 else np.empty((times.size, 0))
         by_index = {}
         for j, name in enumerate(names):
-            if name not in self.channels:
-                raise EditError(f"no track named {name!r}")
-            ch = self.channels[name]
+            ch = self.channel(name)
             by_index.setdefault((ch.index.size, ch.index.tobytes()), []).append(j)
         out = np.empty((times.size, len(names)))
         for columns in by_index.values():
-            chans = [self.channels[names[j]] for j in columns]
-            key_times = self.times[chans[0].index]
+            key_times, table, last = self._table(tuple(names[j] for j in columns))
             if key_times.size == 1:
-                out[:, columns] = 0.0 if derivative else [c.values[0] for c in chans]
+                out[:, columns] = 0.0 if derivative else last
                 continue
-            values = np.column_stack([c.values for c in chans])
-            modes = np.column_stack([c.modes for c in chans])
-            slopes = np.column_stack([self._slopes(c) for c in chans])
-            table = segment_table(key_times, values, slopes, modes)
-            evaluated = evaluate_table(key_times, table, values[-1], times, derivative)
+            evaluated = evaluate_table(key_times, table, last, times, derivative)
             if len(columns) == len(names):
                 return evaluated
             out[:, columns] = evaluated
         return out
 
+    def _table(self, group):
+        """Key times, segment table and last values of tracks keyed at the same instants."""
+        if group not in self._tables:
+            chans = [self._channels[n] for n in group]
+            key_times = self.times[chans[0].index]
+            values = np.column_stack([c.values for c in chans])
+            table = None
+            if key_times.size > 1:
+                slopes = np.column_stack([self._slopes(c) for c in chans])
+                table = segment_table(key_times, values, slopes, np.column_stack([c.modes for c in chans]))
+            self._tables[group] = (key_times, table, values[-1])
+        return self._tables[group]
+
     def _slopes(self, channel):
-        """The channel's slopes, recomputed from its modes unless every key is FREE (edits may
-        have changed the values in place)."""
+        """The channel's slopes as its modes make them (as a Track resolves them), stored ones if all FREE."""
         if np.all(channel.modes == SlopeMode.FREE):
             return channel.slopes
         return resolve_slopes(self.times[channel.index], channel.values, channel.modes, channel.slopes,
                               channel.tension)
 
     def _keyed_everywhere(self, names):
-        return all(n in self.channels and self.channels[n].index.size == self.times.size for n in names)
+        return all(n in self._channels and self._channels[n].index.size == self.times.size for n in names)
 
     def frame_times(self, rate=None):
         """Instants from the first to the last at ``rate`` (default: the nominal rate)."""
@@ -169,13 +212,25 @@ class Sequence:
             return np.zeros(0)
         if not rate:
             return self.times.copy()
-        count = int(np.floor(self.duration * rate + 1e-6)) + 1
-        return self.start + np.arange(count) / rate
+        return frame_times(self.start, self.duration, rate)
 
     def frames(self, names=None, rate=None):
         """(times, values) sampled at the nominal rate, as a BVH file holds them."""
         times = self.frame_times(rate)
         return times, self.sample(times, names)
+
+
+FRAME_SLACK = 1e-6  # of a frame: a duration this close below a whole number of frames counts as whole
+
+
+def frame_count(duration, rate):
+    """How many frames at ``rate`` fit from 0 to ``duration`` inclusive (both ends are frames)."""
+    return int(np.floor(duration * rate + FRAME_SLACK)) + 1
+
+
+def frame_times(start, duration, rate):
+    """The frame instants from ``start`` over ``duration`` at ``rate``: start + n / rate."""
+    return start + np.arange(frame_count(duration, rate)) / rate
 
 
 def dof_values(hierarchy, sequence, times, derivative=False):
@@ -202,8 +257,8 @@ def record(source, duration, rate=100.0, inputs=None, start=0.0):
         raise EditError(f"rate must be a positive number of Hz, not {rate}")
     if duration < 0:
         raise EditError(f"duration must not be negative, not {duration}")
-    count = int(np.floor(duration * rate + 1e-9)) + 1
-    times = start + np.arange(count) / rate
+    times = frame_times(start, duration, rate)
+    count = times.size
     names = list(source.dofs)
     values = np.empty((count, len(names)))
     velocities = np.empty((count, len(names)))

@@ -187,7 +187,7 @@ def evaluate_table(times, table, last_values, query, derivative=False):
 
 
 def _validated_times(times):
-    times = np.asarray(times, dtype=float).reshape(-1)
+    times = np.array(times, dtype=float).reshape(-1)
     if times.size == 0:
         raise EditError("a track needs at least one key")
     if not np.all(np.isfinite(times)):
@@ -203,12 +203,14 @@ class Track:
     """A Hermite track; build with ``Track(times, values, slopes=None, modes=None, tension=0)``.
 
     Without ``modes``, a key with a given slope is FREE and one without is CARDINAL.
-    The arrays are read-only: edits make a new Track.
+    The Track keeps read-only copies of the arrays it is given (as scipy's
+    CubicHermiteSpline does), so a caller's later change to them changes nothing; edits
+    make a new Track.
     """
 
     def __init__(self, times, values, slopes=None, modes=None, tension=0.0):
         times = _validated_times(times)
-        values = np.asarray(values, dtype=float).reshape(-1)
+        values = np.array(values, dtype=float).reshape(-1)
         if values.shape != times.shape:
             raise EditError(f"{times.size} key times but {values.size} values")
         if not np.all(np.isfinite(values)):

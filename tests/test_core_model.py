@@ -1,0 +1,156 @@
+"""The model is immutable: Tracks, Channels and Sequences keep copies, refuse changes, and carry plain metadata."""
+
+import copy
+import json
+import pickle
+from dataclasses import FrozenInstanceError, replace
+
+import msgpack
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from trackcore.cli import main
+from trackcore.errors import EditError, FormatError
+from trackcore.figure import humanoid
+from trackcore.formats import native
+from trackcore.sequence import Channel, Motion, Sequence
+from trackcore.track import SlopeMode, Track
+
+finite = st.floats(-1e3, 1e3)
+
+
+@given(st.lists(st.tuples(st.floats(0.01, 1.0), finite, finite), min_size=2, max_size=20), finite)
+@settings(max_examples=50, deadline=None)
+def test_a_track_keeps_copies_of_the_callers_arrays(keys, changed):
+    times = np.cumsum([k[0] for k in keys])
+    values, slopes = np.array([k[1] for k in keys]), np.array([k[2] for k in keys])
+    modes = np.full(times.size, SlopeMode.FREE, np.int8)
+    track = Track(times, values, slopes, modes)
+    query = np.linspace(times[0] - 1, times[-1] + 1, 50)
+    before = track(query), track.derivative(query)
+    kept = track.times.copy(), track.values.copy(), track.slopes.copy()
+    for array in (times, values, slopes):
+        array[:] = changed
+    modes[:] = SlopeMode.STEPPED
+    assert np.array_equal(track(query), before[0]) and np.array_equal(track.derivative(query), before[1])
+    assert all(np.array_equal(a, b) for a, b in zip((track.times, track.values, track.slopes), kept))
+    assert np.all(track.modes == SlopeMode.FREE)
+
+
+def test_a_tracks_arrays_refuse_changes():
+    track = Track([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])
+    for array in (track.times, track.values, track.slopes, track.modes):
+        with pytest.raises(ValueError):
+            array[0] = 5
+
+
+def test_a_sequence_keeps_copies_of_the_callers_frames():
+    times, values = np.arange(5) / 10, np.arange(10, dtype=float).reshape(5, 2)
+    velocities = np.ones((5, 2))
+    sequence = Sequence.from_frames(times, ["a", "b"], values, velocities, rate=10)
+    query = np.linspace(0, 0.4, 17)
+    sampled, track = sequence.sample(query), sequence.track("a")(query)
+    times[:], values[:], velocities[:] = 7.0, -1.0, 3.0
+    assert np.array_equal(sequence.sample(query), sampled)
+    assert np.array_equal(sequence.track("a")(query), track)
+    assert np.array_equal(sequence.times, np.arange(5) / 10)
+
+
+def test_a_channel_keeps_copies_and_refuses_changes():
+    values = np.array([1.0, 2.0])
+    channel = Channel(np.array([0, 1]), values, np.zeros(2), np.zeros(2, np.int8))
+    values[0] = 9.0
+    assert channel.values.tolist() == [1.0, 2.0]
+    for array in (channel.index, channel.values, channel.slopes, channel.modes):
+        with pytest.raises(ValueError):
+            array[0] = 1
+    with pytest.raises(FrozenInstanceError):
+        channel.values = np.zeros(2)
+    with pytest.raises(EditError, match="differ in length"):
+        Channel([0, 1], [1.0], [0.0, 0.0], [0, 0])
+
+
+def test_a_sequence_refuses_every_change_in_place():
+    sequence = Sequence.from_frames([0.0, 0.5, 1.0], ["a"], [[0.0], [1.0], [0.0]], rate=2, meta={"take": [1, 2]})
+    with pytest.raises(ValueError):
+        sequence.times[0] = -1.0
+    with pytest.raises(TypeError):
+        sequence.channels["b"] = sequence.channels["a"]
+    with pytest.raises(AttributeError, match="read-only"):
+        sequence.rate = 100.0
+    with pytest.raises(TypeError, match="read-only"):
+        sequence.meta["take"] = 3
+    with pytest.raises(TypeError, match="read-only"):
+        sequence.meta["take"].append(3)
+    assert not hasattr(sequence, "changed")
+
+
+def test_an_edit_returns_a_new_sequence_whose_sample_and_track_agree():
+    sequence = Sequence.from_frames(np.arange(6) / 5, ["a"], np.arange(6.0)[:, None] ** 2)
+    query = np.linspace(0, 1, 23)
+    original = sequence.sample(query)[:, 0]
+    edited = sequence.replace(channels={"a": replace(sequence.channel("a"), values=np.zeros(6))})
+    assert np.allclose(edited.sample(query)[:, 0], edited.track("a")(query), rtol=0, atol=1e-12)
+    assert np.allclose(edited.sample(query), 0.0) and not np.allclose(original, 0.0)
+    assert np.array_equal(sequence.sample(query)[:, 0], original)
+    assert np.allclose(sequence.track("a")(query), original, rtol=0, atol=1e-12)
+
+
+def test_metadata_is_plain_data_or_refused_when_built():
+    class Live:
+        pass
+
+    with pytest.raises(EditError, match=r"sequence meta\['takes'\]\[1\]: a Live is not plain data"):
+        Sequence.from_frames([0.0], ["a"], [[1.0]], meta={"takes": [1, Live()]})
+    with pytest.raises(EditError, match=r"motion meta\['other'\]: a Sequence is not plain data"):
+        Motion(humanoid(), Sequence.from_frames([0.0], ["a"], [[1.0]]),
+               meta={"other": Sequence.from_frames([0.0], ["a"], [[1.0]])})
+    with pytest.raises(EditError, match="key 3 is not a string"):
+        Motion(None, Sequence.from_frames([0.0], ["a"], [[1.0]]), meta={3: "x"})
+    meta = Sequence.from_frames([0.0], ["a"], [[1.0]], meta={"n": np.int64(3), "v": np.arange(2.0)}).meta
+    assert meta == {"n": 3, "v": [0.0, 1.0]} and type(meta["n"]) is int
+    assert json.loads(json.dumps(meta)) == meta == msgpack.unpackb(msgpack.packb(meta))
+    assert pickle.loads(pickle.dumps(meta)) == meta and copy.deepcopy(meta) == meta
+
+
+def _two_takes(path):
+    first = Sequence.from_frames(np.arange(4) / 4, ["a"], np.arange(4.0)[:, None], rate=4, meta={"take": 1})
+    second = Sequence.from_frames(np.arange(3) / 2, ["a"], -np.arange(3.0)[:, None], rate=2, meta={"take": 2})
+    figure = humanoid()
+    native.write(path, Motion(figure, first, meta={"note": "two takes"}), extra_sequences=[second])
+    return first, second
+
+
+def test_a_trk_with_further_sequences_is_read_and_written_again(tmp_path):
+    first, second = _two_takes(tmp_path / "takes.trk")
+    motion = native.read(tmp_path / "takes.trk")
+    assert "extra_sequences" not in motion.meta and len(motion.extra_sequences) == 1
+    native.write(tmp_path / "again.trk", motion)
+    again = native.read(tmp_path / "again.trk")
+    assert again.meta == {"note": "two takes"}
+    for ours, theirs in zip((again.sequence, *again.extra_sequences), (first, second)):
+        assert np.array_equal(ours.times, theirs.times) and ours.meta == theirs.meta
+        assert np.array_equal(ours.channel("a").values, theirs.channel("a").values)
+
+
+def test_track_convert_writes_a_multi_sequence_trk_again(tmp_path, capsys):
+    _two_takes(tmp_path / "takes.trk")
+    assert main(["convert", str(tmp_path / "takes.trk"), str(tmp_path / "copy.trk")]) == 0
+    assert len(native.read(tmp_path / "copy.trk").extra_sequences) == 1
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_trk_whose_meta_is_not_plain_data_is_a_format_error(tmp_path):
+    path = tmp_path / "odd.trk"
+    _two_takes(path)
+    payload = msgpack.unpackb(path.read_bytes(), strict_map_key=False)
+    payload["meta"] = {1: "an integer key"}
+    path.write_bytes(msgpack.packb(payload, use_bin_type=True))
+    with pytest.raises(FormatError, match="odd.trk.*key 1 is not a string"):
+        native.read(path)
+    payload["meta"] = ["not", "a", "map"]
+    path.write_bytes(msgpack.packb(payload, use_bin_type=True))
+    with pytest.raises(FormatError, match="expected a map"):
+        native.read(path)
