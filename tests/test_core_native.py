@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from trackcore.errors import EditError, FormatError
 from trackcore.formats import csv, native
+from trackcore.hierarchy import Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence, record
 from trackcore.track import SlopeMode, Track
 
@@ -97,10 +98,10 @@ def test_a_failed_write_leaves_the_previous_file_intact(tmp_path):
     class Unstorable:
         pass
 
-    sequence = Sequence.from_frames([0.0], ["a"], [[1.0]], rate=1, meta={"bad": Unstorable()})
-    from trackcore.figure import humanoid
+    sequence = Sequence.from_frames([0.0], ["a"], [[1.0]], rate=1)
+    camera = {"projection": "perspective", "bad": Unstorable()}  # fails only when packed, inside the write
     with pytest.raises(TypeError):
-        native.write(path, Motion(humanoid(), sequence))
+        native.write(path, Motion(Hierarchy([Node("eye", NodeType.CAMERA, camera=camera)]), sequence))
     assert path.read_bytes() == b"previous"
     assert [p.name for p in tmp_path.iterdir()] == ["m.trk"]
 

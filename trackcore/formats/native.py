@@ -51,14 +51,14 @@ def sequence_from_dict(data, path):
         if not index.size == values.size == slopes.size == modes.size:
             raise FormatError(f"{where}: key arrays of different lengths", path)
         channels[name] = Channel(index, values, slopes, modes, float(item.get("tension", 0.0)))
-    return Sequence(times, channels, rate=data.get("rate"), meta=data.get("meta") or {})
+    return Sequence(times, channels, rate=data.get("rate"), meta=data.get("meta"))
 
 
 def write(path, motion, extra_sequences=()):
-    """Write a Motion (and any further sequences) as .trk, atomically."""
+    """Write a Motion, its further sequences (and any given here) as .trk, atomically."""
+    sequences = (motion.sequence, *motion.extra_sequences, *extra_sequences)
     payload = {"format": MAGIC, "version": VERSION, "hierarchy": motion.hierarchy.to_dict(),
-               "meta": dict(motion.meta),
-               "sequences": [sequence_to_dict(s) for s in (motion.sequence, *extra_sequences)]}
+               "meta": motion.meta, "sequences": [sequence_to_dict(s) for s in sequences]}
     with atomic_writer(path) as handle:
         handle.write(msgpack.packb(payload, use_bin_type=True, default=plain))
 
@@ -83,12 +83,11 @@ def read(path):
     try:
         hierarchy = Hierarchy.from_dict(payload["hierarchy"])
         sequences = [sequence_from_dict(s, path) for s in payload["sequences"]]
+        if not sequences:
+            raise FormatError("no sequence in the file", path)
+        return Motion(hierarchy, sequences[0], source=str(path), meta=payload.get("meta"),
+                      extra_sequences=sequences[1:])
     except FormatError:
         raise
     except (KeyError, TypeError, AttributeError, TrackError) as error:
         raise FormatError(f"ill-formed .trk content: {error}", path) from None
-    if not sequences:
-        raise FormatError("no sequence in the file", path)
-    motion = Motion(hierarchy, sequences[0], source=str(path), meta=dict(payload.get("meta") or {}))
-    motion.meta["extra_sequences"] = sequences[1:]
-    return motion
