@@ -27,7 +27,6 @@ def run(args):
     from trackcore.compose import blend, root_heading, rotational_tracks
     from trackcore.errors import ParameterError
     from trackcore.euler import euler_filter
-    from trackcore.sequence import Motion
 
     try:
         start, end = (float(x) for x in args.overlap.split(":"))
@@ -42,7 +41,7 @@ def run(args):
     heading = root_heading(first.hierarchy)
     result = blend(a, b, start, end, rotational=rotational_tracks(first.hierarchy, a.names),
                    tolerance=args.tolerance, mode=args.mode, tracks=[n for n in heading if n], heading=heading)
-    formats.write(args.output, Motion(first.hierarchy, result, first.source, dict(first.meta)))
+    formats.write(args.output, first.replace(sequence=result))
     figures = {"output": args.output, "mode": args.mode, "overlap": [start, end], "start": result.start, "end": result.end,
                "duration": result.duration, "keys": result.key_count()}
     if args.json:

@@ -26,7 +26,6 @@ def run(args):
     from trackcore import formats
     from trackcore.compose import concat, repeat, root_heading
     from trackcore.errors import ParameterError
-    from trackcore.sequence import Motion
 
     if args.repeat < 0 or args.repeat > 16:
         raise ParameterError("--repeat must be between 0 and 16")
@@ -35,7 +34,7 @@ def run(args):
     tracks = [t.strip() for t in args.tracks.split(",")] if args.tracks else [n for n in heading if n]
     options = {"mode": args.mode, "delay": args.delay, "tracks": tracks, "heading": heading}
     result = repeat(concat(first.sequence, second.sequence, **options), args.repeat, **options)
-    formats.write(args.output, Motion(first.hierarchy, result, first.source, dict(first.meta)))
+    formats.write(args.output, first.replace(sequence=result))
     figures = {"output": args.output, "mode": args.mode, "delay": args.delay, "repeat": args.repeat,
                "start": result.start, "end": result.end, "duration": result.duration,
                "keys": result.key_count()}

@@ -44,7 +44,6 @@ def run(args):
 
     from trackcore import edit, formats
     from trackcore.errors import EditError
-    from trackcore.sequence import Motion
 
     motion = formats.read(args.file)
     sequence, hierarchy = motion.sequence, motion.hierarchy
@@ -69,7 +68,7 @@ def run(args):
             edited, action = edit.set_value(sequence, args.at, scaled, names or None), "value"
         else:
             edited, action = edit.set_slope(sequence, args.at, scaled, names or None), "slope"
-    formats.write(args.output, Motion(hierarchy, edited, motion.source, dict(motion.meta)))
+    formats.write(args.output, motion.replace(sequence=edited))
     changed = [n for n in edited.names if n in sequence.channels and _differs(sequence, edited, n)]
     result = {"output": args.output, "action": action, "at": args.at, "tracks": changed,
               "keys_before": sequence.key_count(), "keys_after": edited.key_count()}

@@ -27,7 +27,6 @@ def run(args):
     from trackcore import edit, formats
     from trackcore.commands.edit import dof_list
     from trackcore.errors import EditError
-    from trackcore.sequence import Motion
 
     motion = formats.read(args.file)
     sequence = motion.sequence
@@ -40,7 +39,7 @@ def run(args):
         retimed = edit.shift_keys(sequence, args.at, args.to, args.side, dofs)
     else:
         retimed = edit.squeeze_stretch(sequence, args.at, args.to, args.left, args.right, dofs)
-    formats.write(args.output, Motion(motion.hierarchy, retimed, motion.source, dict(motion.meta)))
+    formats.write(args.output, motion.replace(sequence=retimed))
     result = {"output": args.output, "mode": args.mode, "at": args.at, "to": args.to,
               "start": retimed.start, "end": retimed.end, "duration_before": sequence.duration,
               "duration_after": retimed.duration, "keys": retimed.key_count()}
