@@ -80,7 +80,6 @@ def run(args):
     from trackcore import formats
     from trackcore.correct import coach_trainee, write_plots
     from trackcore.errors import ParameterError
-    from trackcore.sequence import Motion
 
     constraints = constraints_from(args)
     if args.rate is not None and not args.rate > 0:
@@ -91,7 +90,7 @@ def run(args):
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
                                None if args.chains is None else _names(args.chains), rate=args.rate,
                                max_step=args.max_step)
-    formats.write(args.output, Motion(motion.hierarchy, correction.sequence, motion.source, dict(motion.meta)))
+    formats.write(args.output, motion.replace(sequence=correction.sequence))
     figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
                "effectors": correction.effectors, "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
