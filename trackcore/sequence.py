@@ -16,10 +16,28 @@ from trackcore.track import SlopeMode, Track, evaluate_table, resolve_slopes, se
 
 
 def read_only(array, dtype):
-    """A read-only copy of ``array`` as a flat array of ``dtype``: what the model keeps of a caller's array."""
+    """``array`` as a flat read-only array of ``dtype`` that no one can change: a copy, unless it is one
+    already (read-only all the way down to memory it owns, as the model's own arrays are)."""
+    if isinstance(array, np.ndarray) and array.dtype == dtype and array.ndim == 1 and _unchangeable(array):
+        return array
     out = np.array(array, dtype=dtype).reshape(-1)
     out.flags.writeable = False
     return out
+
+
+def _unchangeable(array):
+    while isinstance(array, np.ndarray):
+        if array.flags.writeable:
+            return False
+        array = array.base
+    return array is None
+
+
+def _frozen_rows(columns, dtype):
+    """The columns of a (F, D) array as read-only rows (D, F) of one private copy."""
+    rows = np.array(columns.T, dtype=dtype, order="C")
+    rows.flags.writeable = False
+    return rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +118,9 @@ class Sequence:
             slopes = np.asarray(velocities, dtype=float).reshape(values.shape)
             modes = np.full(values.shape, SlopeMode.FREE, np.int8)
         index = np.arange(times.size)
-        channels = {name: Channel(index, values[:, j], slopes[:, j], modes[:, j]) for j, name in enumerate(names)}
+        index.flags.writeable = False
+        values, slopes, modes = _frozen_rows(values, float), _frozen_rows(slopes, float), _frozen_rows(modes, np.int8)
+        channels = {name: Channel(index, values[j], slopes[j], modes[j]) for j, name in enumerate(names)}
         return cls(times, channels, rate=rate, meta=meta)
 
     @classmethod
