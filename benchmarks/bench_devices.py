@@ -20,9 +20,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from trackcore_devices.config import Config, DaemonSettings  # noqa: E402
+from trackcore_devices.config import parse  # noqa: E402
 from trackcore_devices.daemon import Daemon  # noqa: E402
-from trackcore_devices.serial_probe import SerialTiming  # noqa: E402
 from trackcore_devices.spaceball_protocol import escape  # noqa: E402
 
 ROUNDS, PER_ROUND = 5, 400
@@ -109,8 +108,9 @@ def bare_round(pty):
 
 
 def daemon_round(pty, sinks, arrivals, wait_subscriber=None):
-    config = Config(DaemonSettings(hid=False, bus=False, scan_interval=0.5), {"dead_zone": (0.0,) * 6})
-    daemon = Daemon(config, serial=[pty.port], sinks=sinks, timing=SerialTiming(0.0, 1.0, 0.25))
+    config = parse({"daemon": {"hid": False, "bus": False, "serial": [pty.port], "startup_delay": 0.0,
+                               "spaceball_reply": 1.0}, "defaults": {"dead_zone": 0}})
+    daemon = Daemon(config, sinks=sinks)
     os.write(pty.master, HELLO)
     thread = threading.Thread(target=daemon.run, daemon=True)
     thread.start()

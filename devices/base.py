@@ -1,7 +1,6 @@
-"""What every device plugin shares: its errors, its identity, and how decoded values become events."""
+"""What the built-in device plugins share: their errors, and how decoded values become events."""
 
 import time
-from dataclasses import dataclass
 
 from trackcore.errors import DeviceError, FormatError
 from trackcore.input import InputEvent, button_numbers
@@ -19,18 +18,6 @@ class ProtocolError(FormatError):
 
 class DeviceGone(DeviceError):
     """A device that vanished (unplugged, port closed, read error)."""
-
-
-@dataclass
-class Identity:
-    """What a device is: shown by ``track devices --list`` and answered to spacenavd clients."""
-
-    device_id: str
-    path: str
-    name: str
-    buttons: int = 0
-    devtype: int = 0
-    usbid: tuple = (0, 0)
 
 
 class Device:

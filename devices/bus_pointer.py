@@ -9,9 +9,9 @@ moves it. A message with anything else in ``set``, or a bad value, is refused wh
 import logging
 import threading
 
-from .base import Identity
 from .trackball import Trackball
 from trackcore.bus import Subscriber
+from trackcore.device import Identity
 from trackcore.errors import ParameterError
 
 log = logging.getLogger(__name__)

@@ -1,20 +1,26 @@
 """The device daemon's TOML configuration: daemon settings and per-device pipeline settings.
 
-``[defaults]`` applies to every device, ``[devices.<kind>]`` (spaceball, magellan,
-spacemouse, trackball) to one kind, ``[devices."<device-id>"]`` to one device; later
-ones override earlier ones key by key. Any mistake is a :class:`ConfigError` naming
-the file, the line and the key.
+The defaults ship in this package (``defaults.toml``, read once with importlib.resources); a
+settings file such as a copy of ``configs/devices.toml`` overrides them. ``[defaults]`` applies to
+every device, ``[devices.<kind>]`` (spaceball, magellan, spacemouse, trackball, or a third-party
+plugin's name) to one kind, ``[devices."<device-id>"]`` to one device; later ones override earlier
+ones key by key, and whatever the file says overrides the package's defaults. Any mistake is a
+:class:`ConfigError` naming the file, the line and the key.
 """
 
 import dataclasses
+import functools
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from importlib.resources import files
 
 from .pipeline import ACTIONS
 from .serial_probe import parse_serial_spec
 from trackcore.errors import FormatError, TrackError
 from trackcore.input import AXES
+
+DEFAULTS = files(__package__) / "defaults.toml"
 
 
 class ConfigError(FormatError):
@@ -23,70 +29,108 @@ class ConfigError(FormatError):
 
 @dataclass(frozen=True)
 class DeviceSettings:
-    """The pipeline settings of one device (device units; spacenavd's defaults)."""
+    """The pipeline settings of one device, in device units; ``full_scale`` None keeps the device's own."""
 
-    dead_zone: tuple = (2.0,) * 6
-    sensitivity: float = 1.0
-    axis_sensitivity: tuple = (1.0,) * 6
-    axis_map: tuple = (0, 1, 2, 3, 4, 5)
-    invert: tuple = (False,) * 6
-    dominant_axis: bool = False
-    button_map: dict = field(default_factory=dict)
-    button_actions: dict = field(default_factory=dict)
-    repeat_interval_ms: int = 0
+    dead_zone: tuple
+    sensitivity: float
+    axis_sensitivity: tuple
+    axis_map: tuple
+    invert: tuple
+    dominant_axis: bool
+    button_map: dict
+    button_actions: dict
+    repeat_interval_ms: int
     full_scale: tuple | None = None
 
 
 @dataclass(frozen=True)
 class DaemonSettings:
-    """How the daemon finds devices and whom it serves."""
+    """How the daemon finds devices and whom it serves; device plugins get it as their ``config``
+    (a :class:`trackcore.device.DeviceConfig`)."""
 
-    serial: tuple = ()
-    trackball: tuple = ()
-    hid: bool = True
-    hid_ids: tuple = ()
-    led: bool = True
-    scan_interval: float = 0.5
-    startup_delay: float = 1.0
-    spnav_socket: str = ""
-    bus: bool = True
+    serial: tuple
+    trackball: tuple
+    hid: bool
+    hid_ids: tuple
+    led: bool
+    scan_interval: float
+    startup_delay: float
+    spaceball_reply: float
+    magellan_reply: float
+    spnav_socket: str
+    bus: bool
+
+
+@dataclass(frozen=True)
+class Layer:
+    """The device settings one file gives: ``[defaults]`` and ``[devices.*]`` tables, validated."""
+
+    defaults: dict
+    devices: dict
 
 
 @dataclass(frozen=True)
 class Config:
-    daemon: DaemonSettings = DaemonSettings()
-    defaults: dict = field(default_factory=dict)
-    devices: dict = field(default_factory=dict)
+    """The daemon's settings and the layers of device settings, the package's first."""
+
+    daemon: DaemonSettings
+    layers: tuple
     path: str | None = None
 
     def settings_for(self, device_id, kind):
-        """The DeviceSettings of one device: defaults, then its kind, then its id."""
-        merged = {**self.defaults, **self.devices.get(kind, {}), **self.devices.get(device_id, {})}
+        """The DeviceSettings of one device: in each layer its defaults, then its kind, then its id."""
+        merged = {}
+        for layer in self.layers:
+            merged.update(layer.defaults)
+            merged.update(layer.devices.get(kind, {}))
+            merged.update(layer.devices.get(device_id, {}))
         return DeviceSettings(**merged)
 
+    def with_daemon(self, **changes):
+        """The same configuration with some daemon settings changed (the command line's)."""
+        return dataclasses.replace(self, daemon=dataclasses.replace(self.daemon, **changes))
+
+
+_NOTHING = Config(None, ())  # what the package's defaults are read over
 
 DEVICE_KEYS = {f.name for f in dataclasses.fields(DeviceSettings)}
 DAEMON_KEYS = {f.name for f in dataclasses.fields(DaemonSettings)}
 
 
 def load(path):
-    """Read and validate ``path``."""
+    """Read and validate ``path``, over the package's defaults."""
     try:
         with open(path, "rb") as file:
             raw_bytes = file.read()
     except OSError as error:
         raise ConfigError(f"cannot read: {error.strerror}", path) from None
-    text = raw_bytes.decode("utf-8", errors="replace")
+    return parse_text(raw_bytes.decode("utf-8", errors="replace"), path)
+
+
+def parse_text(text, path=None, base=None):
+    """Validate a TOML text over ``base`` (default: the package's defaults)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         found = re.search(r"line (\d+)", str(error))
         raise ConfigError(f"not valid TOML: {error}", path, int(found.group(1)) if found else None) from None
-    return parse(data, path, text)
+    return parse(data, path, text, base)
 
 
-def parse(data, path=None, text=""):
-    """Validate an already decoded TOML document."""
+@functools.cache
+def builtin():
+    """The package's defaults (``defaults.toml``), read once."""
+    return parse_text(DEFAULTS.read_text(encoding="utf-8"), f"{__package__}/defaults.toml", base=_NOTHING)
+
+
+def daemon_settings(config):
+    """A plugin's ``config`` as given, or the package's default daemon settings for None."""
+    return builtin().daemon if config is None else config
+
+
+def parse(data, path=None, text="", base=None):
+    """Validate an already decoded TOML document, over ``base`` (default: the package's defaults)."""
+    base = builtin() if base is None else base
     checker = _Checker(path, text)
     unknown = set(data) - {"daemon", "defaults", "devices"}
     if unknown:
@@ -97,7 +141,8 @@ def parse(data, path=None, text=""):
         name: _device(checker, checker.table({name: table}, name, f"devices.{name}"), f"devices.{name}")
         for name, table in checker.table(data, "devices").items()
     }
-    return Config(daemon, defaults, devices, None if path is None else str(path))
+    settings = dataclasses.replace(base.daemon, **daemon) if base.daemon else DaemonSettings(**daemon)
+    return Config(settings, (*base.layers, Layer(defaults, devices)), None if path is None else str(path))
 
 
 class _Checker:
@@ -144,7 +189,7 @@ def _daemon(checker, table):
             values[key] = value
         else:
             values[key] = _number(checker, value, where, key, low=0.0)
-    return DaemonSettings(**values)
+    return values
 
 
 def _device(checker, table, section):

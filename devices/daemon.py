@@ -1,58 +1,67 @@
-"""The device daemon: finds devices, opens them as they appear, runs each through its pipeline
-and hands every event to the sinks (the bus publisher, a printer, the spacenavd server).
+"""The device daemon: asks every registered device plugin what is connected, opens each device as it
+appears, runs it through its pipeline and hands every event to the sinks (the bus publisher, a
+printer, the spacenavd server).
 
-Hotplug is by polling every ``scan_interval`` seconds (HID enumeration, serial port
-paths), so a device that appears is opened within a scan plus its handshake; one that
-vanishes is closed, reported, and opened again when it comes back. Nothing a device
-does (a read error, garbage, a plugin bug) stops the daemon.
+Hotplug is by polling: every ``scan_interval`` seconds each plugin's ``probe(config)`` says what is
+there (trackcore.device), so a device that appears is opened within a scan plus its handshake; one
+that vanishes is closed, reported, and opened again when it comes back. Nothing a device does (a
+read error, garbage, a plugin bug) stops the daemon.
 """
 
-import dataclasses
 import logging
-import os
 import select
 import signal
 import threading
 import time
 
-from .base import DeviceError
-from .config import Config, ConfigError, load
+from .config import ConfigError
 from .pipeline import Pipeline
-from .serial_probe import SerialTiming, open_serial, parse_serial_spec
-from .spacemouse import SpaceMouse
 from .spnav_server import SpnavServer
-from .trackball import Trackball
 from .workers import Mailbox, Worker
+from trackcore import plugins
+from trackcore.device import DeviceSpec
+from trackcore.errors import DeviceError
 from trackcore.input import InputEvent
 
 log = logging.getLogger("devices")
 
 MAX_RETRY = 8.0
+UNIT_SCALE = (1.0,) * 6
+
+
+def probed(cls, config):
+    """What the device plugin ``cls`` finds, by key; TypeError when it answers something else than specs."""
+    specs = list(cls.probe(config))
+    strays = [spec for spec in specs if not isinstance(spec, DeviceSpec)]
+    if strays:
+        raise TypeError(f"probe returned {strays[0]!r}, not a trackcore.device.DeviceSpec")
+    return {spec.key: spec for spec in specs}
 
 
 class Daemon:
-    """Runs the devices; ``sinks`` are callables taking each processed :class:`InputEvent`
-    (a sink with a ``tick()`` method also gets it called once per turn of the loop)."""
+    """Runs the devices the device plugins find; ``sinks`` are callables taking each processed
+    :class:`InputEvent` (a sink with a ``tick()`` method also gets it called once per turn of the loop).
 
-    def __init__(self, config=None, *, serial=(), trackball=(), sinks=(), hid_transport=None,
-                 config_path=None, spnav_socket=None, timing=None):
-        self.config = config or Config()
-        self.config_path = config_path
-        self.extra_serial = tuple(serial)
-        self.extra_trackball = tuple(trackball)
+    ``classes`` are the device plugins by name (default: every one registered); ``reread`` returns
+    the configuration again when SIGHUP asks for a reload (None: there is nothing to reread).
+    """
+
+    def __init__(self, config, *, sinks=(), classes=None, reread=None):
+        self.config = config
+        self.classes = dict(plugins.devices() if classes is None else classes)
+        self.reread = reread
         self.sinks = list(sinks)
-        self.transport = hid_transport
-        self.timing = timing or SerialTiming(startup_delay=self.config.daemon.startup_delay)
         self.mailbox = Mailbox()
         self.workers = {}
         self.devices = {}
         self.pipelines = {}
         self.retry = {}
+        self.probe_errors = {}
         self.repeat_due = {}
         self.next_scan = 0.0
         self.stopping = threading.Event()
         self.reload_requested = False
-        socket_path = spnav_socket if spnav_socket is not None else self.config.daemon.spnav_socket
+        socket_path = config.daemon.spnav_socket
         self.spnav = None
         if socket_path:
             try:
@@ -60,10 +69,6 @@ class Daemon:
             except OSError as error:
                 self.mailbox.close()
                 raise DeviceError(f"cannot serve spacenavd clients on {socket_path}: {error.strerror}") from None
-        self.serial_specs = self._serial_specs()
-
-    def _serial_specs(self):
-        return [parse_serial_spec(text) for text in (*self.config.daemon.serial, *self.extra_serial)]
 
     def identities(self):
         """The identities of the open devices, in the order they were opened."""
@@ -119,38 +124,33 @@ class Daemon:
     # -- devices coming and going -----------------------------------------------------------
 
     def scan(self):
-        """Start a worker for every device present and not yet open (respecting retry backoff)."""
+        """Ask every plugin what is connected: open what is new (respecting retry backoff), close what left."""
         now = time.monotonic()
-        wanted = {}
-        if self.config.daemon.hid:
-            try:
-                infos = SpaceMouse.probe(self.transport, self.config.daemon.hid_ids)
-            except Exception as error:  # enumeration failing must not stop the daemon
-                log.warning("HID enumeration failed: %s", error)
-                infos = []
-            for info in infos:
-                wanted[("hid", info["path"])] = self._hid_opener(info)
-        for port, protocol in self.serial_specs:
-            if os.path.exists(port):
-                wanted[("serial", port)] = self._serial_opener(port, protocol)
-        for spec in (*self.config.daemon.trackball, *self.extra_trackball):
-            if os.path.exists(spec.removeprefix("evdev:")):
-                wanted[("trackball", spec)] = lambda spec=spec: Trackball.open(spec)
-        for key in [k for k in self.devices if k[0] in ("hid", "trackball") and k not in wanted]:
-            self._lost(key, "no longer connected")
-        for key, opener in wanted.items():
-            if key in self.workers or self.retry.get(key, (0.0, 0))[0] > now:
+        for kind, cls in self.classes.items():
+            specs = self._probe(kind, cls)
+            if specs is None:
                 continue
-            worker = Worker(key, opener, self.mailbox)
-            self.workers[key] = worker
-            worker.start()
+            for key in [k for k in self.devices if k[0] == kind and k not in specs]:
+                self._lost(key, "no longer connected")
+            for key, spec in specs.items():
+                if key in self.workers or self.retry.get(key, (0.0, 0))[0] > now:
+                    continue
+                worker = Worker(key, lambda cls=cls, spec=spec: cls.open(spec, self.config.daemon), self.mailbox)
+                self.workers[key] = worker
+                worker.start()
 
-    def _hid_opener(self, info):
-        led = self.config.daemon.led
-        return lambda: SpaceMouse.open(info, self.transport, led=led, extra_ids=self.config.daemon.hid_ids)
-
-    def _serial_opener(self, port, protocol):
-        return lambda: open_serial(port, protocol, self.timing)
+    def _probe(self, kind, cls):
+        """The plugin's specs by key, or None when its probe failed (said once, until it works again)."""
+        try:
+            specs = probed(cls, self.config.daemon)
+        except Exception as error:  # a plugin's probe failing must not stop the daemon
+            message = f"{type(error).__name__}: {error}"
+            if self.probe_errors.get(kind) != message:
+                log.warning("%s: probe failed: %s", kind, message)
+            self.probe_errors[kind] = message
+            return None
+        self.probe_errors.pop(kind, None)
+        return specs
 
     def _handle(self, what, key, *rest):
         if what == "attach" and key not in self.workers:
@@ -186,7 +186,7 @@ class Daemon:
         self.retry.pop(key, None)
         identity = device.identity
         settings = self.config.settings_for(identity.device_id, device.name)
-        self.pipelines[identity.device_id] = Pipeline(settings, device.full_scale)
+        self.pipelines[identity.device_id] = Pipeline(settings, getattr(device, "full_scale", UNIT_SCALE))
         log.info("opened %s: %s on %s", identity.device_id, identity.name, identity.path)
         self._emit(self._notice("added", device, ""), identity)
 
@@ -197,9 +197,10 @@ class Daemon:
             worker.stop()
         if hasattr(device, "fileno"):
             device.close()
-        self.pipelines.pop(device.device_id, None)
-        self.repeat_due.pop(device.device_id, None)
-        log.warning("closed %s: %s", device.device_id, reason)
+        device_id = device.identity.device_id
+        self.pipelines.pop(device_id, None)
+        self.repeat_due.pop(device_id, None)
+        log.warning("closed %s: %s", device_id, reason)
         self._emit(self._notice("removed", device, reason), device.identity)
 
     def _back_off(self, key, error):
@@ -219,17 +220,18 @@ class Daemon:
     # -- events -----------------------------------------------------------------------------
 
     def _dispatch(self, device, event):
-        pipeline = self.pipelines[device.device_id]
+        device_id = device.identity.device_id
+        pipeline = self.pipelines[device_id]
         try:
             processed = pipeline.process(event)
         except Exception as error:  # a malformed event from a plugin is dropped, never fatal
-            log.warning("%s: event dropped: %s: %s", device.device_id, type(error).__name__, error)
+            log.warning("%s: event dropped: %s: %s", device_id, type(error).__name__, error)
             return
         if processed is None:
             return
         interval = pipeline.settings.repeat_interval_ms
         if processed.kind == "motion" and interval:
-            self.repeat_due[device.device_id] = time.monotonic() + interval / 1000.0
+            self.repeat_due[device_id] = time.monotonic() + interval / 1000.0
         self._emit(processed, device.identity)
 
     def _repeat(self, now):
@@ -243,7 +245,7 @@ class Daemon:
                 del self.repeat_due[device_id]
                 continue
             self.repeat_due[device_id] = now + interval / 1000.0
-            identity = next(d.identity for d in self.devices.values() if d.device_id == device_id)
+            identity = next(d.identity for d in self.devices.values() if d.identity.device_id == device_id)
             self._emit(event, identity)
 
     def _emit(self, event, identity):
@@ -261,21 +263,19 @@ class Daemon:
     # -- configuration ----------------------------------------------------------------------
 
     def reload(self):
-        """Read the configuration file again; an invalid file keeps the current configuration."""
-        if not self.config_path:
+        """Read the configuration again; an invalid file keeps the current configuration."""
+        if self.reread is None:
             return
         try:
-            config = load(self.config_path)
+            config = self.reread()
         except ConfigError as error:
             log.error("configuration not reloaded, keeping the previous one: %s", error)
             return
         self.config = config
-        self.serial_specs = self._serial_specs()
-        self.timing = dataclasses.replace(self.timing, startup_delay=config.daemon.startup_delay)
-        for key, device in list(self.devices.items()):
-            settings = config.settings_for(device.device_id, device.name)
-            self.pipelines[device.device_id].reconfigure(settings)
-        log.info("configuration reloaded from %s", self.config_path)
+        for device in self.devices.values():
+            settings = config.settings_for(device.identity.device_id, device.name)
+            self.pipelines[device.identity.device_id].reconfigure(settings)
+        log.info("configuration reloaded from %s", config.path or "the package's defaults")
 
     def close(self):
         """Stop every worker (each closes its device) and the spacenavd server."""

@@ -2,10 +2,12 @@
 
 import logging
 
-from .base import DeviceError, Identity, SerialDevice
+from .base import DeviceError, SerialDevice
+from .config import daemon_settings
 from .serial_port import SerialLink
-from .spaceball import serial_device_id
+from .serial_probe import present_ports, serial_device_id
 from . import magellan_protocol as proto
+from trackcore.device import Identity
 from trackcore.plugins import hookimpl
 
 log = logging.getLogger(__name__)
@@ -25,39 +27,40 @@ class Magellan(SerialDevice):
     full_scale = (1000.0,) * 6
 
     @classmethod
-    def probe(cls):
-        """Serial ports cannot be enumerated safely; Magellans are named in the configuration."""
-        return []
+    def probe(cls, config):
+        """The configured serial ports that exist and say ``:magellan``."""
+        return present_ports(cls.name, daemon_settings(config), ("magellan",))
 
     @classmethod
-    def open(cls, spec, *, reply_timeout=0.25, link=None):
-        """Open ``spec``, ask for the version and start the device, or raise DeviceError."""
-        owned = link is None
-        if owned:
-            link = SerialLink(spec, stopbits=2, rtscts=True)
-        else:
-            link.configure(stopbits=2, xonxoff=False, rtscts=True)
-        parser = proto.MagellanParser(source=spec)
+    def open(cls, spec, config):
+        """Open the port, ask for the version and start the device, or raise DeviceError."""
+        link = SerialLink(spec.path, stopbits=2, rtscts=True)
+        try:
+            return cls.handshake(link, daemon_settings(config))
+        except DeviceError:
+            link.close()
+            raise
+
+    @classmethod
+    def handshake(cls, link, config):
+        """Switch the link to 8N2 RTS/CTS, send vQ, wait ``magellan_reply`` s for the version, start up."""
+        link.configure(stopbits=2, xonxoff=False, rtscts=True)
+        parser = proto.MagellanParser(source=link.path)
         versions = []
 
         def listen(chunk):
             versions.extend(p.text for p in parser.feed(chunk) if isinstance(p, proto.Version))
             return bool(versions)
 
-        try:
-            link.write(proto.QUERY_VERSION)
-            link.read_for(reply_timeout, listen)
-            if not versions:
-                raise DeviceError(f"{spec}: no Magellan answered vQ within {reply_timeout:g} s")
-            for command in proto.START:
-                link.write(command)
-        except DeviceError:
-            if owned:
-                link.close()
-            raise
+        link.write(proto.QUERY_VERSION)
+        link.read_for(config.magellan_reply, listen)
+        if not versions:
+            raise DeviceError(f"{link.path}: no Magellan answered vQ within {config.magellan_reply:g} s")
+        for command in proto.START:
+            link.write(command)
         name, buttons, devtype = proto.model_from_version(versions[0])
-        identity = Identity(serial_device_id(cls.name, spec), spec, name, buttons, devtype)
-        log.info("%s: %s (%d buttons): %s", spec, name, buttons, versions[0])
+        identity = Identity(serial_device_id(cls.name, link.path), link.path, name, buttons, devtype)
+        log.info("%s: %s (%d buttons): %s", link.path, name, buttons, versions[0])
         return cls(link, identity, parser)
 
     def _handle(self, packet):

@@ -1,22 +1,11 @@
-"""Which protocol speaks on a serial port: Spaceball first, then Magellan, as spacenavd tries them."""
+"""Serial ports as the user names them (``PORT[:spaceball|magellan]``): they are never guessed."""
 
-from dataclasses import dataclass
+import os
 
-from .base import DeviceError
-from .magellan import Magellan
-from .serial_port import SerialLink
-from .spaceball import Spaceball
+from trackcore.device import DeviceSpec
+from trackcore.errors import DeviceError
 
 PROTOCOLS = ("spaceball", "magellan")
-
-
-@dataclass(frozen=True)
-class SerialTiming:
-    """How long the handshakes wait: the defaults are spacenavd's."""
-
-    startup_delay: float = 1.0
-    spaceball_reply: float = 2.0
-    magellan_reply: float = 0.25
 
 
 def parse_serial_spec(text):
@@ -29,21 +18,17 @@ def parse_serial_spec(text):
     return text, None
 
 
-def open_serial(port, protocol=None, timing=SerialTiming()):
-    """Open the device on ``port`` with ``protocol``, or find which one answers."""
-    if protocol == "magellan":
-        return Magellan.open(port, reply_timeout=timing.magellan_reply)
-    link = SerialLink(port, stopbits=1, xonxoff=True)
-    try:
-        return Spaceball.open(
-            port, startup_delay=timing.startup_delay, reply_timeout=timing.spaceball_reply, link=link
-        )
-    except DeviceError as spaceball_error:
-        if protocol == "spaceball":
-            link.close()
-            raise
-        try:
-            return Magellan.open(port, reply_timeout=timing.magellan_reply, link=link)
-        except DeviceError:
-            link.close()
-            raise DeviceError(f"{port}: neither a Spaceball nor a Magellan answered ({spaceball_error})") from None
+def present_ports(kind, config, protocols, name=""):
+    """Specs of ``kind`` for the configured ports that exist and name one of ``protocols`` (None: not said)."""
+    found = []
+    for text in config.serial:
+        port, protocol = parse_serial_spec(text)
+        if protocol in protocols and os.path.exists(port):
+            device_id = serial_device_id(protocol, port) if protocol else None
+            found.append(DeviceSpec(kind, port, name, device_id, protocol))
+    return found
+
+
+def serial_device_id(kind, path):
+    """``spaceball-ttyS0``: the kind and the port's file name."""
+    return f"{kind}-{os.path.basename(path)}"

@@ -1,20 +1,30 @@
-"""``track devices``: the daemon as a command, with its sinks (bus, printed lines) and ``--list``."""
+"""``track devices``: the daemon as a command, with its sinks (bus, printed lines) and ``--list``.
 
-import dataclasses
+This module is the daemon's own plugin (entry point ``device_daemon``): it answers the hook
+``trackcore_device_daemon``, so ``trackcore`` reaches the daemon without importing this package,
+and the daemon itself knows the devices only through ``plugins.devices()``.
+"""
+
 import json
 import logging
 import os
 import signal
 import sys
-from pathlib import Path
 
-from .base import DeviceError
-from .config import Config, load
-from .daemon import Daemon
+from .config import builtin, load
 from .serial_probe import parse_serial_spec
-from .spacemouse import SpaceMouse
+from trackcore import plugins
+from trackcore.plugins import hookimpl
 
-DEFAULT_CONFIG = Path("configs") / "devices.toml"
+ENVIRONMENT = "TRACK_DEVICES_CONFIG"
+
+log = logging.getLogger("devices")
+
+
+@hookimpl
+def trackcore_device_daemon():
+    """``serve``, for ``track devices``."""
+    return serve
 
 
 def printer(as_json):
@@ -34,55 +44,70 @@ def printer(as_json):
     return show
 
 
-def configuration(path):
-    if path:
-        return load(path), str(path)
-    if DEFAULT_CONFIG.exists():
-        return load(DEFAULT_CONFIG), str(DEFAULT_CONFIG)
-    return Config(), None
+def configuration(options):
+    """The settings in force: the package's defaults, the settings file (``--config``, else
+    ``$TRACK_DEVICES_CONFIG``), then the flags of ``options`` (a :class:`trackcore.device.DaemonOptions`)."""
+    path = options.config or os.environ.get(ENVIRONMENT)
+    config = load(path) if path else builtin()
+    for text in options.serial:
+        parse_serial_spec(text)
+    changes = {"serial": (*config.daemon.serial, *options.serial),
+               "trackball": (*config.daemon.trackball, *options.trackball)}
+    if not options.hid:
+        changes["hid"] = False
+    if not options.bus:
+        changes["bus"] = False
+    if options.spnav_socket is not None:
+        changes["spnav_socket"] = options.spnav_socket
+    return config.with_daemon(**changes)
 
 
-def listing(config, serial):
-    """What is connected now: HID devices found, serial ports configured (present or not)."""
+def listing(config, classes):
+    """What every device plugin finds connected now, then the configured serial ports none found."""
+    from .daemon import probed
+
     found = []
-    if config.daemon.hid:
-        for info in SpaceMouse.probe(extra_ids=config.daemon.hid_ids):
-            path = info["path"].decode(errors="replace") if isinstance(info["path"], bytes) else info["path"]
-            found.append({"device": info["device_id"], "kind": "spacemouse", "path": path,
-                          "name": info.get("product_string") or ""})
-    for text in (*config.daemon.serial, *serial):
+    for kind, cls in sorted(classes.items()):
+        try:
+            specs = probed(cls, config.daemon).values()
+        except Exception as error:  # a plugin's probe failing is said, and the others are listed
+            log.warning("%s: probe failed: %s: %s", kind, type(error).__name__, error)
+            continue
+        found += [{"device": spec.device_id, "kind": spec.kind, "path": spec.path, "name": spec.name,
+                   "connected": True} for spec in specs]
+    seen = {entry["path"] for entry in found}
+    for text in config.daemon.serial:
         port, protocol = parse_serial_spec(text)
-        found.append({"device": None, "kind": protocol or "serial", "path": port,
-                      "name": "present" if os.path.exists(port) else "missing"})
+        if port not in seen:
+            found.append({"device": None, "kind": protocol or "serial", "path": port, "name": "",
+                          "connected": False})
     return found
 
 
 def serve(options):
-    """Run the daemon as asked by the ``track devices`` options; returns the exit code."""
+    """Run the daemon as ``options`` (a :class:`trackcore.device.DaemonOptions`) ask; the exit code."""
+    from .daemon import Daemon
+
     logging.basicConfig(format="track devices: %(message)s", level=logging.WARNING if options.quiet else logging.INFO)
-    config, config_path = configuration(options.config)
-    for text in options.serial:
-        parse_serial_spec(text)
-    if options.no_hid:
-        config = dataclasses.replace(config, daemon=dataclasses.replace(config.daemon, hid=False))
-    if options.list:
-        for entry in listing(config, options.serial):
-            print(json.dumps(entry) if options.json else f"{entry['kind']:<11} {entry['path']:<24} {entry['name']}")
+    config = configuration(options)
+    classes = plugins.devices()
+    if options.list_only:
+        for entry in listing(config, classes):
+            state = "found" if entry["connected"] else "missing"
+            print(json.dumps(entry) if options.output == "json"
+                  else f"{entry['kind']:<11} {entry['path']:<24} {state:<8} {entry['name']}".rstrip())
         return 0
-    sinks = []
-    if options.print or options.json:
-        sinks.append(printer(options.json))
+    sinks = [printer(options.output == "json")] if options.output else []
     bus = None
-    if config.daemon.bus and not options.no_bus:
+    if config.daemon.bus:
         from trackcore.bus import config as bus_config
         from .bus_sink import BusSink
 
         bus = bus_config.load(options.pub, None)
         sinks.append(BusSink(config=bus))
     try:
-        daemon = Daemon(config, serial=options.serial, trackball=options.trackball, sinks=sinks,
-                        config_path=config_path, spnav_socket=options.spnav_socket)
-    except DeviceError:
+        daemon = Daemon(config, sinks=sinks, classes=classes, reread=lambda: configuration(options))
+    except Exception:
         for sink in sinks:
             getattr(sink, "close", lambda: None)()
         raise
@@ -92,7 +117,8 @@ def serve(options):
 
         pointer = ViewerPointer(daemon.mailbox, bus)
     signal.signal(signal.SIGINT, lambda *_: daemon.stop())
-    logging.getLogger("devices").info("running (SIGHUP reloads %s; Ctrl-C stops)", config_path or "the built-in defaults")
+    log.info("running %s (SIGHUP reloads %s; Ctrl-C stops)", ", ".join(sorted(classes)) or "no device plugin",
+             config.path or "the settings")
     try:
         daemon.run()
     finally:

@@ -2,8 +2,10 @@
 
 import logging
 
-from .base import Device, DeviceError, DeviceGone, Identity
+from .base import Device, DeviceError, DeviceGone
+from .config import daemon_settings
 from . import hid_reports
+from trackcore.device import DeviceSpec, Identity
 from trackcore.plugins import hookimpl
 
 log = logging.getLogger(__name__)
@@ -40,7 +42,8 @@ def device_ids(infos):
 class SpaceMouse(Device):
     """3Dconnexion USB/Bluetooth devices (SpaceNavigator, SpaceMouse, SpacePilot...) through hidapi.
 
-    Opened by path; ``read`` waits at most ``timeout`` seconds.
+    Opened by path through ``transport`` (hidapi; tests bind a subclass to a fake); ``read`` waits at
+    most ``timeout`` seconds.
     """
 
     name = "spacemouse"
@@ -56,34 +59,35 @@ class SpaceMouse(Device):
         self.battery = None
 
     @classmethod
-    def probe(cls, transport=None, extra_ids=()):
-        """hidapi entries of the connected 6-DOF devices, one per path, each with its ``device_id``."""
-        transport = transport or cls.transport
+    def probe(cls, config):
+        """The connected 6-DOF devices, one per HID path, each with its ``device_id`` (none when ``hid`` is off)."""
+        config = daemon_settings(config)
+        if not config.hid:
+            return []
         found = {}
-        for info in transport.enumerate():
-            if hid_reports.model_of(info, extra_ids) is not None:
+        for info in cls.transport.enumerate():
+            if hid_reports.model_of(info, config.hid_ids) is not None:
                 found.setdefault(info["path"], info)
         ids = device_ids(found.values())
-        return [dict(info, device_id=ids[path]) for path, info in found.items()]
+        return [DeviceSpec(cls.name, _shown(path), info.get("product_string") or "", ids[path], info)
+                for path, info in found.items()]
 
     @classmethod
-    def open(cls, spec, transport=None, led=True, extra_ids=()):
-        """Open the device described by ``spec`` (an entry of ``probe()``)."""
-        transport = transport or cls.transport
-        model = hid_reports.model_of(spec, extra_ids)
+    def open(cls, spec, config):
+        """Open the device of ``spec`` (its ``details`` are hidapi's entry); the LED lights if ``led``."""
+        config = daemon_settings(config)
+        info = spec.details
+        model = hid_reports.model_of(info, config.hid_ids)
         if model is None:
-            raise DeviceError(f"{spec['path']!r}: not a 3Dconnexion 6-DOF device")
+            raise DeviceError(f"{spec.path}: not a 3Dconnexion 6-DOF device")
         try:
-            handle = transport.open(spec["path"])
+            handle = cls.transport.open(info["path"])
         except (OSError, IOError, ValueError) as error:
-            raise DeviceError(f"{_shown(spec['path'])}: cannot open HID device: {error}") from None
-        identity = Identity(
-            spec.get("device_id") or device_ids([spec])[spec["path"]],
-            _shown(spec["path"]), model.name, model.button_count, model.devtype,
-            (spec["vendor_id"], spec["product_id"]),
-        )
-        device = cls(handle, identity, model, led)
-        if led:
+            raise DeviceError(f"{spec.path}: cannot open HID device: {error}") from None
+        identity = Identity(spec.device_id or device_ids([info])[info["path"]], spec.path, model.name,
+                            model.button_count, model.devtype, (info["vendor_id"], info["product_id"]))
+        device = cls(handle, identity, model, config.led)
+        if config.led:
             device._write(LED_ON)
         return device
 
@@ -139,10 +143,3 @@ def _shown(path):
 def trackcore_devices():
     return [SpaceMouse]
 
-
-@hookimpl
-def trackcore_device_daemon():
-    """The device daemon's entry point: ``track devices`` reaches it through the plugin manager."""
-    from .service import serve
-
-    return serve

@@ -10,10 +10,13 @@ Spaceball frame (+z away), so z components change sign.
 """
 
 import math
+import os
 import queue
 from dataclasses import dataclass
 
-from .base import Device, DeviceError, DeviceGone, Identity
+from .base import Device, DeviceError, DeviceGone
+from .config import daemon_settings
+from trackcore.device import DeviceSpec, Identity
 from trackcore.plugins import hookimpl
 
 #: Linux input codes (linux/input-event-codes.h) the evdev source understands.
@@ -76,27 +79,19 @@ class Trackball(Device):
         self._next_buttons = self._next_shift = None
 
     @classmethod
-    def probe(cls):
-        """Pointer devices evdev can see (nothing when the optional evdev package is missing)."""
-        try:
-            import evdev
-        except ImportError:
-            return []
-        found = []
-        for path in evdev.list_devices():
-            capabilities = evdev.InputDevice(path).capabilities()
-            if {REL_X, REL_Y} <= set(capabilities.get(EV_REL, [])):
-                found.append(f"evdev:{path}")
-        return found
+    def probe(cls, config):
+        """The configured pointer devices (``trackball`` setting) that exist; none is guessed."""
+        specs = daemon_settings(config).trackball
+        return [DeviceSpec(cls.name, spec) for spec in specs if os.path.exists(spec.removeprefix("evdev:"))]
 
     @classmethod
-    def open(cls, spec="pointer", gain=1.0):
-        """``pointer`` (events come through ``pointer()``) or ``evdev:/dev/input/eventN``."""
-        if spec == "pointer":
-            return cls(Identity("trackball", "pointer", "Trackball emulation (pointer)", 0), gain)
-        if not spec.startswith("evdev:"):
-            raise DeviceError(f"trackball {spec!r}: expected 'pointer' or 'evdev:/dev/input/eventN'")
-        path = spec[len("evdev:"):]
+    def open(cls, spec, config):
+        """``pointer`` (events come through ``pointer()``; the spec may name its id) or ``evdev:/dev/input/eventN``."""
+        if spec.path == "pointer":
+            return cls(Identity(spec.device_id or "trackball", "pointer", spec.name or "Trackball emulation (pointer)"))
+        if not spec.path.startswith("evdev:"):
+            raise DeviceError(f"trackball {spec.path!r}: expected 'pointer' or 'evdev:/dev/input/eventN'")
+        path = spec.path[len("evdev:"):]
         try:
             import evdev
 
@@ -106,7 +101,7 @@ class Trackball(Device):
         except OSError as error:
             raise DeviceError(f"{path}: cannot open input device: {error.strerror}") from None
         name = path.rsplit("/", 1)[-1]
-        return cls(Identity(f"trackball-{name}", path, f"Trackball emulation ({source.name})", 0), gain, source)
+        return cls(Identity(f"trackball-{name}", path, f"Trackball emulation ({source.name})", 0), source=source)
 
     def pointer(self, x, y, buttons, shift=False, wheel=0.0):
         """A pointer event from a viewer (thread-safe): position in [-1, 1], buttons bit 0 = first."""

@@ -10,7 +10,8 @@ import logging
 import os
 import threading
 
-from .base import DeviceError
+from trackcore.device import Identity
+from trackcore.errors import DeviceError
 
 log = logging.getLogger(__name__)
 
@@ -71,6 +72,7 @@ class Worker(threading.Thread):
     def run(self):
         try:
             device = self.opener()
+            _check(device)
         except DeviceError as error:
             self.mailbox.put("failed", self.key, error)
             return
@@ -99,3 +101,12 @@ class Worker(threading.Thread):
 
     def stop(self):
         self.stopping.set()
+
+
+def _check(device):
+    """Refuse, as a failed open, a device that lacks what the daemon uses (a plugin's bug)."""
+    missing = [member for member in ("name", "read", "close") if not hasattr(device, member)]
+    if missing or not isinstance(getattr(device, "identity", None), Identity):
+        lacking = ", ".join(missing or ["an identity (trackcore.device.Identity)"])
+        getattr(device, "close", lambda: None)()
+        raise DeviceError(f"{type(device).__name__} is not a device: it lacks {lacking}")

@@ -30,12 +30,13 @@ class Processes:
         self.env = env
         self.started = []
 
-    def start(self, *args, env=None):
-        """Start ``track ARGS``; its stdout lines go to ``process.lines``, stderr to ``process.errors``."""
+    def start(self, *args, env=None, track=None, cwd=ROOT):
+        """Start ``track ARGS`` (``track``: the command, default this interpreter's trackcore.cli) in ``cwd``;
+        its stdout lines go to ``process.lines``, stderr to ``process.errors``."""
         process = subprocess.Popen(
-            [sys.executable, "-m", "trackcore.cli", *map(str, args)],
+            [*(track or [sys.executable, "-m", "trackcore.cli"]), *map(str, args)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
-            env={**self.env, **(env or {})}, cwd=ROOT)
+            env={**self.env, **(env or {})}, cwd=cwd)
         process.lines, process.errors = queue.Queue(), []
         threading.Thread(target=_pump, args=(process.stdout, process.lines.put), daemon=True).start()
         threading.Thread(target=_pump, args=(process.stderr, process.errors.append), daemon=True).start()
@@ -78,6 +79,15 @@ def wait_until(predicate, timeout, step=0.02):
             return True
         time.sleep(step)
     return predicate()
+
+
+def receive_until(subscriber, messages, predicate, timeout):
+    """Append what ``subscriber`` receives to ``messages`` until one satisfies ``predicate``; True if one did."""
+    def arrived():
+        messages.extend(subscriber.messages(0.1))
+        return any(predicate(m) for m in messages)
+
+    return wait_until(arrived, timeout)
 
 
 def synthetic_skeleton(figure, dofs):

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from bus_helpers import ROOT
+from bus_helpers import ROOT, receive_until, wait_until
 from devices_helpers import emulators
 from trackcore.bus import Subscriber
 
@@ -51,7 +51,7 @@ def test_bad_input_is_one_line_without_traceback(tmp_path):
         assert "Traceback" not in result.stderr
 
 
-def test_printed_events_and_sighup_reload(tmp_path, processes):  # noqa: F811
+def test_printed_events_and_sighup_reload(tmp_path, processes):
     config = tmp_path / "devices.toml"
     config.write_text(CONFIG.format(1.0))
     device = emulators.spaceball()
@@ -63,12 +63,12 @@ def test_printed_events_and_sighup_reload(tmp_path, processes):  # noqa: F811
         assert next_json(daemon, "motion")["motion"] == [100, -100, 256, 0, 0, 1]
         config.write_text(CONFIG.format(2.0))
         daemon.send_signal(signal.SIGHUP)
-        time.sleep(0.5)
+        assert wait_until(lambda: "configuration reloaded from" in "".join(daemon.errors), 5)
         device.write(D1)
         assert next_json(daemon, "motion")["motion"] == [200, -200, 512, 0, 0, 2]
         config.write_text("[defaults]\nsensitivity = 'loud'\n")
         daemon.send_signal(signal.SIGHUP)
-        time.sleep(0.5)
+        assert wait_until(lambda: "configuration not reloaded" in "".join(daemon.errors), 5)
         device.write(D1)
         assert next_json(daemon, "motion")["motion"] == [200, -200, 512, 0, 0, 2]
         assert processes.stop(daemon) == 0
@@ -79,7 +79,7 @@ def test_printed_events_and_sighup_reload(tmp_path, processes):  # noqa: F811
         device.close()
 
 
-def test_input_messages_reach_a_subscriber_through_a_real_broker(tmp_path, broker, bus_config, processes):  # noqa: F811
+def test_input_messages_reach_a_subscriber_through_a_real_broker(tmp_path, broker, bus_config, processes):
     config = tmp_path / "devices.toml"
     config.write_text(CONFIG.format(1.0))
     device = emulators.spaceball()
@@ -88,14 +88,10 @@ def test_input_messages_reach_a_subscriber_through_a_real_broker(tmp_path, broke
         with Subscriber(["input/"], bus_config) as subscriber:
             daemon = processes.start("devices", "--config", config, "--serial", device.port)
             messages = []
-            deadline = time.monotonic() + 8
-            while not any(m["kind"] == "added" for m in messages) and time.monotonic() < deadline:
-                messages += list(subscriber.messages(0.2))
-            assert any(m.topic == f"input/{name}" and m["kind"] == "added" for m in messages), daemon.errors
+            added = lambda m: m.topic == f"input/{name}" and m["kind"] == "added"  # noqa: E731
+            assert receive_until(subscriber, messages, added, 8), daemon.errors
             device.write(D1 + bytes.fromhex("4B 01 01 0D"))
-            deadline = time.monotonic() + 5
-            while not any(m["kind"] == "button" for m in messages) and time.monotonic() < deadline:
-                messages += list(subscriber.messages(0.2))
+            assert receive_until(subscriber, messages, lambda m: m["kind"] == "button", 5), daemon.errors
             motion = next(m for m in messages if m["kind"] == "motion")
             button = next(m for m in messages if m["kind"] == "button")
             assert motion.topic == f"input/{name}" and motion["device"] == name
@@ -112,10 +108,10 @@ def test_list_shows_configured_ports_and_whether_they_are_present(tmp_path):
                    "--config", str(ROOT / "configs" / "devices.toml"))
     assert result.returncode == 0, result.stderr
     entries = [json.loads(line) for line in result.stdout.splitlines()]
-    assert {"device": None, "kind": "magellan", "path": f"{tmp_path}/ttyNONE", "name": "missing"} in entries
+    assert {"device": None, "kind": "magellan", "path": f"{tmp_path}/ttyNONE", "name": "", "connected": False} in entries
 
 
-def test_pointer_events_from_a_viewer_drive_the_trackball(tmp_path, broker, bus_config, processes):  # noqa: F811
+def test_pointer_events_from_a_viewer_drive_the_trackball(tmp_path, broker, bus_config, processes):
     from trackcore.bus import Publisher
 
     config = tmp_path / "devices.toml"
@@ -126,14 +122,10 @@ def test_pointer_events_from_a_viewer_drive_the_trackball(tmp_path, broker, bus_
         viewer.send("control/devices", {"set": {"pointer": {"x": 0.0, "y": 0.0, "buttons": 1}}})
         viewer.send("control/devices", {"set": {"pointer": {"x": 0.5, "y": 0.0, "buttons": 9, "shift": "no"}}})
         messages = []
-        deadline = time.monotonic() + 5
-        while not any(m["kind"] == "added" for m in messages) and time.monotonic() < deadline:
-            messages += list(subscriber.messages(0.2))
-        assert any(m.topic == "input/trackball-viewer" for m in messages), daemon.errors
+        added = lambda m: m.topic == "input/trackball-viewer" and m["kind"] == "added"  # noqa: E731
+        assert receive_until(subscriber, messages, added, 5), daemon.errors
         viewer.send("control/devices", {"set": {"pointer": {"x": 0.1, "y": 0.0, "buttons": 1}}})
-        deadline = time.monotonic() + 5
-        while not any(m["kind"] == "motion" for m in messages) and time.monotonic() < deadline:
-            messages += list(subscriber.messages(0.2))
+        assert receive_until(subscriber, messages, lambda m: m["kind"] == "motion", 5), daemon.errors
         motion = next(m for m in messages if m["kind"] == "motion")
         assert motion["device"] == "trackball-viewer"
         assert motion["motion"][4] > 0.09 and motion["motion"][:3] == [0, 0, 0]

@@ -5,7 +5,8 @@ import time
 
 import pytest
 
-from trackcore_devices.config import DeviceSettings
+from bus_helpers import wait_until
+from trackcore_devices.config import builtin, load
 from trackcore_devices.daemon import Daemon
 from devices_helpers import emulators
 from devices_helpers.running import Collector, config, daemon, running
@@ -20,8 +21,8 @@ SINGLE = bytes.fromhex("01 2C 01 00 00 A2 FE 00 00 00 00 5E 01")
 def test_hid_device_appears_vanishes_and_comes_back_within_2_s():
     hub = emulators.FakeHid()
     events = Collector()
-    with running(daemon(events, hid=hub)):
-        time.sleep(0.3)
+    with running(daemon(events, hid=hub)) as running_daemon:
+        assert wait_until(lambda: running_daemon.next_scan > 0, 2.0)  # a first scan found nothing
         assert events.of("added") == []
         hub.plug(NAV, 0x046D, 0xC626, "SpaceNavigator")
         plugged = time.monotonic()
@@ -84,41 +85,40 @@ def test_repeat_interval_resends_a_held_puck_in_milliseconds():
     hub = emulators.FakeHid()
     hub.plug(WIRELESS, 0x256F, 0xC62E)
     events = Collector()
-    cfg = config(hid=True, defaults={"dead_zone": (0.0,) * 6, "repeat_interval_ms": 50})
-    with running(daemon(events, hid=hub, cfg=cfg)):
-        events.wait_for(lambda e: e.kind == "added")
+    cfg = config(hid=True, defaults={"dead_zone": 0, "repeat_interval_ms": 50})
+    with running(daemon(events, hid=hub, cfg=cfg)) as running_daemon:
+        (added,) = events.wait_for(lambda e: e.kind == "added")
         hub.send(WIRELESS, SINGLE)
-        events.wait_for(lambda e: e.kind == "motion")
-        time.sleep(0.4)
-        held = len(events.of("motion"))
-        assert 3 <= held <= 10, held  # one real, then one every 50 ms (spacenavd would repeat every 50 µs)
+        held = events.wait_count(lambda e: e.kind == "motion", 5)
+        assert len(held) >= 5 and {m.motion for m in held} == {held[0].motion}
+        gaps = [(b.stamp - a.stamp) / 1e9 for a, b in zip(held, held[1:])]
+        assert min(gaps) >= 0.045, gaps  # one every 50 ms (spacenavd would repeat every 50 µs)
         hub.send(WIRELESS, bytes([1]) + bytes(12))
-        time.sleep(0.2)
-        settled = len(events.of("motion"))
-        time.sleep(0.2)
-        assert len(events.of("motion")) == settled  # at rest: no repeats
+        (rest,) = events.wait_for(lambda e: e.kind == "motion" and not any(e.motion))
+        assert wait_until(lambda: added.device not in running_daemon.repeat_due, 2.0)
+        assert events.of("motion")[-1] is rest  # at rest: the repeats stopped
 
 
 def test_sighup_reload_applies_a_valid_file_and_keeps_the_previous_one_on_error(tmp_path, caplog):
     path = tmp_path / "devices.toml"
     path.write_text("[daemon]\nhid = true\nscan_interval = 0.2\n[defaults]\ndead_zone = 0\nsensitivity = 1.0\n")
-    from trackcore_devices.config import load
-
     hub = emulators.FakeHid()
     hub.plug(WIRELESS, 0x256F, 0xC62E)
     events = Collector()
-    running_daemon = Daemon(load(path), sinks=[events], hid_transport=hub, config_path=path)
+    running_daemon = Daemon(load(path), sinks=[events], classes={"spacemouse": hub.spacemouse()},
+                            reread=lambda: load(path))
     with running(running_daemon):
-        events.wait_for(lambda e: e.kind == "added")
+        (added,) = events.wait_for(lambda e: e.kind == "added")
+        sensitivity = lambda: running_daemon.pipelines[added.device].settings.sensitivity  # noqa: E731
         path.write_text("[daemon]\nhid = true\n[defaults]\ndead_zone = 0\nsensitivity = 2.0\n")
         running_daemon.request_reload()
-        time.sleep(0.2)
+        assert wait_until(lambda: sensitivity() == 2.0, 2.0)
         hub.send(WIRELESS, SINGLE)
         assert events.wait_count(lambda e: e.kind == "motion", 1)[0].motion[0] == 600.0
         path.write_text("[defaults]\nsensitivity = \"loud\"\n")
         with caplog.at_level(logging.ERROR):
             running_daemon.request_reload()
-            time.sleep(0.2)
+            assert wait_until(lambda: "keeping the previous one" in caplog.text, 2.0)
         hub.send(WIRELESS, bytes.fromhex("01 0A 00 00 00 00 00 00 00 00 00 00 00"))
         assert events.wait_count(lambda e: e.kind == "motion", 2)[1].motion[0] == 20.0
     assert "keeping the previous one" in caplog.text and "devices.toml:2" in caplog.text
@@ -128,8 +128,7 @@ def test_config_per_device_id_applies_to_that_device_only():
     hub = emulators.FakeHid()
     hub.plug(NAV, 0x046D, 0xC626)
     hub.plug(WIRELESS, 0x256F, 0xC62E)
-    cfg = config(hid=True)
-    cfg.devices["spacemouse-256f-c62e"] = {"invert": (True,) + (False,) * 5}
+    cfg = config(hid=True, devices={"spacemouse-256f-c62e": {"invert": ["tx"]}})
     events = Collector()
     with running(daemon(events, hid=hub, cfg=cfg)):
         events.wait_count(lambda e: e.kind == "added", 2)
@@ -137,4 +136,4 @@ def test_config_per_device_id_applies_to_that_device_only():
         hub.send(WIRELESS, bytes.fromhex("01 0A 00 00 00 00 00 00 00 00 00 00 00"))
         motions = {m.device: m.motion[0] for m in events.wait_count(lambda e: e.kind == "motion", 2)}
         assert motions == {"spacemouse-046d-c626": 10.0, "spacemouse-256f-c62e": -10.0}
-    assert DeviceSettings().dead_zone == (2.0,) * 6
+    assert builtin().settings_for("spacemouse-256f-c62e", "spacemouse").invert == (False,) * 6

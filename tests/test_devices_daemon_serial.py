@@ -7,9 +7,13 @@ import time
 
 import pytest
 
-from trackcore_devices.base import DeviceError
+from bus_helpers import wait_until
+from trackcore.device import DeviceSpec
+from trackcore.errors import DeviceError
+from trackcore_devices.magellan import Magellan
 from trackcore_devices.magellan_protocol import encode_axes
-from trackcore_devices.serial_probe import open_serial, parse_serial_spec
+from trackcore_devices.serial_probe import parse_serial_spec
+from trackcore_devices.spaceball import Spaceball
 from devices_helpers import emulators
 from devices_helpers.running import FAST, Collector, daemon, running
 
@@ -17,6 +21,12 @@ EXAMPLE_1 = bytes.fromhex("44 00 10 00 64 FF 9C 01 00 00 00 00 00 00 01 0D")
 EXAMPLE_2 = bytes.fromhex("44 02 00 00 5E 4D 5E 51 00 FF FF 00 5E 5E 00 5E 53 FE D4 0D")
 AXES_1 = (100, -100, 256, 0, 0, 1)
 AXES_2 = (13, 4352, -1, 94, 19, -300)
+
+
+def open_port(port, protocol=None):
+    """The built-in serial plugin for ``protocol`` opens ``port`` as the daemon would (None: probed)."""
+    plugin = Magellan if protocol == "magellan" else Spaceball
+    return plugin.open(DeviceSpec(plugin.name, port, details=protocol), FAST)
 
 
 def opened(events, timeout=3.0):
@@ -69,10 +79,7 @@ def test_an_at_1_mid_stream_re_initialises_the_spaceball():
             opened(events)
             device.wait_received(b"\rCB\rMSSV\rk\r")
             device.write(b"@1 Spaceball alive and well after a poweron reset.\r@2 Firmware version 2.63 created\r")
-            deadline = time.monotonic() + 2
-            while bytes(device.received).count(b"\rCB\rMSSV\rk\r") < 2 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert bytes(device.received).count(b"\rCB\rMSSV\rk\r") == 2
+            assert wait_until(lambda: bytes(device.received).count(b"\rCB\rMSSV\rk\r") == 2, 2.0)
             device.write(EXAMPLE_1)
             assert events.wait_for(lambda e: e.kind == "motion")[0].raw == AXES_1
     finally:
@@ -83,7 +90,7 @@ def test_a_spaceball_that_announced_itself_before_the_reset_is_detected():
     device = emulators.spaceball(answer_reset=False)
     try:
         device.write(emulators.SPACEBALL_HELLO.replace(b"{firmware}", b"2.63"))
-        spaceball = open_serial(device.port, "spaceball", FAST)
+        spaceball = open_port(device.port, "spaceball")
         assert spaceball.identity.name == "Spaceball 3003/3003C"
         spaceball.close()
     finally:
@@ -155,7 +162,7 @@ def test_silent_port_is_a_clear_error():
     device = emulators.PtyDevice()
     try:
         with pytest.raises(DeviceError, match="neither a Spaceball nor a Magellan"):
-            open_serial(device.port, None, FAST)
+            open_port(device.port)
     finally:
         device.close()
 
@@ -171,9 +178,8 @@ def test_a_pty_that_disappears_and_comes_back(tmp_path):
             device.unplug()
             removed = events.wait_for(lambda e: e.kind == "removed", 2.0, "device closed")[0]
             assert removed.device == first.device
-            assert re.search(r"ttySPACEBALL: (port closed|read error)", removed.info["reason"])
+            assert re.search(r"ttySPACEBALL: (port closed|read error)|no longer connected", removed.info["reason"])
             assert not os.path.exists(link)
-            time.sleep(0.3)
             device.replug()
             replugged = time.monotonic()
             again = events.wait_count(lambda e: e.kind == "added", 2, timeout=2.0)
@@ -189,12 +195,12 @@ def test_link_settings_reach_the_port():
     spaceball = emulators.spaceball()
     magellan = emulators.magellan()
     try:
-        opened_spaceball = open_serial(spaceball.port, "spaceball", FAST)
+        opened_spaceball = open_port(spaceball.port, "spaceball")
         iflag, _, cflag, _, ispeed, _, _ = termios.tcgetattr(spaceball.slave)
         assert iflag & termios.IXON and iflag & termios.IXOFF
         assert not cflag & termios.CSTOPB and not cflag & termios.CRTSCTS
         assert cflag & termios.CSIZE == termios.CS8 and ispeed == termios.B9600
-        opened_magellan = open_serial(magellan.port, "magellan", FAST)
+        opened_magellan = open_port(magellan.port, "magellan")
         iflag, _, cflag, _, ispeed, _, _ = termios.tcgetattr(magellan.slave)
         assert cflag & termios.CSTOPB and cflag & termios.CRTSCTS and not iflag & termios.IXON
         assert ispeed == termios.B9600
@@ -208,7 +214,7 @@ def test_link_settings_reach_the_port():
 def test_a_magellan_found_by_probing_after_the_spaceball_probe_fails():
     device = emulators.magellan()
     try:
-        found = open_serial(device.port, None, FAST)
+        found = open_port(device.port)
         assert found.name == "magellan" and bytes(device.received).startswith(b"\r@RESET\r")
         assert termios.tcgetattr(device.slave)[2] & termios.CSTOPB
         found.close()

@@ -94,8 +94,9 @@ def test_random_reports_only_give_defined_results(reports):
 def open_fake(pid=0xC626, vid=0x046D):
     hub = FakeHid()
     hub.plug(b"/dev/hidraw0", vid, pid, "SpaceNavigator")
-    (spec,) = SpaceMouse.probe(hub)
-    return hub, SpaceMouse.open(spec, hub)
+    plugin = hub.spacemouse()
+    (spec,) = plugin.probe(None)
+    return hub, plugin.open(spec, None)
 
 
 def test_device_through_fake_transport_gives_one_scale_for_old_and_new_devices():
@@ -129,7 +130,7 @@ def test_identical_devices_get_distinct_ids():
     hub.plug(b"/dev/hidraw1", 0x256F, 0xC635)
     hub.plug(b"/dev/hidraw0", 0x256F, 0xC635)
     hub.plug(b"/dev/hidraw2", 0x256F, 0xC650)  # CadMouse: blacklisted
-    ids = sorted(spec["device_id"] for spec in SpaceMouse.probe(hub))
+    ids = sorted(spec.device_id for spec in hub.spacemouse().probe(None))
     assert ids == ["spacemouse-256f-c635", "spacemouse-256f-c635-2"]
 
 
@@ -137,4 +138,4 @@ def test_the_real_hidapi_module_is_the_default_transport():
     from trackcore_devices.spacemouse import HidapiTransport
 
     assert isinstance(SpaceMouse.transport, HidapiTransport)
-    assert isinstance(SpaceMouse.probe(), list)  # enumerates through hidapi; none may be plugged in
+    assert isinstance(SpaceMouse.probe(None), list)  # enumerates through hidapi; none may be plugged in

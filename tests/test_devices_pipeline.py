@@ -1,14 +1,21 @@
 """The processing chain step by step, then as one ordered chain, and the TOML that configures it."""
 
+import dataclasses
+
 import pytest
 
-from trackcore_devices.config import ConfigError, DeviceSettings, load, parse
+from trackcore_devices.config import DEVICE_KEYS, ConfigError, builtin, load, parse
 from trackcore_devices.pipeline import (
     Pipeline, dead_zone, dominant, invert, map_axes, remap_buttons, scale,
 )
 from trackcore.input import InputEvent
 
 SCALE = (100.0,) * 6
+
+
+def settings(**changes):
+    """The package's default pipeline settings with ``changes``."""
+    return dataclasses.replace(builtin().settings_for("d", "any"), **changes)
 
 
 def motion(*values):
@@ -42,11 +49,11 @@ def test_dominant_axis_compares_relative_to_full_scale():
 
 
 def test_the_chain_runs_in_order_dead_zone_map_invert_sensitivity_dominant():
-    settings = DeviceSettings(
+    chosen = settings(
         dead_zone=(5,) * 6, axis_map=(1, 0, 2, 3, 4, 5), invert=(True,) + (False,) * 5,
         sensitivity=2.0, axis_sensitivity=(1, 3, 1, 1, 1, 1), dominant_axis=True,
     )
-    out = Pipeline(settings, SCALE).process(motion(4, 10, 6, 0, 0, 0))
+    out = Pipeline(chosen, SCALE).process(motion(4, 10, 6, 0, 0, 0))
     # dead zone drops 4 from tx; ty=10 moves to tx and is inverted; tz=6 stays;
     # sensitivity: tx -20, tz 12; dominant keeps tx.
     assert out.motion == (-20.0, 0, 0, 0, 0, 0)
@@ -54,16 +61,16 @@ def test_the_chain_runs_in_order_dead_zone_map_invert_sensitivity_dominant():
 
 
 def test_axes_are_clipped_to_one():
-    out = Pipeline(DeviceSettings(dead_zone=(0,) * 6), SCALE).process(motion(250, -250, 0, 0, 0, 0))
+    out = Pipeline(settings(dead_zone=(0,) * 6), SCALE).process(motion(250, -250, 0, 0, 0, 0))
     assert out.axes[:2] == (1.0, -1.0) and out.motion[:2] == (250.0, -250.0)
 
 
 def test_button_map_and_actions():
-    settings = DeviceSettings(
+    chosen = settings(
         dead_zone=(0,) * 6, button_map={0: 3},
         button_actions={1: "sensitivity-up", 2: "toggle-rotation"},
     )
-    pipeline = Pipeline(settings, SCALE)
+    pipeline = Pipeline(chosen, SCALE)
     out = pipeline.process(buttons(0b1, pressed=(0,)))
     assert (out.buttons, out.pressed) == (0b1000, (3,))
     assert pipeline.process(buttons(0b11, pressed=(1,))) is None  # an action button is consumed
@@ -74,8 +81,8 @@ def test_button_map_and_actions():
 
 
 def test_toggle_translation_turns_rotation_back_on():
-    settings = DeviceSettings(dead_zone=(0,) * 6, button_actions={0: "toggle-rotation", 1: "toggle-translation"})
-    pipeline = Pipeline(settings, SCALE)
+    chosen = settings(dead_zone=(0,) * 6, button_actions={0: "toggle-rotation", 1: "toggle-translation"})
+    pipeline = Pipeline(chosen, SCALE)
     pipeline.process(buttons(1, pressed=(0,)))
     pipeline.process(buttons(0, released=(0,)))
     pipeline.process(buttons(2, pressed=(1,)))
@@ -84,7 +91,7 @@ def test_toggle_translation_turns_rotation_back_on():
 
 
 def test_repeat_only_while_off_centre():
-    pipeline = Pipeline(DeviceSettings(dead_zone=(0,) * 6), SCALE)
+    pipeline = Pipeline(settings(dead_zone=(0,) * 6), SCALE)
     assert pipeline.repeated() is None
     pipeline.process(motion(5, 0, 0, 0, 0, 0))
     assert pipeline.repeated().motion[0] == 5.0
@@ -154,9 +161,22 @@ def test_missing_file_is_a_config_error(tmp_path):
         load(tmp_path / "none.toml")
 
 
-def test_shipped_config_is_valid():
+def test_the_package_defaults_give_every_setting_once_and_the_example_overrides_them():
     from pathlib import Path
 
-    config = load(Path(__file__).resolve().parent.parent / "configs" / "devices.toml")
-    assert config.daemon.spnav_socket == ""
-    assert parse({}).daemon.hid is True
+    defaults = builtin()
+    assert set(defaults.layers[0].defaults) == DEVICE_KEYS - {"full_scale"}
+    assert defaults.settings_for("spaceball-ttyS0", "spaceball").dead_zone == (40.0,) * 6
+    assert defaults.settings_for("spacemouse-256f-c62e", "spacemouse").dead_zone == (2.0,) * 6
+    assert defaults.daemon.spnav_socket == "" and defaults.daemon.hid is True
+    assert parse({}).daemon == defaults.daemon
+    example = load(Path(__file__).resolve().parent.parent / "configs" / "devices.toml")
+    assert example.daemon.serial == ("/dev/ttyS0:spaceball",) and example.daemon.scan_interval == 0.5
+    assert example.settings_for("spacemouse-256f-c62e", "spacemouse").sensitivity == 0.8
+    assert example.settings_for("spaceball-ttyS0", "spaceball").invert[5] is True
+
+
+def test_a_files_defaults_override_the_packages_settings_per_kind(tmp_path):
+    path = tmp_path / "devices.toml"
+    path.write_text("[defaults]\ndead_zone = 0\n")
+    assert load(path).settings_for("spaceball-ttyS0", "spaceball").dead_zone == (0.0,) * 6

@@ -3,6 +3,7 @@ the real spacenavd 1.1 and to our daemon, whose decoded motion and buttons must 
 
 import time
 
+from bus_helpers import wait_until
 from devices_helpers import emulators
 from devices_helpers.running import Collector, daemon, running
 from devices_helpers.spnav import Spacenavd, SpnavClient, libspnav
@@ -53,9 +54,7 @@ def through_spacenavd(tmp_path, monkeypatch, writes, hello_before_open=False):
     spacenavd = Spacenavd(tmp_path, device.slave_path)
     try:
         spacenavd.wait_socket()
-        deadline = time.monotonic() + 5
-        while b"MSSV" not in device.received and time.monotonic() < deadline and b"vQ" not in device.received:
-            time.sleep(0.02)
+        assert wait_until(lambda: b"MSSV" in device.received or b"vQ" in device.received, 5.0)
         client = SpnavClient(libspnav(), spacenavd.socket, monkeypatch)
         try:
             feed(device, writes)
@@ -176,13 +175,14 @@ def test_protocol_0_client_and_its_float_sensitivity(tmp_path):
     hub.plug(b"/dev/hidraw0", 0x256F, 0xC62E)
     socket_path = tmp_path / "spnav.sock"
     events = Collector()
-    with running(daemon(events, hid=hub, spnav_socket=str(socket_path))):
+    with running(daemon(events, hid=hub, spnav_socket=str(socket_path))) as running_daemon:
         events.wait_for(lambda e: e.kind == "added")
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as client:
             client.settimeout(3.0)
             client.connect(str(socket_path))
             client.sendall(struct.pack("=f", 0.5))
-            time.sleep(0.2)
+            clients = running_daemon.spnav.clients
+            assert wait_until(lambda: [c.sensitivity for c in list(clients.values())] == [0.5], 2.0)
             hub.send(b"/dev/hidraw0", bytes.fromhex("01 2C 01 00 00 A2 FE 00 00 00 00 5E 01"), bytes.fromhex("03 01 00"))
             received = b""
             while len(received) < 64:

@@ -8,7 +8,10 @@ from trackcore_devices.trackball import (
     BTN_LEFT, BTN_RIGHT, EV_KEY, EV_REL, EV_SYN, KEY_LEFTSHIFT, REL_WHEEL, REL_X, REL_Y,
     Trackball, drag_rotation, sphere_point,
 )
-from trackcore_devices.base import DeviceError
+from trackcore.device import DeviceSpec
+from trackcore.errors import DeviceError
+
+POINTER = DeviceSpec("trackball", "pointer")
 
 
 def test_virtual_trackball_surface_is_continuous_at_the_seam():
@@ -25,7 +28,7 @@ def test_horizontal_drag_turns_about_y_by_the_arc_angle():
 
 
 def test_drags_rotate_shift_or_second_button_translates_and_release_stops():
-    ball = Trackball.open("pointer", gain=2.0)
+    ball = Trackball(Trackball.open(POINTER, None).identity, gain=2.0)
     assert ball.move(0.0, 0.0, 1) is None
     turn = ball.move(0.1, 0.0, 1)
     assert turn.motion[4] == pytest.approx(2 * math.asin(0.1)) and turn.motion[:3] == (0, 0, 0)
@@ -42,7 +45,7 @@ def test_drags_rotate_shift_or_second_button_translates_and_release_stops():
 
 
 def test_pointer_events_from_another_thread_are_read_as_events():
-    ball = Trackball.open("pointer")
+    ball = Trackball.open(POINTER, None)
     ball.pointer(0.0, 0.0, 1)
     ball.pointer(0.0, 0.1, 1)
     (event,) = ball.read(0.1)
@@ -51,7 +54,7 @@ def test_pointer_events_from_another_thread_are_read_as_events():
 
 
 def test_linux_input_events_drive_the_same_drags():
-    ball = Trackball(Trackball.open("pointer").identity, pixels_per_unit=100.0)
+    ball = Trackball(Trackball.open(POINTER, None).identity, pixels_per_unit=100.0)
     assert ball.apply_input(EV_KEY, BTN_LEFT, 1) is None
     assert ball.apply_input(EV_SYN, 0, 0) is None  # the drag starts, nothing moved yet
     ball.apply_input(EV_REL, REL_X, 10)
@@ -72,4 +75,14 @@ def test_linux_input_events_drive_the_same_drags():
 
 def test_bad_spec_is_a_clear_error():
     with pytest.raises(DeviceError, match="expected 'pointer'"):
-        Trackball.open("mouse")
+        Trackball.open(DeviceSpec("trackball", "mouse"), None)
+
+
+def test_only_configured_pointer_devices_that_exist_are_probed(tmp_path):
+    from trackcore_devices.config import parse
+
+    present = tmp_path / "event5"
+    present.touch()
+    config = parse({"daemon": {"trackball": [f"evdev:{present}", f"evdev:{tmp_path / 'event6'}"]}}).daemon
+    assert Trackball.probe(config) == [DeviceSpec("trackball", f"evdev:{present}")]
+    assert Trackball.probe(None) == []

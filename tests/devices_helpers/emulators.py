@@ -154,6 +154,12 @@ class FakeHid:
         self.handles[path] = FakeHidHandle(self, path)
         return self.handles[path]
 
+    def spacemouse(self):
+        """The SpaceMouse plugin bound to this fake instead of hidapi."""
+        from trackcore_devices.spacemouse import SpaceMouse
+
+        return type("SpaceMouse", (SpaceMouse,), {"transport": self})
+
     def send(self, path, *reports):
         handle = self.handles[path]
         with handle.ready:

@@ -2,14 +2,14 @@
 
 import contextlib
 import threading
-import time
 
-from trackcore_devices.config import Config, DaemonSettings
+from trackcore import plugins
+from trackcore_devices.config import parse
 from trackcore_devices.daemon import Daemon
-from trackcore_devices.serial_probe import SerialTiming
 
-FAST = SerialTiming(startup_delay=0.05, spaceball_reply=0.6, magellan_reply=0.25)
-NO_DEAD_ZONE = {"dead_zone": (0.0,) * 6}
+QUICK = {"startup_delay": 0.05, "spaceball_reply": 0.6, "magellan_reply": 0.25}
+FAST = parse({"daemon": QUICK}).daemon
+NO_DEAD_ZONE = {"dead_zone": 0}
 
 
 class Collector:
@@ -26,32 +26,25 @@ class Collector:
 
     def wait_for(self, predicate, timeout=3.0, what="events"):
         """The events matching ``predicate`` once at least one arrived; AssertionError on timeout."""
-        deadline = time.monotonic() + timeout
-        with self.changed:
-            while True:
-                found = [e for e in self.events if predicate(e)]
-                if found:
-                    return found
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise AssertionError(f"no {what} within {timeout} s; got {[(e.device, e.kind) for e in self.events]}")
-                self.changed.wait(left)
+        found = self.wait_count(predicate, 1, timeout)
+        if not found:
+            raise AssertionError(f"no {what} within {timeout} s; got {[(e.device, e.kind) for e in self.events]}")
+        return found
 
     def wait_count(self, predicate, count, timeout=3.0):
-        deadline = time.monotonic() + timeout
-        while True:
-            found = [e for e in list(self.events) if predicate(e)]
-            if len(found) >= count or time.monotonic() > deadline:
-                return found
-            time.sleep(0.01)
+        """The events matching ``predicate`` once ``count`` of them arrived (fewer after ``timeout``)."""
+        with self.changed:
+            self.changed.wait_for(lambda: len([e for e in self.events if predicate(e)]) >= count, timeout)
+            return [e for e in self.events if predicate(e)]
 
     def of(self, kind, device=None):
         return [e for e in list(self.events) if e.kind == kind and (device is None or e.device == device)]
 
 
-def config(hid=False, scan_interval=0.2, defaults=None, **daemon):
-    settings = DaemonSettings(hid=hid, scan_interval=scan_interval, **daemon)
-    return Config(settings, dict(NO_DEAD_ZONE if defaults is None else defaults))
+def config(hid=False, scan_interval=0.2, defaults=None, devices=None, **daemon):
+    """Settings as a devices.toml would give them, with quick serial handshakes and no dead zone."""
+    return parse({"daemon": {**QUICK, "hid": hid, "scan_interval": scan_interval, **daemon},
+                  "defaults": NO_DEAD_ZONE if defaults is None else defaults, "devices": devices or {}})
 
 
 @contextlib.contextmanager
@@ -67,7 +60,10 @@ def running(daemon):
         assert not thread.is_alive(), "the daemon did not stop within 5 s"
 
 
-def daemon(collector, *, serial=(), hid=None, cfg=None, **kwargs):
-    return Daemon(cfg or config(hid=hid is not None), serial=serial, sinks=[collector],
-                  hid_transport=hid, timing=kwargs.pop("timing", FAST), **kwargs)
+def daemon(collector, *, serial=(), hid=None, cfg=None, spnav_socket=""):
+    """A daemon on the registered plugins, its SpaceMouse bound to the fake ``hid`` when one is given."""
+    cfg = cfg or config(hid=hid is not None)
+    cfg = cfg.with_daemon(serial=(*cfg.daemon.serial, *serial), spnav_socket=spnav_socket)
+    classes = plugins.devices() if hid is None else {**plugins.devices(), "spacemouse": hid.spacemouse()}
+    return Daemon(cfg, sinks=[collector], classes=classes)
 

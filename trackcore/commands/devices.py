@@ -1,17 +1,16 @@
 """`track devices`: the input-device daemon, reached through the plugin manager (trackcore never imports devices)."""
 
-from trackcore import plugins
-from trackcore.errors import TrackError
-
 VERB = "devices"
-HELP = ("run the input-device daemon: Spaceball and Magellan on serial ports, SpaceMouse over USB/Bluetooth, "
-        "trackball emulation; each device publishes input/<device-id> on the bus; hotplug; SIGHUP reloads the config")
+HELP = ("run the input-device daemon: every registered device plugin (Spaceball and Magellan on serial ports, "
+        "SpaceMouse over USB/Bluetooth, trackball emulation, third-party ones) publishes input/<device-id> on "
+        "the bus; hotplug; SIGHUP reloads the settings")
 EXAMPLE = ("track devices --config configs/devices.toml --serial /dev/ttyS0:spaceball --spnav-socket /tmp/spnav.sock "
            "--print")
 
 
 def add_arguments(parser):
-    parser.add_argument("--config", help="device settings (TOML; default: configs/devices.toml when present)")
+    parser.add_argument("--config", help="device settings (TOML) over the package's defaults "
+                                         "(default: $TRACK_DEVICES_CONFIG when set; configs/devices.toml is an example)")
     parser.add_argument("--serial", action="append", default=[], metavar="PORT[:spaceball|magellan]",
                         help="a serial port with a Spaceball or a Magellan (protocol probed when not given); repeatable")
     parser.add_argument("--trackball", action="append", default=[], metavar="evdev:/dev/input/eventN",
@@ -27,9 +26,22 @@ def add_arguments(parser):
     parser.add_argument("--quiet", action="store_true", help="report only problems on stderr")
 
 
+def options(args):
+    """The daemon's typed options from the parsed flags."""
+    from trackcore.device import DaemonOptions
+
+    return DaemonOptions(
+        config=args.config, serial=tuple(args.serial), trackball=tuple(args.trackball),
+        spnav_socket=args.spnav_socket, pub=args.pub, bus=not args.no_bus, hid=not args.no_hid,
+        output="json" if args.json else "text" if args.print else "", list_only=args.list, quiet=args.quiet)
+
+
 def run(args):
-    entry = plugins.manager().hook.trackcore_device_daemon()
-    if entry is None:
+    from trackcore import plugins
+    from trackcore.errors import TrackError
+
+    serve = plugins.manager().hook.trackcore_device_daemon()
+    if serve is None:
         failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("trackcore_devices"))
         raise TrackError(f"no device daemon plugin is installed{': ' + failed if failed else ''}")
-    return entry(args)
+    return serve(options(args))
