@@ -10,6 +10,7 @@ device daemon would publish, on ``input/trackball``. With a daemon named, they g
 from trackcore import plugins
 from trackcore.bus import messages
 from trackcore.bus.wire import topic_of
+from trackcore.device import DeviceSpec
 from trackcore.errors import ParameterError
 
 DEVICE = "trackball"
@@ -36,7 +37,7 @@ class PointerInput:
 
     def __init__(self, publisher):
         self.publisher = publisher
-        self.device = plugins.devices()[DEVICE].open("pointer")
+        self.device = plugins.devices()[DEVICE].open(DeviceSpec(DEVICE, "pointer"), None)
 
     def event(self, data):
         """Handle ``{"x", "y", "buttons", "shift", "wheel"}`` from the page; return True if published."""
