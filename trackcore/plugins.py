@@ -6,6 +6,7 @@ never stops the host.
 
 import functools
 import importlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 
@@ -27,7 +28,7 @@ class Failure:
 
 
 @functools.cache
-def _manager():
+def _manager() -> tuple[pluggy.PluginManager, tuple[Failure, ...]]:
     manager = pluggy.PluginManager(PROJECT)
     manager.add_hookspecs(hookspecs)
     failed = []
@@ -40,22 +41,22 @@ def _manager():
     return manager, tuple(failed)
 
 
-def manager():
+def manager() -> pluggy.PluginManager:
     """The process-wide plugin manager, loaded on first use."""
     return _manager()[0]
 
 
-def failures():
+def failures() -> tuple[Failure, ...]:
     """Entry points that failed to load, with their errors."""
     return _manager()[1]
 
 
-def reload():
+def reload() -> None:
     """Forget the loaded plugins (tests that install a package call this)."""
     _manager.cache_clear()
 
 
-def _by_name(hook_results):
+def _by_name(hook_results: Iterable[list[type] | None]) -> dict[str, type]:
     found = {}
     for classes in hook_results:
         for cls in classes or ():
@@ -63,21 +64,21 @@ def _by_name(hook_results):
     return found
 
 
-def generators():
+def generators() -> dict[str, type]:
     """Registered generator classes by name."""
     return _by_name(manager().hook.trackcore_generators())
 
 
-def devices():
+def devices() -> dict[str, type]:
     """Registered device classes by name."""
     return _by_name(manager().hook.trackcore_devices())
 
 
-def formats():
+def formats() -> dict[str, type]:
     """Registered file format classes by name."""
     return _by_name(manager().hook.trackcore_formats())
 
 
-def plugin_of(cls):
+def plugin_of(cls: type) -> str:
     """The name of the module a registered class comes from."""
     return cls.__module__
