@@ -5,17 +5,20 @@ import json
 import os
 import shutil
 import subprocess
-import sys
-import venv
 from importlib.metadata import EntryPoint
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from bus_helpers import json_line, receive_until
+from conftest import require
 from trackcore import cli, formats, plugins
+from trackcore.bus import Subscriber
+from venv_helpers import fresh_venv, pip_install
 
 THIRD_PARTY = Path(__file__).parent / "data" / "thirdparty_generator"
+THIRD_PARTY_DEVICE = Path(__file__).parent / "data" / "thirdparty_device"
 
 
 def run_json(capsys, *argv):
@@ -103,29 +106,26 @@ def test_every_verb_has_help_with_an_example(verb, capsys):
     assert "example: track " + verb in capsys.readouterr().out
 
 
-def _install_into_a_venv(root):
-    """A venv seeing the system's packages (trackcore among them) with the third-party package added."""
-    venv.create(root / "venv", system_site_packages=True, with_pip=False)
-    python = root / "venv" / "bin" / "python"
-    source = shutil.copytree(THIRD_PARTY, root / "src")
-    environment = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"}
-    if importlib.util.find_spec("wheel"):  # pip builds the package with it
-        command = [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
-                   "--no-build-isolation", "--no-index", str(source)]
-    else:  # without the wheel package setuptools cannot build one: install it in place
-        command = [str(python), "setup.py", "--quiet", "develop", "--no-deps"]
-    subprocess.run(command, cwd=source, env=environment, check=True, timeout=120, capture_output=True)
+def _install_into_a_venv(root, package):
+    """A fresh venv seeing this environment's packages (trackcore among them), with ``package`` installed."""
+    require(importlib.util.find_spec("wheel") is not None, "the wheel package (test extra) lets pip build the package")
+    python = fresh_venv(root / "venv")
+    pip_install(python, shutil.copytree(package, root / "src"))
     return python
 
 
 def test_a_third_party_generator_installed_in_a_venv_is_listed_sampled_and_run(tmp_path):
-    python = _install_into_a_venv(tmp_path)
+    python = _install_into_a_venv(tmp_path, THIRD_PARTY)
 
     bus = {"TRACK_BUS_PUB": f"ipc://{tmp_path}/pub", "TRACK_BUS_SUB": f"ipc://{tmp_path}/sub"}
 
     def track(*argv):
         return subprocess.run([str(python), "-m", "trackcore.cli", *argv], capture_output=True, text=True,
                               timeout=120, cwd=tmp_path, env={**os.environ, **bus})
+
+    seen = subprocess.run([str(python), "-c", "import trackcore; print(trackcore.__file__)"], cwd=tmp_path,
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert seen == cli.__file__.replace("cli.py", "__init__.py")  # this environment's trackcore, not the base's
 
     listed = track("plugins", "--json")
     assert listed.returncode == 0, listed.stderr
@@ -153,3 +153,34 @@ def test_a_third_party_generator_installed_in_a_venv_is_listed_sampled_and_run(t
     refused = track("sample", "sway", "sway.trk", "--param", "amplitude=2")
     assert refused.returncode == 2 and "amplitude" in refused.stderr and "Traceback" not in refused.stderr
     assert "sway" not in plugins.generators()  # this interpreter never saw the package
+
+
+def test_a_third_party_device_installed_in_a_venv_is_opened_by_track_devices(tmp_path, broker, bus_config,
+                                                                              processes):
+    python = _install_into_a_venv(tmp_path, THIRD_PARTY_DEVICE)
+    settings = tmp_path / "devices.toml"
+    settings.write_text("[daemon]\nhid = false\n[devices.metronome]\ndead_zone = 0\nsensitivity = 2.0\n")
+    track = [str(python), "-m", "trackcore.cli"]
+
+    listed = subprocess.run([*track, "devices", "--list", "--json", "--config", settings], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=60)
+    assert listed.returncode == 0, listed.stderr
+    assert {"device": "metronome-0", "kind": "metronome", "path": "metronome:0", "name": "Metronome",
+            "connected": True} in [json.loads(line) for line in listed.stdout.splitlines()]
+
+    with Subscriber(["input/"], bus_config) as subscriber:
+        daemon = processes.start("devices", "--config", settings, "--json", track=track, cwd=tmp_path)
+        added = json_line(daemon, timeout=20)
+        assert (added["device"], added["kind"], added["info"]["name"]) == ("metronome-0", "added", "Metronome")
+        messages = []
+        assert receive_until(subscriber, messages, lambda m: m["kind"] == "motion" and m["raw"][0] >= 10, 20), (
+            daemon.errors)
+        assert processes.stop(daemon) == 0
+    assert {m.topic for m in messages} == {"input/metronome-0"} and {m["src"] for m in messages} == {"devices"}
+    motions = [m for m in messages if m["kind"] == "motion"]
+    ticks = [m["raw"][0] for m in motions]
+    assert ticks == list(range(ticks[0], ticks[0] + len(ticks)))  # every tick, in order
+    assert all(m["motion"][0] == 2.0 * m["raw"][0] for m in motions)  # its [devices.metronome] settings apply
+    assert motions[-1]["axes"][0] == pytest.approx(2.0 * ticks[-1] / 1000)  # its full scale normalizes
+    assert {tuple(m["pressed"]) for m in messages if m["kind"] == "button"} == {(0,), ()}
+    assert "metronome" not in plugins.devices()  # this interpreter never saw the package

@@ -2,9 +2,7 @@
 
 import math
 
-from trackcore.generator import Generator
-from trackcore.params import Param, Schema
-from trackcore.plugins import hookimpl
+from trackcore import Generator, Param, Schema, hookimpl
 
 
 class Sway(Generator):
