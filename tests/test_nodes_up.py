@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from bus_helpers import ROOT, SHARED_BVH, json_line
+from bus_helpers import ROOT, SHARED_BVH, json_line, receive_until
+from trackcore.bus import Subscriber
 from trackcore.nodes import supervisor
 
 
@@ -57,6 +58,7 @@ name = "broken"
 verb = "play"
 args = ["{tmp_path / 'missing.bvh'}"]
 """)
+    heartbeats = Subscriber(["heartbeat/"], bus_config)
     up = processes.start("up", setup, "--json")
     events = events_until(up, lambda e: e["event"] == "exited" and e["node"] == "broken" and e["restart_in"] == 0.8, 60)
     started = {e["node"]: e["pid"] for e in events if e["event"] == "started"}
@@ -67,7 +69,9 @@ args = ["{tmp_path / 'missing.bvh'}"]
     events = events_until(up, lambda e: e["event"] == "started" and e["node"] == "player", 20)
     exited = [e for e in events if e["event"] == "exited" and e["node"] == "player"]
     assert exited[0]["code"] == -signal.SIGKILL and events[-1]["pid"] != started["player"]
-    time.sleep(1.5)
+    beats = []
+    with heartbeats:  # the new player is playing (its signal handlers are set) before everything stops
+        assert receive_until(heartbeats, beats, lambda m: (m["pid"], m["state"]) == (events[-1]["pid"], "playing"), 30)
     assert processes.stop(up, signal.SIGINT, timeout=30) == 0
     rest = events_until(up, lambda e: e["event"] == "down", 10)
     stops = [e for e in rest if e["event"] == "stopped" and e["node"] != "broken"]
