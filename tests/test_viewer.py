@@ -9,7 +9,6 @@ import math
 import os
 import shutil
 import signal
-import time
 
 import numpy as np
 import pytest
@@ -63,6 +62,10 @@ class Session:
         """Wait until a JavaScript expression is truthy in the page."""
         self.page.wait_for_function(expression, timeout=timeout * 1000)
 
+    def painted(self):
+        """Return once the page has drawn two more animation frames (what changed is on the canvas)."""
+        self.page.evaluate("new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)))")
+
     def frames_after(self, n, timeout=10):
         """Wait for a drawn frame of the walker numbered beyond ``n``; return its record."""
         self.wait(f"(window.trackViewer.stats.lastFrame['{FIGURE}'] || {{n: -1}}).n > {n}", timeout)
@@ -110,11 +113,10 @@ def decode_png(data):
 def test_frames_arrive_and_are_drawn_with_the_newest_frame(session):
     first = session.frames_after(-1, timeout=20)
     before = session.stats()
-    time.sleep(1.0)
+    session.wait(f"window.trackViewer.stats.framesReceived >= {before['framesReceived'] + 20} && "
+                 f"window.trackViewer.stats.framesDrawn >= {before['framesDrawn'] + 5}")
     after = session.stats()
     assert FIGURE in after["figures"]
-    assert after["framesReceived"] - before["framesReceived"] >= 20
-    assert after["framesDrawn"] - before["framesDrawn"] >= 5
     assert after["lastFrame"][FIGURE]["n"] > first["n"]
     assert after["framesDrawn"] <= after["framesReceived"]
     assert after["bus"] == "connected" and after["relay"] == "connected"
@@ -129,7 +131,7 @@ def test_the_page_poses_the_figure_like_python_kinematics(session):
     session.frames_after(-1, timeout=20)
     session.page.evaluate("window.trackViewer.setPaused(true)")
     try:
-        time.sleep(0.1)
+        session.painted()
         frame = session.stats()["lastFrame"][FIGURE]
         drawn = np.array(session.page.evaluate(f"window.trackViewer.worldPositions('{FIGURE}')"))
     finally:
@@ -158,7 +160,7 @@ def test_the_canvas_shows_the_figure_where_its_joints_project(session):
     session.frames_after(-1, timeout=20)
     session.page.evaluate("window.trackViewer.setPaused(true)")
     try:
-        time.sleep(0.2)
+        session.painted()
         canvas = session.page.locator("#scene")
         pixels = decode_png(canvas.screenshot())
         head = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
@@ -178,7 +180,7 @@ def test_the_canvas_shows_the_figure_where_its_joints_project(session):
 def test_the_track_panel_draws_the_chosen_dofs(session):
     session.wait(f"(window.trackViewer.stats.lastFrame['{FIGURE}'] || {{received: 0}}).received > 240", 20)
     session.page.evaluate(f"window.trackViewer.chooseDofs('{FIGURE}', ['LeftUpLeg.Xrotation', 'LeftLeg.Xrotation'])")
-    time.sleep(0.5)
+    session.painted()
     assert session.page.eval_on_selector_all("#dofs option:checked", "options => options.map(o => o.text)") == [
         "LeftUpLeg.Xrotation", "LeftLeg.Xrotation"]
     pixels = decode_png(session.page.locator("#tracks").screenshot())[20:]  # below the legend
@@ -205,7 +207,7 @@ def test_following_keeps_the_figure_in_place_and_reset_fits_it(session):
         session.page.mouse.up(button="right")
         away = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{root}')")["x"]
         session.page.click("#reset")
-        time.sleep(0.2)
+        session.painted()
         fitted = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{root}')")["x"]
     finally:
         session.page.evaluate("window.trackViewer.setPaused(false)")
@@ -224,8 +226,8 @@ def test_ctrl_drag_sends_trackball_input_and_plain_drags_and_the_wheel_move_the_
     box = session.page.locator("#scene").bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     mouse, keyboard = session.page.mouse, session.page.keyboard
-    with Subscriber(["input/trackball"], session.config) as listener:
-        time.sleep(0.3)  # the subscription reaches the broker
+    with Subscriber(["input/trackball"], session.config) as listener, Publisher("witness", session.config) as witness:
+        assert witness.wait_for_subscriber("input/trackball", 5)  # the broker has passed the subscription on
         keyboard.down("Control")
         mouse.move(cx, cy)
         mouse.down()
@@ -241,19 +243,19 @@ def test_ctrl_drag_sends_trackball_input_and_plain_drags_and_the_wheel_move_the_
 
         session.page.evaluate("window.trackViewer.setPaused(true)")
         try:
-            time.sleep(0.1)
+            session.painted()
             before = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
             mouse.move(cx, cy)
             mouse.down()
             mouse.move(cx - 60, cy + 120, steps=6)
             mouse.up()
-            time.sleep(0.2)
+            session.painted()
             after = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'Head')")
             feet = [session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{foot}')")
                     for foot in ("LeftFoot", "RightFoot")]
             for _ in range(3):
                 mouse.wheel(0, -100)
-            time.sleep(0.2)
+            session.painted()
             closer = [session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', '{foot}')")
                       for foot in ("LeftFoot", "RightFoot")]
         finally:
@@ -300,8 +302,7 @@ def test_a_second_figure_with_free_nodes_published_keys_and_a_mesh(session):
             fields["keyed"] = bytes([n % 2 == 0, 0])
             publisher.send("frame/probe", fields)
             publisher.send("mesh/probe", messages.mesh("probe", n, n / 10, vertices * (1 + n / 10)))
-            time.sleep(0.1)
-        session.wait("(window.trackViewer.stats.lastFrame.probe || {n: -1}).n === 9")
+            session.wait(f"(window.trackViewer.stats.lastFrame.probe || {{n: -1}}).n === {n}")  # one at a time
         session.wait("window.trackViewer.stats.meshesDrawn > 0")
     assert session.page.evaluate("window.trackViewer.keysShown('probe')") == 5
     drawn = np.array(session.page.evaluate("window.trackViewer.worldPositions('probe')"))
