@@ -11,7 +11,7 @@ import time
 import numpy as np
 import zmq
 
-from bus_helpers import ROOT, json_line, synthetic_skeleton
+from bus_helpers import ROOT, json_line, receive_until, synthetic_skeleton, wait_until
 from trackcore.bus import Publisher, messages, wire
 from trackcore.nodes.viewer.outbox import Outbox
 
@@ -91,16 +91,17 @@ def test_the_relay_forwards_checked_bus_frames_definitions_first(broker, bus_con
         publisher.send("skeleton/broken", broken, retain=True)
         publisher.send("skeleton/walker", skeleton, retain=True)
         assert publisher.wait_for_subscriber("frame/walker", 10)
-        time.sleep(0.2)
         common = {"v": 1, "src": "raw", "seq": 0, "stamp": 0}
-        raw.send(wire.encode("frame/walker", {**common, **messages.frame("walker", "0" * 16, 1, 0.0, [1, 2, 3])}))
-        time.sleep(0.2)  # the frame socket conflates: one at a time, or only the second is read
-        raw.send(wire.encode("frame/walker", {**common, **messages.frame("walker", skeleton["layout"], 2, 0.0, [1, 2])}))
-        time.sleep(0.2)
+        # the frame socket conflates: one bad frame at a time (sent again until the relay counts it)
+        for reason, fields in (("no_skeleton", messages.frame("walker", "0" * 16, 1, 0.0, [1, 2, 3])),
+                               ("bad_length", messages.frame("walker", skeleton["layout"], 2, 0.0, [1, 2]))):
+            frame = wire.encode("frame/walker", {**common, **fields})
+            assert wait_until(lambda: raw.send(frame) or status(url)["dropped"].get(reason, 0) >= 1, 10, step=0.1)
 
         async def publish_and_read():
             async def publish():
-                await asyncio.sleep(0.5)
+                while not page.texts:  # the page is connected
+                    await asyncio.sleep(0.01)
                 for n in range(3, 8):
                     publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, n / 100, [n, 0, -n]))
                     await asyncio.sleep(0.05)
@@ -194,12 +195,15 @@ def test_with_a_daemon_named_drags_go_to_it_as_control_messages_it_accepts(broke
         async with aiohttp.ClientSession() as client, client.ws_connect(url.replace("http", "ws") + "ws") as socket:
             for event in drag:
                 await socket.send_str(json.dumps(event))
-            await asyncio.sleep(0.5)
+            while status(url)["input_sent"] < len(drag):  # the relay took them all before the page leaves
+                await asyncio.sleep(0.02)
 
-    with Subscriber(["control/devices", "input/"], bus_config) as listener:
-        time.sleep(0.3)
+    with Subscriber(["control/devices", "input/"], bus_config) as listener, \
+            Publisher("witness", bus_config) as witness:
+        assert witness.wait_for_subscriber("control/devices", 5)  # the broker has passed the subscription on
         asyncio.run(send())
-        got = list(listener.messages(1.0))
+        got = []
+        assert receive_until(listener, got, lambda _: len([g for g in got if g.kind == "control"]) == len(drag), 5)
     assert [m.topic for m in got if m.kind != "heartbeat"] == ["control/devices"] * len(drag)
     pointers = [pointer_of(m["set"]) for m in got if m.kind == "control"]
     assert pointers == [(0.0, 0.0, 1, False, 0.0), (0.2, 0.1, 1, False, 0.0), (0.4, 0.2, 1, False, 0.0),
