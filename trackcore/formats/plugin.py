@@ -1,6 +1,6 @@
 """The built-in file formats, registered through the ``trackcore_formats`` hook like any plugin's."""
 
-from trackcore.formats import bvh, csv, native
+from trackcore.formats import bvh, csv, gltf, gltf_read, native
 from trackcore.plugins import hookimpl
 
 
@@ -24,6 +24,13 @@ class CSVFormat:
     write = staticmethod(csv.write)
 
 
+class GLTFFormat:
+    name = "gltf"
+    extensions = (".glb", ".gltf")
+    read = staticmethod(gltf_read.read)
+    write = staticmethod(gltf.write)
+
+
 @hookimpl
 def trackcore_formats():
-    return [BVHFormat, NativeFormat, CSVFormat]
+    return [BVHFormat, NativeFormat, CSVFormat, GLTFFormat]

@@ -1,0 +1,61 @@
+"""Blender (the bpy module) imports our glTF exports: every joint's world position at every frame equals
+ours within 1e-4 of the body height (Blender turns glTF's Y-up world into its Z-up one: x, -z, y).
+
+bpy pins numpy below 2, so it lives in a virtual environment of its own: ``$TRACK_BLENDER_PYTHON``, else
+``.ci/blender/bin/python`` (made by .ci/run), else this interpreter if it has bpy."""
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import require
+from gltf_helpers import SOURCES, height, source_motion, world_positions
+from trackcore import formats
+from trackcore.nodes import skin
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = Path(__file__).parent / "gltf" / "blender_positions.py"
+
+
+def blender_python():
+    for candidate in (os.environ.get("TRACK_BLENDER_PYTHON"), ROOT / ".ci" / "blender" / "bin" / "python"):
+        if candidate and Path(candidate).is_file():
+            return str(candidate)
+    return sys.executable if importlib.util.find_spec("bpy") else None
+
+
+@pytest.fixture(scope="module")
+def python():
+    pytest.importorskip("trackcore.formats.gltf")
+    found = blender_python()
+    require(found is not None, "no Python with bpy (pip install 'trackcore[blender]' in a venv of its own, "
+                               "then set TRACK_BLENDER_PYTHON)")
+    return found
+
+
+@pytest.mark.parametrize("name, mesh", [(n, False) for n in SOURCES if n != "zero_frames.bvh"]
+                         + [("humanoid", True), ("walk01_zxy.bvh", True)])
+def test_blender_places_every_joint_where_we_do(python, bvh_dir, tmp_path, name, mesh):
+    motion = source_motion(bvh_dir, name)
+    bound = skin.bind(motion.hierarchy, *skin.capsules(motion.hierarchy)) if mesh else None
+    path = tmp_path / "motion.glb"
+    formats.write(path, motion, skin=bound)
+    times = motion.sequence.frame_times()
+    (tmp_path / "times.json").write_text(json.dumps({"times": times.tolist()}))
+    result = subprocess.run([python, str(SCRIPT), str(path), str(tmp_path / "times.json"),
+                             str(tmp_path / "blender.json")], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((tmp_path / "blender.json").read_text())
+    ours = world_positions(motion)
+    columns = [report["bones"].index(joint) for joint in motion.hierarchy.joint_names]
+    theirs = np.array(report["positions"])[:, columns]
+    error = np.abs(theirs - ours[..., [0, 2, 1]] * [1, -1, 1]).max()
+    assert error <= 1e-4 * height(ours)
+    print(f"Blender {report['version']}: {name}{' with capsules' if mesh else ''}, {len(times)} frames, "
+          f"{len(columns)} joints: largest error {error / height(ours):.2e} of the height")
