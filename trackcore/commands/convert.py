@@ -1,24 +1,42 @@
-"""`track convert`: between .bvh, .trk and .csv, chosen by extension."""
+"""`track convert`: between .bvh, .trk, .csv, .glb/.gltf, chosen by extension."""
 
 from trackcore import formats
 from trackcore.commands._common import add_scale, positive, read_motion
 
 VERB = "convert"
-HELP = "convert a motion file (.bvh, .trk, .csv by extension)"
+HELP = "convert a motion file (.bvh, .trk, .csv, .glb, .gltf by extension)"
 EXAMPLE = "track convert walk.bvh walk.trk"
 
 
 def add_arguments(parser):
     parser.add_argument("input", help="a .bvh or .trk file")
-    parser.add_argument("output", help="a .bvh, .trk or .csv file (written atomically)")
+    parser.add_argument("output", help="a .bvh, .trk, .csv, .glb or .gltf file (written atomically)")
     parser.add_argument("--rate", type=positive, metavar="HZ",
-                        help="sampling rate for .bvh and .csv output (default: nominal)")
+                        help="sampling rate for .bvh and .csv output, and of glTF rotations (default: nominal)")
+    parser.add_argument("--mesh", metavar="capsule|FILE.obj",
+                        help="glTF or USD output: a mesh skinned to the figure as `track deform` does "
+                             "(capsule: one capsule per bone; or an OBJ mesh in the rest pose)")
     add_scale(parser)
+
+
+def bound_mesh(hierarchy, mesh, output):
+    """The skin of ``--mesh`` (capsule or an OBJ file) bound to the figure, for glTF and USD output."""
+    from pathlib import Path
+
+    from trackcore.errors import ParameterError
+    from trackcore.nodes import obj, skin
+
+    if Path(output).suffix.lower() not in (".glb", ".gltf", ".usd", ".usda", ".usdc"):
+        raise ParameterError("--mesh goes with glTF or USD output (.glb, .gltf, .usd, .usda, .usdc)")
+    vertices, faces = skin.capsules(hierarchy) if mesh == "capsule" else obj.read(mesh)
+    return skin.bind(hierarchy, vertices, faces)
 
 
 def run(args):
     motion = read_motion(args.input, args.scale)
     options = {"rate": args.rate} if args.rate and not args.output.lower().endswith(".trk") else {}
+    if args.mesh:
+        options["skin"] = bound_mesh(motion.hierarchy, args.mesh, args.output)
     formats.write(args.output, motion, **options)
     print(f"wrote {args.output}")
     return 0
