@@ -10,10 +10,11 @@ from scipy.spatial.transform import Rotation
 from conftest import require
 from gltf_helpers import SHARED, height, source_motion, world_positions
 from motions import humanoid_walk
-from trackcore import formats
+from trackcore import formats, kinematics
 from trackcore.cli import main
 from trackcore.errors import FormatError
 from trackcore.formats.rig import rig_of
+from trackcore.sequence import dof_values
 from trackcore.track import SlopeMode
 from trackcore.trim import trim
 
@@ -158,8 +159,12 @@ def test_a_foreign_file_becomes_one_joint_per_node(gltf_lib, tmp_path):
     got = world_positions(motion, np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
     assert np.abs(got - np.array(expected)).max() < 1e-6
     formats.write(tmp_path / "foreign.bvh", motion)  # BVH-like channel names: BVH export works
-    assert np.abs(world_positions(formats.read(tmp_path / "foreign.bvh"), np.array([0.0, 0.5, 1.0]))
-                  - np.array(expected)[[0, 2, 4]]).max() < 1e-5
+    bvh = formats.read(tmp_path / "foreign.bvh")  # the channel-less leaf comes back as a site
+    h = bvh.hierarchy
+    at = np.array([0.0, 0.5, 1.0])
+    nodes = [h.group(n).frame if n in h.joint_names else h.index(n) for n in ("root", "arm", "hand")]
+    got = kinematics.positions(h, dof_values(h, bvh.sequence, at), nodes=nodes)
+    assert np.abs(got - np.array(expected)[[0, 2, 4]]).max() < 1e-5
 
 
 @pytest.mark.parametrize("content, message", [
