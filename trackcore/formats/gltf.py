@@ -17,12 +17,12 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from trackcore.errors import FormatError
 from trackcore.formats import plain
 from trackcore.formats.atomic import atomic_writer
-from trackcore.formats.rig import local_matrices, pose_values, rest_world, rig_of, translation_curve
+from trackcore.formats.rig import (continuous_quaternions, local_matrices, pose_values, rest_world, rig_of,
+                                   skin_influences, translation_curve)
 
 FLOAT, UNSIGNED_SHORT, UNSIGNED_INT = 5126, 5123, 5125
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -61,16 +61,6 @@ class _Buffer:
                 accessor.min, accessor.max = [int(x) for x in accessor.min], [int(x) for x in accessor.max]
         self.gltf.accessors.append(accessor)
         return len(self.gltf.accessors) - 1
-
-
-def continuous_quaternions(matrices):
-    """Unit quaternions (F, 4) in glTF's x, y, z, w order, each on the same side as the one before."""
-    quaternions = Rotation.from_matrix(matrices[..., :3, :3]).as_quat()
-    if len(quaternions) > 1:
-        flips = np.einsum("fi,fi->f", quaternions[1:], quaternions[:-1]) < 0
-        signs = np.cumprod(np.r_[1.0, np.where(flips, -1.0, 1.0)])
-        quaternions = quaternions * signs[:, None]
-    return quaternions / np.linalg.norm(quaternions, axis=1, keepdims=True)
 
 
 def write(path, motion, skin=None, rate=None):
@@ -165,17 +155,13 @@ def _animation(gltf, lib, buffer, motion, rig, rest, start, rate):
 
 def _mesh(gltf, lib, buffer, h, rig, skin):
     """A skinned mesh node at the scene root; its index."""
-    joint_of = {int(node): k for k, node in enumerate(rig.nodes)}
-    missing = sorted({h.nodes[int(n)].name for n in skin.bone_nodes if int(n) not in joint_of})
-    if missing:
-        raise FormatError(f"the mesh is bound to nodes that are not joints: {', '.join(missing)}")
     vertices = np.asarray(skin.vertices, dtype=float)
     faces = np.asarray(skin.faces, dtype=np.int64)
     corners = vertices[faces]
     area = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
     faces = faces[area > 1e-12 * max(np.ptp(vertices, axis=0).max(), 1e-12) ** 2]
     normals = _vertex_normals(vertices, faces)
-    joints, weights = _influences(skin, np.array([joint_of[int(n)] for n in skin.bone_nodes]), len(rig))
+    joints, weights = skin_influences(skin, rig, h)
     attributes = lib.Attributes(
         POSITION=buffer.add(vertices, "VEC3", target=ARRAY_BUFFER, bounds=True),
         NORMAL=buffer.add(normals, "VEC3", target=ARRAY_BUFFER),
@@ -190,22 +176,6 @@ def _mesh(gltf, lib, buffer, h, rig, skin):
         attributes=attributes, indices=indices, material=len(gltf.materials) - 1)]))
     gltf.nodes.append(lib.Node(name=f"{h.name}_mesh", mesh=len(gltf.meshes) - 1, skin=0))
     return len(gltf.nodes) - 1
-
-
-def _influences(skin, carriers, count):
-    """Four (joint, weight) pairs per vertex: weights of bones carried by one joint added up,
-    the four largest kept and normalized, unused slots joint 0 with weight 0."""
-    rows = np.repeat(np.arange(len(skin.vertices)), skin.influences.shape[1])
-    dense = np.zeros((len(skin.vertices), count))
-    np.add.at(dense, (rows, carriers[skin.influences].reshape(-1)), np.asarray(skin.weights).reshape(-1))
-    joints = np.argsort(-dense, axis=1, kind="stable")[:, :4]
-    weights = np.take_along_axis(dense, joints, axis=1)
-    if joints.shape[1] < 4:
-        joints = np.pad(joints, ((0, 0), (0, 4 - joints.shape[1])))
-        weights = np.pad(weights, ((0, 0), (0, 4 - weights.shape[1])))
-    weights[weights < 1e-6 * weights[:, :1]] = 0.0
-    joints[weights == 0] = 0
-    return joints, weights / weights.sum(axis=1, keepdims=True)
 
 
 def _vertex_normals(vertices, faces):

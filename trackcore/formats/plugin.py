@@ -1,6 +1,6 @@
 """The built-in file formats, registered through the ``trackcore_formats`` hook like any plugin's."""
 
-from trackcore.formats import bvh, csv, gltf, gltf_read, native
+from trackcore.formats import bvh, csv, gltf, gltf_read, native, usd
 from trackcore.plugins import hookimpl
 
 
@@ -31,6 +31,12 @@ class GLTFFormat:
     write = staticmethod(gltf.write)
 
 
+class USDFormat:
+    name = "usd"
+    extensions = (".usd", ".usda", ".usdc")
+    write = staticmethod(usd.write)
+
+
 @hookimpl
 def trackcore_formats():
-    return [BVHFormat, NativeFormat, CSVFormat, GLTFFormat]
+    return [BVHFormat, NativeFormat, CSVFormat, GLTFFormat, USDFormat]

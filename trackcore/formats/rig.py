@@ -11,7 +11,9 @@ also given exactly as Hermite curves (:func:`translation_curve`).
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
+from trackcore.errors import FormatError
 from trackcore.hierarchy import NodeType, rigid_inverse
 from trackcore.kinematics import forward
 from trackcore.sequence import dof_values
@@ -143,3 +145,34 @@ def _sides(track, times):
     right[(times < track.times[0]) | (times >= track.times[-1])] = 0.0
     left[(times <= track.times[0]) | (times > track.times[-1])] = 0.0
     return value, left, right
+
+
+def continuous_quaternions(matrices):
+    """Unit quaternions (F, 4) in glTF's x, y, z, w order, each on the same side as the one before."""
+    quaternions = Rotation.from_matrix(matrices[..., :3, :3]).as_quat()
+    if len(quaternions) > 1:
+        flips = np.einsum("fi,fi->f", quaternions[1:], quaternions[:-1]) < 0
+        signs = np.cumprod(np.r_[1.0, np.where(flips, -1.0, 1.0)])
+        quaternions = quaternions * signs[:, None]
+    return quaternions / np.linalg.norm(quaternions, axis=1, keepdims=True)
+
+
+def skin_influences(skin, rig, hierarchy):
+    """Four (rig joint, weight) pairs per vertex of a bound skin: weights of bones carried by one joint
+    added up, the four largest kept and normalized, unused slots joint 0 with weight 0."""
+    joint_of = {int(node): k for k, node in enumerate(rig.nodes)}
+    missing = sorted({hierarchy.nodes[int(n)].name for n in skin.bone_nodes if int(n) not in joint_of})
+    if missing:
+        raise FormatError(f"the mesh is bound to nodes that are not joints: {', '.join(missing)}")
+    carriers, count = np.array([joint_of[int(n)] for n in skin.bone_nodes]), len(rig)
+    rows = np.repeat(np.arange(len(skin.vertices)), skin.influences.shape[1])
+    dense = np.zeros((len(skin.vertices), count))
+    np.add.at(dense, (rows, carriers[skin.influences].reshape(-1)), np.asarray(skin.weights).reshape(-1))
+    joints = np.argsort(-dense, axis=1, kind="stable")[:, :4]
+    weights = np.take_along_axis(dense, joints, axis=1)
+    if joints.shape[1] < 4:
+        joints = np.pad(joints, ((0, 0), (0, 4 - joints.shape[1])))
+        weights = np.pad(weights, ((0, 0), (0, 4 - weights.shape[1])))
+    weights[weights < 1e-6 * weights[:, :1]] = 0.0
+    joints[weights == 0] = 0
+    return joints, weights / weights.sum(axis=1, keepdims=True)
