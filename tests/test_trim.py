@@ -80,7 +80,7 @@ def test_frames_select_a_to_b_excluded_and_json_reports_them(bvh_dir, tmp_path, 
 @pytest.mark.parametrize("arguments, message", [
     (["--from", "2", "--to", "1"], "must run forward"),
     (["--from", "50", "--to", "60"], "outside the sequence"),
-    (["--frames", "3:4"], "fewer than two"),
+    (["--frames", "3:4"], "at least two"),
     (["--frames", "a:b"], "expected A:B"),
     (["--frames", "1:9", "--from", "0"], "not both"),
 ])

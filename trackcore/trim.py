@@ -82,11 +82,3 @@ def _with_key(track, at, times, values, slopes, modes, first):
     return (np.r_[times, at], np.r_[values, value], np.r_[slopes, slope],
             np.r_[modes, np.int8(mode)].astype(np.int8))
 
-
-def frame_span(sequence, first, last, rate=None):
-    """The times of frames ``first`` (included) to ``last`` (excluded) at the nominal rate."""
-    times = sequence.frame_times(rate)
-    frames = np.arange(times.size)[slice(first, last)]
-    if frames.size < 2:
-        raise EditError(f"trim: frames {first}:{last} select fewer than two of the {times.size} frames")
-    return float(times[frames[0]]), float(times[frames[-1]])

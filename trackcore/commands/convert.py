@@ -1,16 +1,20 @@
 """`track convert`: between .bvh, .trk, .csv, .glb/.gltf, chosen by extension."""
 
+from pathlib import Path
+
 from trackcore import formats
 from trackcore.commands._common import add_scale, positive, read_motion
+from trackcore.errors import ParameterError
 
 VERB = "convert"
-HELP = "convert a motion file (.bvh, .trk, .csv, .glb, .gltf by extension)"
+HELP = "convert a motion file (.bvh, .trk, .csv, .glb, .gltf; written only: .usda, .usdc, .usd; by extension)"
 EXAMPLE = "track convert walk.bvh walk.trk"
+MESH_FORMATS = (".glb", ".gltf", ".usd", ".usda", ".usdc")
 
 
 def add_arguments(parser):
     parser.add_argument("input", help="a .bvh or .trk file")
-    parser.add_argument("output", help="a .bvh, .trk, .csv, .glb or .gltf file (written atomically)")
+    parser.add_argument("output", help="a .bvh, .trk, .csv, .glb, .gltf, .usda, .usdc or .usd file (written atomically)")
     parser.add_argument("--rate", type=positive, metavar="HZ",
                         help="sampling rate for .bvh and .csv output, and of glTF rotations (default: nominal)")
     parser.add_argument("--mesh", metavar="capsule|FILE.obj",
@@ -19,15 +23,10 @@ def add_arguments(parser):
     add_scale(parser)
 
 
-def bound_mesh(hierarchy, mesh, output):
-    """The skin of ``--mesh`` (capsule or an OBJ file) bound to the figure, for glTF and USD output."""
-    from pathlib import Path
-
-    from trackcore.errors import ParameterError
+def bound_mesh(hierarchy, mesh):
+    """The skin of ``--mesh`` (capsule or an OBJ file) bound to the figure, as `track deform` binds it."""
     from trackcore.nodes import obj, skin
 
-    if Path(output).suffix.lower() not in (".glb", ".gltf", ".usd", ".usda", ".usdc"):
-        raise ParameterError("--mesh goes with glTF or USD output (.glb, .gltf, .usd, .usda, .usdc)")
     vertices, faces = skin.capsules(hierarchy) if mesh == "capsule" else obj.read(mesh)
     return skin.bind(hierarchy, vertices, faces)
 
@@ -36,7 +35,9 @@ def run(args):
     motion = read_motion(args.input, args.scale)
     options = {"rate": args.rate} if args.rate and not args.output.lower().endswith(".trk") else {}
     if args.mesh:
-        options["skin"] = bound_mesh(motion.hierarchy, args.mesh, args.output)
+        if Path(args.output).suffix.lower() not in MESH_FORMATS:
+            raise ParameterError(f"--mesh goes with glTF or USD output ({', '.join(MESH_FORMATS)})")
+        options["skin"] = bound_mesh(motion.hierarchy, args.mesh)
     formats.write(args.output, motion, **options)
     print(f"wrote {args.output}")
     return 0

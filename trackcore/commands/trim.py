@@ -19,17 +19,21 @@ def add_arguments(parser):
 
 def run(args):
     from trackcore import formats
-    from trackcore.commands._common import print_json, read_motion
+    from trackcore.commands._common import frame_range, print_json, read_motion
     from trackcore.errors import ParameterError
     from trackcore.sequence import Motion
-    from trackcore.trim import frame_span, trim
+    from trackcore.trim import trim
 
     motion = read_motion(args.input)
     sequence = motion.sequence
     if args.frames is not None:
         if args.start is not None or args.end is not None:
             raise ParameterError("give --frames or --from/--to, not both")
-        start, end = frame_span(sequence, *_frames(args.frames))
+        times = sequence.frame_times()
+        numbers = frame_range(args.frames, times.size)
+        if numbers.size < 2:
+            raise ParameterError(f"--frames {args.frames}: select at least two of the {times.size} frames")
+        start, end = float(times[numbers[0]]), float(times[numbers[-1]])
     else:
         start = sequence.start if args.start is None else args.start
         end = sequence.end if args.end is None else args.end
@@ -45,14 +49,3 @@ def run(args):
               f"wrote {args.output}")
     return 0
 
-
-def _frames(text):
-    from trackcore.errors import ParameterError
-
-    first, colon, last = text.partition(":")
-    try:
-        if not colon:
-            raise ValueError
-        return (int(first) if first else None), (int(last) if last else None)
-    except ValueError:
-        raise ParameterError(f"--frames {text!r}: expected A:B with whole numbers") from None
