@@ -1,0 +1,61 @@
+"""`track render`: pictures of a motion without a browser: a PNG pose, a GIF or an MP4."""
+
+VERB = "render"
+HELP = ("draw a motion's skeleton (and a skinned mesh) into a PNG (one pose), GIF or MP4, without a browser; "
+        "the camera looks from the figure's side, its front, or orbits it once")
+EXAMPLE = "track render walk.bvh --out walk.gif --frames 0:120 --size 480x360 --camera side"
+
+
+def size(text):
+    """argparse type: WIDTHxHEIGHT in pixels, 16 to 4096 each."""
+    width, _, height = text.lower().partition("x")
+    width, height = int(width), int(height)
+    if not (16 <= width <= 4096 and 16 <= height <= 4096):
+        raise ValueError(text)
+    return width, height
+
+
+def add_arguments(parser):
+    from trackcore.commands._common import add_scale, positive
+    from trackcore.render import CAMERAS
+
+    parser.add_argument("file", help="a motion file")
+    parser.add_argument("--out", required=True, help="the picture: .png (one pose), .gif or .mp4 (written atomically)")
+    parser.add_argument("--frames", metavar="A:B",
+                        help="the motion's frames A (included) to B (excluded); for .png, frame A (default: all, 0)")
+    parser.add_argument("--size", type=size, default=(640, 480), metavar="WxH", help="pixels (default 640x480)")
+    parser.add_argument("--camera", choices=CAMERAS, default="side",
+                        help="side: from the figure's right (default); front; orbit: once round it")
+    parser.add_argument("--fps", type=positive, default=25.0, help="frames per second of a GIF or MP4 (default 25)")
+    parser.add_argument("--mesh", metavar="capsule|FILE.obj", help="draw a mesh skinned as `track deform` does")
+    parser.add_argument("--json", action="store_true", help="print what was written as JSON")
+    add_scale(parser)
+
+
+def run(args):
+    from pathlib import Path
+
+    from trackcore.commands._common import frame_range, print_json, read_motion
+    from trackcore.commands.convert import bound_mesh
+    from trackcore.errors import ParameterError
+    from trackcore.nodes.lifecycle import status
+    from trackcore.render import render, sample_times
+
+    if Path(args.out).suffix.lower() == ".mp4" and (args.size[0] % 2 or args.size[1] % 2):
+        raise ParameterError(f"--size {args.size[0]}x{args.size[1]}: MP4 needs an even width and height")
+    motion = read_motion(args.file, args.scale)
+    frames = frame_range(args.frames, motion.sequence.frame_times().size) if args.frames else None
+    times = sample_times(motion.sequence, args.fps, frames)
+    skin = bound_mesh(motion.hierarchy, args.mesh) if args.mesh else None
+
+    def progress(done, total):
+        bar = "#" * (30 * done // total)
+        status(f"render [{bar:<30}] {done}/{total}", "\r" if done < total else "\n")
+
+    count = render(motion, args.out, times, args.size, args.camera, skin, args.fps, None if args.json else progress)
+    if args.json:
+        print_json({"out": args.out, "frames": count, "size": list(args.size), "camera": args.camera,
+                    "fps": args.fps, "start": float(times[0]), "end": float(times[count - 1])})
+    else:
+        print(f"wrote {args.out}: {count} frame{'s' if count != 1 else ''}, {args.size[0]}x{args.size[1]}")
+    return 0

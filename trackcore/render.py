@@ -1,0 +1,233 @@
+"""Pictures of a motion without a browser: the skeleton (and a skinned mesh) drawn with matplotlib's Agg
+canvas, written as PNG (one pose), GIF or MP4 (imageio).
+
+The camera is orthographic, looking at the figure horizontally: ``side`` from its right (it walks
+left to right), ``front`` from in front of it, ``orbit`` once round it over the clip. The view
+frames every pose of the clip, so the figure moves across a still floor. Bones are drawn from
+each joint (and end site) to its parent; a mesh is drawn face by face, far ones first, shaded
+by the light of the camera.
+"""
+
+import contextlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from trackcore.errors import ParameterError
+from trackcore.kinematics import forward
+from trackcore.sequence import dof_values
+
+CAMERAS = ("side", "front", "orbit")
+FORMATS = (".png", ".gif", ".mp4")
+BACKGROUND = "#f4f1ea"
+BONE, JOINT, FLOOR, SKIN = "#23395d", "#c0392b", "#b9b2a3", np.array([0.80, 0.62, 0.50])
+
+
+@dataclass(frozen=True)
+class View:
+    """Where the camera looks from at each frame: azimuth (radians, 0 = in front, -pi/2 = the right)."""
+
+    azimuths: np.ndarray
+
+    @classmethod
+    def of(cls, camera, count):
+        if camera not in CAMERAS:
+            raise ParameterError(f"--camera must be one of {', '.join(CAMERAS)}, not {camera!r}")
+        if camera == "orbit":
+            return cls(-math.pi / 2 + 2 * math.pi * np.arange(count) / max(count, 1))
+        return cls(np.full(count, -math.pi / 2 if camera == "side" else 0.0))
+
+    def axes(self, k):
+        """(right, toward the camera) unit vectors of frame ``k``; up is +Y."""
+        a = self.azimuths[k]
+        return np.array([math.cos(a), 0.0, -math.sin(a)]), np.array([math.sin(a), 0.0, math.cos(a)])
+
+
+def sample_times(sequence, fps, frames=None):
+    """Output frame times at ``fps`` over the motion, or over its frame numbers ``frames`` (at its rate)."""
+    times = sequence.frame_times()
+    if not times.size:
+        raise ParameterError("the motion has no frames to draw")
+    if frames is not None:
+        if not len(frames):
+            raise ParameterError(f"--frames selects none of the {times.size} frames")
+        times = times[frames]
+    if times.size == 1:
+        return times
+    count = int(math.floor((times[-1] - times[0]) * fps + 1e-6)) + 1
+    return times[0] + np.arange(count) / fps
+
+
+def _segments(hierarchy):
+    """Node index pairs (child, parent) of the bones to draw: every joint and site to its joint."""
+    from trackcore.formats.rig import rig_of
+
+    rig = rig_of(hierarchy)
+    pairs = [(rig.nodes[k], rig.nodes[p]) for k, p in enumerate(rig.parents) if p >= 0]
+    return rig.nodes, np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def render(motion, out, times, size=(640, 480), camera="side", skin=None, fps=25.0, progress=None):
+    """Draw ``motion`` at ``times`` into ``out`` (.png: the first time only, .gif, .mp4); return frames drawn."""
+    from pathlib import Path
+
+    suffix = Path(out).suffix.lower()
+    if suffix not in FORMATS:
+        raise ParameterError(f"--out must end in {', '.join(FORMATS)}, not {suffix or '(nothing)'!r}")
+    if suffix == ".png":
+        times = times[:1]
+    h = motion.hierarchy
+    values = dof_values(h, motion.sequence, times)
+    world = forward(h, values)
+    joints, bones = _segments(h)
+    points = world[:, :, :3, 3]
+    meshes = None if skin is None else np.stack([skin.deform(v) for v in values])
+    view = View.of(camera, len(times))
+    painter = _Painter(size, _bounds(points[:, joints], meshes, view))
+    with _writer(out, suffix, fps) as write:
+        for k in range(len(times)):
+            right, toward = view.axes(k)
+            mesh = None if meshes is None else (meshes[k], skin.faces)
+            write(painter.draw(points[k], joints, bones, right, toward, mesh))
+            if progress:
+                progress(k + 1, len(times))
+    return len(times)
+
+
+def _bounds(points, meshes, view):
+    """The view's (left, right, bottom, top) holding every point of every frame, with a margin."""
+    every = points.reshape(-1, 3) if meshes is None else np.concatenate([points.reshape(-1, 3), meshes.reshape(-1, 3)])
+    across = []
+    for k in np.unique(np.linspace(0, len(view.azimuths) - 1, min(len(view.azimuths), 64)).astype(int)):
+        right, _ = view.axes(k)
+        across.append(every @ right)
+    across = np.concatenate(across)
+    up = np.r_[every[:, 1], 0.0]  # the floor stays in view
+    left, right_edge, bottom, top = across.min(), across.max(), up.min(), up.max()
+    margin = 0.08 * max(right_edge - left, top - bottom, 1e-9)
+    return left - margin, right_edge + margin, bottom - margin, top + margin
+
+
+class _Painter:
+    """One matplotlib figure reused for every frame; :meth:`draw` gives the frame's RGB pixels."""
+
+    def __init__(self, size, bounds):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.collections import LineCollection, PolyCollection
+        from matplotlib.figure import Figure
+
+        width, height = size
+        self.figure = Figure(figsize=(width / 100, height / 100), dpi=100, facecolor=BACKGROUND)
+        self.canvas = FigureCanvasAgg(self.figure)
+        ax = self.figure.add_axes([0, 0, 1, 1])
+        ax.set_axis_off()
+        ax.set_facecolor(BACKGROUND)
+        left, right, bottom, top = bounds
+        scale = max((right - left) / width, (top - bottom) / height)  # equal units on both axes
+        centre = ((left + right) / 2, (bottom + top) / 2)
+        ax.set_xlim(centre[0] - scale * width / 2, centre[0] + scale * width / 2)
+        ax.set_ylim(centre[1] - scale * height / 2, centre[1] + scale * height / 2)
+        ax.axhline(0.0, color=FLOOR, linewidth=2, zorder=0)
+        self.skin = PolyCollection([], zorder=1, edgecolors="none")
+        self.bones = LineCollection([], colors=BONE, linewidths=3, zorder=2, capstyle="round")
+        self.joints = ax.scatter([], [], s=14, color=JOINT, zorder=3)
+        for artist in (self.skin, self.bones):
+            ax.add_collection(artist)
+
+    def draw(self, points, joints, bones, right, toward, mesh=None):
+        flat = np.column_stack([points @ right, points[:, 1]])
+        self.bones.set_segments(flat[bones] if len(bones) else [])
+        self.joints.set_offsets(flat[joints])
+        if mesh is not None:
+            vertices, faces = mesh
+            corners = vertices[faces]
+            depth = (corners @ toward).mean(axis=1)
+            order = np.argsort(depth)
+            normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+            length = np.linalg.norm(normal, axis=1)
+            light = np.abs(normal @ toward) / np.where(length > 0, length, 1)
+            shade = (0.35 + 0.65 * light[order])[:, None] * SKIN
+            drawn = np.stack([corners[order] @ right, corners[order][:, :, 1]], axis=2)
+            self.skin.set_verts(drawn)
+            self.skin.set_facecolor(np.column_stack([shade, np.ones(len(order))]))
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[:, :, :3].copy()
+
+
+@contextlib.contextmanager
+def _writer(out, suffix, fps):
+    """A function taking frames into ``out``, written atomically: one PNG, or a GIF or MP4 (imageio)."""
+    from trackcore.formats.atomic import atomic_path
+
+    with atomic_path(out) as temporary:
+        target = _target(temporary, suffix, fps)
+        try:
+            yield target.append_data
+        finally:
+            target.close()
+
+
+def _target(path, suffix, fps):
+    if suffix == ".png":
+        return _PNG(path)
+    if suffix == ".gif":
+        return _GIF(path, fps)
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401  (the ffmpeg binary imageio's MP4 writer runs)
+    except ImportError:
+        raise ParameterError("MP4 needs imageio and imageio-ffmpeg: pip install 'trackcore[render]'") from None
+    return imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                              pixelformat="yuv420p", macro_block_size=2, ffmpeg_log_level="error")
+
+
+class _GIF:
+    """Frames of an animated GIF, looping, through Pillow (the library imageio's GIF plugin drives),
+    each mapped at once onto one palette made of the drawing's own colours and their blends: ten times
+    faster than choosing a palette per frame, steady colours, and one byte per pixel kept."""
+
+    def __init__(self, path, fps):
+        self.path, self.fps, self.frames = path, fps, []
+        self.palette = _palette()
+
+    def append_data(self, frame):
+        from PIL import Image
+
+        self.frames.append(Image.fromarray(frame).quantize(palette=self.palette, dither=Image.Dither.NONE))
+
+    def close(self):
+        if self.frames:
+            self.frames[0].save(self.path, format="GIF", save_all=True, append_images=self.frames[1:], loop=0,
+                                duration=round(1000.0 / self.fps), optimize=False)
+
+
+def _palette():
+    """A Pillow palette image: every drawing colour, the skin's shades, and their blends with the background."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+
+    background = np.array(to_rgb(BACKGROUND))
+    inks = [np.array(to_rgb(c)) for c in (BONE, JOINT, FLOOR)] + [SKIN * s for s in np.linspace(0.35, 1.0, 14)]
+    colours = [background + (ink - background) * w for ink in inks for w in np.linspace(0.0, 1.0, 12)]
+    colours += [SKIN * s + (np.array(to_rgb(BONE)) - SKIN * s) * w for s in (0.5, 0.8, 1.0) for w in (0.33, 0.66)]
+    table = np.clip(np.round(np.array(colours[:256]) * 255), 0, 255).astype(np.uint8)
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(table.reshape(-1).tolist() + [0] * (768 - table.size))
+    return palette
+
+
+class _PNG:
+    """The one frame of a still picture, saved as PNG by matplotlib."""
+
+    def __init__(self, path):
+        self.path, self.frame = path, None
+
+    def append_data(self, frame):
+        self.frame = frame
+
+    def close(self):
+        from matplotlib.image import imsave
+
+        if self.frame is not None:
+            imsave(self.path, self.frame, format="png")
