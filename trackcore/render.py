@@ -68,8 +68,34 @@ def _segments(hierarchy):
     return rig.nodes, np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
+@dataclass(frozen=True)
+class _Panel:
+    """One figure to draw: its nodes' world positions per frame, the nodes and bones drawn, its meshes."""
+
+    points: np.ndarray
+    joints: np.ndarray
+    bones: np.ndarray
+    meshes: np.ndarray | None
+    faces: np.ndarray | None
+    title: str | None
+
+    @classmethod
+    def of(cls, motion, times, skin=None, title=None):
+        h = motion.hierarchy
+        values = dof_values(h, motion.sequence, times)
+        joints, bones = _segments(h)
+        meshes = None if skin is None else np.stack([skin.deform(v) for v in values])
+        return cls(forward(h, values)[:, :, :3, 3], joints, bones, meshes, None if skin is None else skin.faces, title)
+
+
 def render(motion, out, times, size=(640, 480), camera="side", skin=None, fps=25.0, progress=None):
     """Draw ``motion`` at ``times`` into ``out`` (.png: the first time only, .gif, .mp4); return frames drawn."""
+    return render_side_by_side([motion], out, times, size, camera, [skin], fps, progress)
+
+
+def render_side_by_side(motions, out, times, size=(640, 480), camera="side", skins=None, fps=25.0, progress=None,
+                        titles=None):
+    """Draw motions in panels side by side, one view and one scale for all (a coach and its trainee)."""
     from pathlib import Path
 
     suffix = Path(out).suffix.lower()
@@ -77,27 +103,23 @@ def render(motion, out, times, size=(640, 480), camera="side", skin=None, fps=25
         raise ParameterError(f"--out must end in {', '.join(FORMATS)}, not {suffix or '(nothing)'!r}")
     if suffix == ".png":
         times = times[:1]
-    h = motion.hierarchy
-    values = dof_values(h, motion.sequence, times)
-    world = forward(h, values)
-    joints, bones = _segments(h)
-    points = world[:, :, :3, 3]
-    meshes = None if skin is None else np.stack([skin.deform(v) for v in values])
+    skins = skins or [None] * len(motions)
+    titles = titles or [None] * len(motions)
+    panels = [_Panel.of(m, times, s, t) for m, s, t in zip(motions, skins, titles)]
     view = View.of(camera, len(times))
-    painter = _Painter(size, _bounds(points[:, joints], meshes, view))
+    painter = _Painter(size, _bounds(panels, view), panels)
     with _writer(out, suffix, fps) as write:
         for k in range(len(times)):
-            right, toward = view.axes(k)
-            mesh = None if meshes is None else (meshes[k], skin.faces)
-            write(painter.draw(points[k], joints, bones, right, toward, mesh))
+            write(painter.draw(k, *view.axes(k)))
             if progress:
                 progress(k + 1, len(times))
     return len(times)
 
 
-def _bounds(points, meshes, view):
-    """The view's (left, right, bottom, top) holding every point of every frame, with a margin."""
-    every = points.reshape(-1, 3) if meshes is None else np.concatenate([points.reshape(-1, 3), meshes.reshape(-1, 3)])
+def _bounds(panels, view):
+    """The view's (left, right, bottom, top) holding every point of every panel and frame, with a margin."""
+    every = np.concatenate([p.points[:, p.joints].reshape(-1, 3) for p in panels]
+                           + [p.meshes.reshape(-1, 3) for p in panels if p.meshes is not None])
     across = []
     for k in np.unique(np.linspace(0, len(view.azimuths) - 1, min(len(view.azimuths), 64)).astype(int)):
         right, _ = view.axes(k)
@@ -110,49 +132,62 @@ def _bounds(points, meshes, view):
 
 
 class _Painter:
-    """One matplotlib figure reused for every frame; :meth:`draw` gives the frame's RGB pixels."""
+    """One matplotlib figure, a panel per motion, reused for every frame; :meth:`draw` gives RGB pixels."""
 
-    def __init__(self, size, bounds):
+    def __init__(self, size, bounds, panels):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.collections import LineCollection, PolyCollection
         from matplotlib.figure import Figure
 
         width, height = size
+        self.panels = panels
         self.figure = Figure(figsize=(width / 100, height / 100), dpi=100, facecolor=BACKGROUND)
         self.canvas = FigureCanvasAgg(self.figure)
-        ax = self.figure.add_axes([0, 0, 1, 1])
+        self.artists = [self._panel(k, width / len(panels), height, bounds) for k in range(len(panels))]
+
+    def _panel(self, k, width, height, bounds):
+        from matplotlib.collections import LineCollection, PolyCollection
+
+        count = len(self.panels)
+        ax = self.figure.add_axes([k / count, 0, 1 / count, 1])
         ax.set_axis_off()
-        ax.set_facecolor(BACKGROUND)
         left, right, bottom, top = bounds
         scale = max((right - left) / width, (top - bottom) / height)  # equal units on both axes
         centre = ((left + right) / 2, (bottom + top) / 2)
         ax.set_xlim(centre[0] - scale * width / 2, centre[0] + scale * width / 2)
         ax.set_ylim(centre[1] - scale * height / 2, centre[1] + scale * height / 2)
         ax.axhline(0.0, color=FLOOR, linewidth=2, zorder=0)
-        self.skin = PolyCollection([], zorder=1, edgecolors="none")
-        self.bones = LineCollection([], colors=BONE, linewidths=3, zorder=2, capstyle="round")
-        self.joints = ax.scatter([], [], s=14, color=JOINT, zorder=3)
-        for artist in (self.skin, self.bones):
+        if self.panels[k].title:
+            ax.text(0.5, 0.97, self.panels[k].title, transform=ax.transAxes, ha="center", va="top",
+                    color=BONE, fontsize=12)
+        skin = PolyCollection([], zorder=1, edgecolors="none")
+        bones = LineCollection([], colors=BONE, linewidths=3, zorder=2, capstyle="round")
+        joints = ax.scatter([], [], s=14, color=JOINT, zorder=3)
+        for artist in (skin, bones):
             ax.add_collection(artist)
+        return skin, bones, joints
 
-    def draw(self, points, joints, bones, right, toward, mesh=None):
-        flat = np.column_stack([points @ right, points[:, 1]])
-        self.bones.set_segments(flat[bones] if len(bones) else [])
-        self.joints.set_offsets(flat[joints])
-        if mesh is not None:
-            vertices, faces = mesh
-            corners = vertices[faces]
-            depth = (corners @ toward).mean(axis=1)
-            order = np.argsort(depth)
-            normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-            length = np.linalg.norm(normal, axis=1)
-            light = np.abs(normal @ toward) / np.where(length > 0, length, 1)
-            shade = (0.35 + 0.65 * light[order])[:, None] * SKIN
-            drawn = np.stack([corners[order] @ right, corners[order][:, :, 1]], axis=2)
-            self.skin.set_verts(drawn)
-            self.skin.set_facecolor(np.column_stack([shade, np.ones(len(order))]))
+    def draw(self, k, right, toward):
+        for panel, (skin, bones, joints) in zip(self.panels, self.artists):
+            points = panel.points[k]
+            flat = np.column_stack([points @ right, points[:, 1]])
+            bones.set_segments(flat[panel.bones] if len(panel.bones) else [])
+            joints.set_offsets(flat[panel.joints])
+            if panel.meshes is not None:
+                _shade(skin, panel.meshes[k][panel.faces], right, toward)
         self.canvas.draw()
         return np.asarray(self.canvas.buffer_rgba())[:, :, :3].copy()
+
+
+def _shade(collection, corners, right, toward):
+    """Faces drawn far ones first, lit from the camera."""
+    order = np.argsort((corners @ toward).mean(axis=1))
+    corners = corners[order]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    light = np.abs(normal @ toward) / np.where(length > 0, length, 1)
+    shade = (0.35 + 0.65 * light)[:, None] * SKIN
+    collection.set_verts(np.stack([corners @ right, corners[:, :, 1]], axis=2))
+    collection.set_facecolor(np.column_stack([shade, np.ones(len(order))]))
 
 
 @contextlib.contextmanager
