@@ -5,7 +5,7 @@ VERB = "view"
 HELP = ("serve the live 3D viewer on 127.0.0.1: every figure, mesh and chosen track curve on the bus, "
         "in a web page; Ctrl-drags in the page send input/trackball events. With FILE, no bus to start: "
         "the viewer plays that file on a private bus of its own (once a page opens, or --loop)")
-EXAMPLE = "track view walk.bvh --loop --port 8765   (then open http://127.0.0.1:8765/)"
+EXAMPLE = "track view --port 8765   (then open http://127.0.0.1:8765/), or: track view walk.bvh --loop"
 
 
 def port(text):
