@@ -5,6 +5,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from trackcore import cli, formats
@@ -75,3 +76,32 @@ def test_demo_json_reports_files_and_figures(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     assert printed["report"]["walk"]["frames"] == 151
     assert all(str(tmp_path) in path for path in printed["files"].values())
+
+
+def test_the_gif_shows_coach_and_trainee_walking_side_by_side(demo):
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+
+    from trackcore.render import FLOOR
+
+    out, done, _ = demo
+    gif = out / "coach_trainee.gif"
+    assert str(gif) in done.stdout
+    frames = []
+    with Image.open(gif) as image:
+        for k in range(image.n_frames):
+            image.seek(k)
+            frames.append(np.asarray(image.convert("RGB")).astype(int))
+    report = json.loads((out / "report.json").read_text())
+    assert len(frames) == int(report["walk"]["duration_s"] * 20 + 1e-6) + 1  # 20 frames a second
+    height, width, _ = frames[0].shape
+    assert (width, height) == (960, 360)
+    background, floor = frames[0][2, 2], np.round(np.array(to_rgb(FLOOR)) * 255)
+
+    def figure(frame):
+        return (np.abs(frame - background).max(axis=2) > 60) & (np.abs(frame - floor).max(axis=2) > 60)
+
+    for half in (slice(0, width // 2), slice(width // 2, width)):  # a walker in each panel, moving
+        ink = [figure(f[:, half]) for f in (frames[0], frames[-1])]
+        assert ink[0].sum() > 200 and ink[1].sum() > 200
+        assert np.nonzero(ink[1].any(axis=0))[0].mean() > np.nonzero(ink[0].any(axis=0))[0].mean() + 20

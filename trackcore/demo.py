@@ -3,7 +3,8 @@
 walking (the model's curves as they are: its feet slide and sink into the floor; the
 coach) -> Coach-Trainee correction of heels and toes against the floor (the trainee) ->
 the compression filter -> files: coach and trainee as BVH and .trk, the compressed
-trainee as .trk, PNG plots, and ``report.json`` with the figures. The walking generator's
+trainee as .trk, PNG plots, a GIF of coach and trainee side by side, and ``report.json``
+with the figures. The walking generator's
 own planted walk is measured beside it, and a key-framed reach and wave is made with the
 keyframe generator. Generators are reached through the plugin manager, like any plugin.
 """
@@ -21,6 +22,7 @@ FEET = ("l_heel", "l_toe_tip", "r_heel", "r_toe_tip")
 LEG_TRACKS = ("r_hip.flexion", "r_knee.flexion", "r_ankle.flexion", "r_toe.flexion")
 COMPRESSION_TOLERANCE = "0.5%"  # of the body height, on every joint's position
 CORRECTION_ZONE = 0.01  # m: the transition zone above the floor, so the correction is C1 (docs/ik.md)
+GIF_FPS = 20
 
 # key poses of the reach and wave: DOF -> [(time s, degrees), ...]
 REACH_AND_WAVE = {
@@ -138,6 +140,16 @@ def _plots(out, coach, trainee, compressed, planted):
     return files
 
 
+def _side_by_side_gif(out, coach, trainee):
+    """The coach and the trainee walking side by side, seen from the side, as a looping GIF."""
+    from trackcore.render import render_side_by_side, sample_times
+
+    path = out / "coach_trainee.gif"
+    render_side_by_side([coach, trainee], path, sample_times(coach.sequence, GIF_FPS), size=(960, 360), fps=GIF_FPS,
+                        titles=["coach: the model's curves", "trainee: heels and toes corrected"])
+    return str(path)
+
+
 def _foot_paths(motion):
     from trackcore.kinematics import positions
 
@@ -200,6 +212,7 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
     formats.write(out / "walk_planted.bvh", planted)
     result.files["planted walk bvh"] = str(out / "walk_planted.bvh")
     result.files.update(_plots(out, coach, trainee, compressed, planted))
+    result.files["coach and trainee gif"] = _side_by_side_gif(out, coach, trainee)
     keys, wave = _reach_and_wave(out, figure, rate)
     result.files["reach and wave keys"] = str(keys)
     for ext in (".bvh", ".trk"):

@@ -5,7 +5,7 @@ from trackcore.commands._common import positive
 VERB = "demo"
 HELP = ("the TRACK case study end to end: a walk (the model's curves, the coach), its Coach-Trainee "
         "correction of heels and toes against the floor (the trainee), the compression filter; writes "
-        "BVH and .trk files, PNG plots and report.json into ./track-demo/ (or --out), plus a "
+        "BVH and .trk files, PNG plots, a GIF of coach and trainee and report.json into ./track-demo/ (or --out), plus a "
         "key-framed reach and wave")
 EXAMPLE = "track demo --out ./track-demo --speed 1.3"
 
