@@ -21,7 +21,6 @@ def run(args):
     from trackcore import formats
     from trackcore.commands._common import frame_range, print_json, read_motion
     from trackcore.errors import ParameterError
-    from trackcore.sequence import Motion
     from trackcore.trim import trim
 
     motion = read_motion(args.input)
@@ -38,7 +37,7 @@ def run(args):
         start = sequence.start if args.start is None else args.start
         end = sequence.end if args.end is None else args.end
     trimmed = trim(sequence, start, end, rebase=args.rebase)
-    formats.write(args.output, Motion(motion.hierarchy, trimmed, motion.source, dict(motion.meta)))
+    formats.write(args.output, motion.replace(sequence=trimmed))
     result = {"output": args.output, "from": start, "to": end, "start": trimmed.start, "end": trimmed.end,
               "frames": int(trimmed.frame_times().size), "keys_before": sequence.key_count(),
               "keys_after": trimmed.key_count()}
