@@ -26,7 +26,7 @@ def track_json(capsys, *args):
 def test_info_json_fields(capsys, bvh_dir):
     info = track_json(capsys, "info", bvh_dir / "walk01_zxy.bvh", "--json")
     motion = bvh.read(bvh_dir / "walk01_zxy.bvh")
-    assert set(info) == {"figure", "joints", "dofs", "frames", "rate", "duration", "units", "tracks"}
+    assert set(info) == {"figure", "joints", "dofs", "frames", "rate", "duration", "units", "tracks", "sites"}
     assert info["joints"] == motion.hierarchy.joint_names and info["joints"][0] == "Hips"
     assert info["dofs"] == motion.hierarchy.dofs
     assert info["frames"] == 101 and info["rate"] == pytest.approx(1 / 0.0416667)

@@ -1,5 +1,7 @@
 """`track info`: what a motion file holds."""
 
+import numpy as np
+
 from trackcore.commands._common import add_scale, print_json, read_motion
 
 VERB = "info"
@@ -25,7 +27,26 @@ def describe(motion, keys=False):
         tracks[name] = item
     return {"figure": h.name, "joints": h.joint_names, "dofs": list(h.dofs),
             "frames": int(seq.frame_times().size), "rate": seq.rate, "duration": seq.duration,
-            "units": h.units, "tracks": tracks}
+            "units": h.units, "tracks": tracks, "sites": sites(motion)}
+
+
+def sites(motion):
+    """The named sites (end sites, effectors): name, the joint they hang from, offset from it, and
+    world position at the first frame (at the rest pose when there is no frame)."""
+    from trackcore.commands.positions import site_nodes
+    from trackcore.kinematics import positions
+    from trackcore.sequence import dof_values
+
+    h = motion.hierarchy
+    nodes = site_nodes(h)
+    if not nodes:
+        return []
+    frames = {g.frame: g.name for g in h.groups}
+    first = motion.sequence.frame_times()[:1]
+    pose = dof_values(h, motion.sequence, first) if first.size else np.zeros((1, len(h.dofs)))
+    where = positions(h, pose, nodes)[0]
+    return [{"name": h.nodes[i].name, "joint": frames.get(int(h.parent[i])), "offset": h.offset[i],
+             "position": where[k]} for k, i in enumerate(nodes)]
 
 
 def run(args):
@@ -43,4 +64,9 @@ def run(args):
     extra = [n for n in info["tracks"] if n not in set(info["dofs"])]
     if extra:
         print(f"  scalar tracks: {', '.join(extra)}")
+    if info["sites"]:
+        print(f"  {len(info['sites'])} sites (position at the first frame):")
+        for site in info["sites"]:
+            x, y, z = site["position"]
+            print(f"    {site['name']} on {site['joint']}: {x:.4g} {y:.4g} {z:.4g}")
     return 0
