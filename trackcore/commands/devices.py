@@ -43,5 +43,6 @@ def run(args):
     serve = plugins.manager().hook.trackcore_device_daemon()
     if serve is None:
         failed = ", ".join(f"{f.name} ({f.error})" for f in plugins.failures() if f.module.startswith("trackcore_devices"))
-        raise TrackError(f"no device daemon plugin is installed{': ' + failed if failed else ''}")
+        hint = failed or "an editable install made before the daemon had its entry point needs `pip install -e .` again"
+        raise TrackError(f"no device daemon plugin is installed ({hint})")
     return serve(options(args))
