@@ -3,12 +3,12 @@
 from pathlib import Path
 
 from trackcore import formats
-from trackcore.commands._common import add_scale, positive, read_motion
+from trackcore.commands._common import positive, read_motion
 from trackcore.errors import ParameterError
 
 VERB = "convert"
 HELP = "convert a motion file (.bvh, .trk, .csv, .glb, .gltf; written only: .usda, .usdc, .usd; by extension)"
-EXAMPLE = "track convert walk.bvh walk.trk"
+EXAMPLE = "track convert walk.bvh walk.trk   (or: track convert walk.bvh walk.usda --scale 0.01 --up z)"
 MESH_FORMATS = (".glb", ".gltf", ".usd", ".usda", ".usdc")
 
 
@@ -20,7 +20,12 @@ def add_arguments(parser):
     parser.add_argument("--mesh", metavar="capsule|FILE.obj",
                         help="glTF or USD output: a mesh skinned to the figure as `track deform` does "
                              "(capsule: one capsule per bone; or an OBJ mesh in the rest pose)")
-    add_scale(parser)
+    parser.add_argument("--scale", type=positive, default=1.0, metavar="S",
+                        help="multiply every length by S (BVH on reading, other files before writing), "
+                             "e.g. 0.01 from centimetres to metres")
+    parser.add_argument("--up", choices=("y", "z"), default="y",
+                        help="the written file's up axis: z turns the world as Blender does, (x, y, z) -> "
+                             "(x, -z, y) (default y; glTF is always Y up)")
 
 
 def bound_mesh(hierarchy, mesh):
@@ -32,7 +37,10 @@ def bound_mesh(hierarchy, mesh):
 
 
 def run(args):
+    from trackcore.reorient import reoriented
+
     motion = read_motion(args.input, args.scale)
+    motion = reoriented(motion, args.up, 1.0 if args.input.lower().endswith(".bvh") else args.scale)
     options = {"rate": args.rate} if args.rate and not args.output.lower().endswith(".trk") else {}
     if args.mesh:
         if Path(args.output).suffix.lower() not in MESH_FORMATS:

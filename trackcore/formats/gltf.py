@@ -72,6 +72,8 @@ def write(path, motion, skin=None, rate=None):
     lib = _pygltflib()
     path = Path(path)
     h, sequence = motion.hierarchy, motion.sequence
+    if h.meta.get("up") == "z":
+        raise FormatError("glTF is Y up by its specification: write it without --up z", path)
     rig = rig_of(h)
     if not len(rig):
         raise FormatError("the figure has no joints to write", path)

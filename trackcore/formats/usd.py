@@ -6,7 +6,8 @@ their rest transforms (local) and bind transforms (world) of the rest pose; and 
 SkelAnimation, its animation source, with translations, rotations and scales at every
 frame (time codes are frames: ``timeCodesPerSecond`` is the rate). An optional bound
 skin becomes a skinned Mesh (four joint indices and weights per vertex). The stage is Y
-up unless told otherwise, in metres when the figure says so (``metersPerUnit``). The
+up, or Z up for a figure turned so (:mod:`trackcore.reorient`), in metres when the figure
+says so (``metersPerUnit``). The
 joints' own names are kept in the Skeleton's ``customData`` (``trackcore:jointNames``).
 """
 
@@ -47,7 +48,7 @@ def joint_paths(rig):
     return paths
 
 
-def write(path, motion, skin=None, rate=None, up="y"):
+def write(path, motion, skin=None, rate=None):
     """Write ``motion`` as a UsdSkel stage, atomically; ``skin``: a bound mesh or None."""
     Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt = _pxr()
     path = Path(path)
@@ -56,7 +57,7 @@ def write(path, motion, skin=None, rate=None, up="y"):
     if not len(rig):
         raise FormatError("the figure has no joints to write", path)
     stage = Usd.Stage.CreateInMemory()
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if up == "z" else UsdGeom.Tokens.y)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if h.meta.get("up") == "z" else UsdGeom.Tokens.y)
     if h.units in METERS:
         UsdGeom.SetStageMetersPerUnit(stage, METERS[h.units])
     name = _identifier(h.name)
