@@ -75,7 +75,12 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
             b"frame/walker\0" + msgpack.packb(frame)[:-5],
             b"frame/walker\0" + msgpack.packb({**frame, "values": b"1234567"}),
             b"frame/walker\0" + msgpack.packb({**frame, "keyed": b"\1\1\1"}),
-            b"frame/nobody\0" + msgpack.packb({**frame, "layout": "unknown"}),
+            b"frame/nobody\0" + msgpack.packb({**frame, "figure": "nobody", "layout": "unknown"}),
+            b"frame/nobody\0" + msgpack.packb(frame),
+            b"skeleton/a/b\0" + msgpack.packb({**good, **skeleton, "figure": "a/b"}),
+            b"frame/..\0" + msgpack.packb({**frame, "figure": ".."}),
+            b"frame/walker\0" + msgpack.packb({**frame, "values": np.array([4.0, np.nan]).tobytes()}),
+            b"frame/walker\0" + msgpack.packb({**frame, "t": float("inf")}),
             b"weather/today\0" + msgpack.packb(frame),
             b"frame/walker\0" + b"\xdd\xff\xff\xff\xff",
             b"frame/walker\0" + bytes(wire.MAX_MESSAGE + 1),
@@ -87,14 +92,17 @@ def test_garbage_truncated_foreign_and_oversized_messages_are_counted_and_droppe
         got = first(subscriber, "frame")
         assert messages.values_of(got).tolist() == [4.0, 5.0]
         assert subscriber.dropped == {"bad_topic": 1, "no_topic": 1, "bad_msgpack": 2, "bad_length": 2, "no_skeleton": 1,
-                                      "foreign": 1, "oversized": 1}
+                                      "foreign": 1, "oversized": 1, "bad_field": 1, "bad_name": 2, "non_finite": 2}
         beat = first(subscriber, "heartbeat", timeout=3)
         assert beat.name == "bus" and broker.poll() is None
     raw.close()
     assert processes.stop(recorder) == 0
     take, stopped = json_line(recorder), json_line(recorder)
     assert take["frames"] == 1 and stopped["dropped"] == {"bad_msgpack": 2, "bad_length": 2, "no_skeleton": 1,
-                                                          "oversized": 1}
+                                                          "oversized": 1, "bad_field": 1, "bad_name": 2,
+                                                          "non_finite": 2}
+    assert processes.stop(broker) == 0
+    assert json_line(broker) == {"event": "stopped", "cached": ["skeleton/walker"]}
 
 
 def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(processes, bus_config):
@@ -175,34 +183,6 @@ def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, 
         for subscriber in fast:
             subscriber.close()
         slow.close()
-
-
-def test_curve_admits_only_clients_with_authorized_keys(tmp_path, processes, bus_config):
-    keys = tmp_path / "keys"
-    for name in ("server", "viewer", "stranger"):
-        assert processes.start("keys", keys, "--name", name).wait(10) == 0
-    authorized = tmp_path / "authorized"
-    authorized.mkdir()
-    (authorized / "viewer.key").write_bytes((keys / "viewer.key").read_bytes())
-    bus = processes.start("bus", "--json", "--secret", keys / "server.key_secret", "--authorized", authorized)
-    assert json_line(bus)["curve"] is True
-
-    def heartbeat_as(client):
-        env = {"TRACK_BUS_SERVER_PUBLIC": str(keys / "server.key")}
-        if client:
-            env["TRACK_BUS_CLIENT_SECRET"] = str(keys / f"{client}.key_secret")
-        from trackcore.bus import config
-
-        with __import__("pytest").MonkeyPatch.context() as patch:
-            for name, value in env.items():
-                patch.setenv(name, value)
-            loaded = config.load()
-        with Subscriber(["heartbeat/"], loaded) as subscriber:
-            return subscriber.recv(2.5)
-
-    assert heartbeat_as("viewer")["node"] == "bus"
-    assert heartbeat_as("stranger") is None
-    assert heartbeat_as(None) is None
 
 
 def test_binding_off_loopback_without_keys_is_refused_in_one_line(processes):

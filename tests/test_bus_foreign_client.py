@@ -13,7 +13,8 @@ from bus_helpers import ROOT, SHARED_BVH, json_line
 
 
 def foreign_subscriber(figure, count, timeout_ms=20000):
-    """Subscribe to skeleton/<figure> and frame/<figure>; return the skeleton's DOFs and ``count`` frames."""
+    """Subscribe to skeleton/<figure> (and its replay) and frame/<figure>; return the skeleton and ``count`` frames."""
+    import secrets
     import struct
 
     import msgpack
@@ -21,14 +22,18 @@ def foreign_subscriber(figure, count, timeout_ms=20000):
 
     socket = zmq.Context.instance().socket(zmq.SUB)
     socket.setsockopt(zmq.LINGER, 0)
+    envelope = f"replay/{secrets.token_hex(8)}/".encode()
     for kind in ("skeleton", "frame"):
         socket.setsockopt(zmq.SUBSCRIBE, f"{kind}/{figure}".encode() + b"\0")
+    socket.setsockopt(zmq.SUBSCRIBE, envelope + f"skeleton/{figure}".encode() + b"\0")
     socket.connect(os.environ["TRACK_BUS_SUB"])
-    skeletons, frames = {}, []
+    skeletons, frames, replays = {}, [], 0
     while len(frames) < count:
         if not socket.poll(timeout_ms):
             raise TimeoutError(f"{len(frames)} frames only")
         data = socket.recv()
+        if data.startswith(envelope):
+            data, replays = data[len(envelope):], replays + 1
         topic, _, body = data.partition(b"\0")
         message = msgpack.unpackb(body, raw=False, max_str_len=65536, max_bin_len=16 << 20,
                                   max_array_len=65536, max_map_len=4096, max_ext_len=0)
@@ -42,7 +47,23 @@ def foreign_subscriber(figure, count, timeout_ms=20000):
     (skeleton,) = skeletons.values()
     nodes = [(n["name"], n["type"], n["parent"]) for n in skeleton["hierarchy"]["nodes"]]
     return {"dofs": skeleton["dofs"], "rate": skeleton["rate"], "nodes": nodes, "frames": frames,
-            "trackcore_imported": any(name.startswith("trackcore") for name in sys.modules)}
+            "replays": replays, "trackcore_imported": any(name.startswith("trackcore") for name in sys.modules)}
+
+
+def foreign_client(count):
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); "
+            "from test_bus_foreign_client import foreign_subscriber; "
+            "print(json.dumps(foreign_subscriber('sine', int(sys.argv[2]))))")
+    return subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), str(count)],
+                            stdout=subprocess.PIPE, env={**os.environ, "PYTHONPATH": ""}, cwd="/")
+
+
+def result(client):
+    try:
+        return json.loads(client.communicate(timeout=30)[0])
+    finally:
+        client.kill()
+        client.wait(5)
 
 
 def test_a_client_written_from_the_document_decodes_skeleton_and_frames(broker, processes, bus_config):
@@ -50,18 +71,12 @@ def test_a_client_written_from_the_document_decodes_skeleton_and_frames(broker, 
 
     source = SHARED_BVH / "sinusoidal_4joint.bvh"
     count = 60
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); "
-            "from test_bus_foreign_client import foreign_subscriber; "
-            "print(json.dumps(foreign_subscriber('sine', int(sys.argv[2]))))")
-    client = subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), str(count)],
-                              stdout=subprocess.PIPE, env={**os.environ, "PYTHONPATH": ""}, cwd="/")
+    client = foreign_client(count)
     try:
         player = processes.start("play", source, "--figure", "sine", "--speed", "2", "--wait", "10", "--json")
         assert json_line(player)["subscriber"] is True
-        got = json.loads(client.communicate(timeout=30)[0])
     finally:
-        client.kill()
-        client.wait(5)
+        got = result(client)
     motion = formats.read(source)
     times, values = motion.sequence.frames()
     assert got["trackcore_imported"] is False
@@ -71,6 +86,22 @@ def test_a_client_written_from_the_document_decodes_skeleton_and_frames(broker, 
     assert [f["seq"] for f in got["frames"]] == list(range(count))
     assert [f["t"] for f in got["frames"]] == times[:count].tolist()
     assert [f["values"] for f in got["frames"]] == values[:count].tolist()
+
+
+def test_a_foreign_client_joining_late_gets_the_skeleton_by_replay(broker, processes, bus_config):
+    from trackcore import formats
+    from trackcore.bus import Subscriber
+
+    source = SHARED_BVH / "sinusoidal_4joint.bvh"
+    processes.start("play", source, "--figure", "sine", "--loop", "--json")
+    with Subscriber(["frame/sine"], bus_config) as witness:
+        assert any(m.kind == "frame" for m in witness.messages(5))
+    got = result(foreign_client(20))
+    times, values = formats.read(source).sequence.frames()
+    assert got["replays"] >= 1 and got["dofs"] == formats.read(source).hierarchy.dofs
+    numbers = [f["n"] for f in got["frames"]]
+    assert numbers == list(range(numbers[0], numbers[0] + 20))
+    assert [f["values"] for f in got["frames"]] == [values[n % len(times)].tolist() for n in numbers]
 
 
 def test_the_documented_example_bytes_are_a_valid_frame():

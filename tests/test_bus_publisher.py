@@ -34,13 +34,23 @@ def test_a_stalled_broker_makes_the_publisher_drop_never_wait(bus_config):
     stalled.close()
 
 
-def test_retained_messages_go_again_to_each_new_subscription(bus_config):
+def test_retained_messages_answer_replay_subscriptions_to_their_token_alone(bus_config):
     endpoint = free_endpoint()
     broker_side = zmq.Context.instance().socket(zmq.XSUB)
     broker_side.setsockopt(zmq.LINGER, 0)
     broker_side.bind(endpoint)
     broker_side.send(b"\x01heartbeat/")
     beat = messages.heartbeat("pub", 1, 0.0, "running")
+
+    def answer(subscription, publisher, wait=0.3):
+        broker_side.send(b"\x01" + subscription)
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline:
+            publisher.serve()
+            if broker_side.poll(10):
+                return broker_side.recv()
+        return None
+
     with Publisher("pub", replace(bus_config, pub=endpoint)) as publisher:
         publisher.send("skeleton/w", synthetic_skeleton("w", 2), retain=True)
         deadline = time.monotonic() + 10
@@ -48,14 +58,17 @@ def test_retained_messages_go_again_to_each_new_subscription(bus_config):
             assert time.monotonic() < deadline, "the publisher never reached the broker"
             publisher.send("heartbeat/pub", beat)
         assert broker_side.recv().startswith(b"heartbeat/pub\0")
-        for _ in range(2):
-            broker_side.send(b"\x01skeleton/")
-            while not broker_side.poll(10):
-                assert time.monotonic() < deadline, "the retained skeleton was not sent again"
-                publisher.serve()
-            replayed = broker_side.recv()
-            assert replayed.startswith(b"skeleton/w\0") and wire.decode(replayed)["seq"] == 0
-            broker_side.send(b"\x00skeleton/")
-            publisher.serve()
+        while broker_side.poll(50):
+            broker_side.recv()
+        assert answer(b"skeleton/", publisher) is None
+        assert answer(wire.replay_subscription("c0ffee", b"meshdef/"), publisher) is None
+        for token in ("a1", "b2"):
+            replayed = answer(wire.replay_subscription(token, b"skeleton/w\0"), publisher, wait=10)
+            assert replayed.startswith(f"replay/{token}/skeleton/w\0".encode())
+            message = wire.decode(replayed)
+            assert (message.topic, message.replay, message["seq"]) == ("skeleton/w", token, 0)
+            assert message.raw.startswith(b"skeleton/w\0")
         assert not broker_side.poll(200)
+    goodbye = wire.decode(broker_side.recv()) if broker_side.poll(2000) else None
+    assert goodbye.topic == "heartbeat/pub" and goodbye["state"] == messages.GOODBYE
     broker_side.close()

@@ -105,3 +105,38 @@ def test_what_counts_as_local(endpoint, local):
 def test_values_are_little_endian_float64():
     fields = messages.frame("w", "l", 0, 0.0, np.array([1.5], dtype=">f8"))
     assert fields["values"] == np.float64(1.5).astype("<f8").tobytes()
+
+
+@pytest.mark.parametrize("name", ["a/b", "..", ".hidden", "../takes", "", "x" * 65, "tab\there", "ünï", "a b", "c:d"])
+def test_names_outside_the_documented_set_are_refused_both_ways(name):
+    assert not wire.valid_name(name)
+    body = _body(**{**GOOD_FRAME, "figure": name})
+    with pytest.raises(wire.WireError) as error:
+        wire.decode(f"frame/{name}".encode() + b"\0" + body)
+    assert error.value.reason in ("bad_name", "bad_topic")
+    with pytest.raises(wire.WireError):
+        wire.encode(f"frame/{name}", GOOD_FRAME)
+
+
+@given(st.text(max_size=100))
+def test_safe_name_always_makes_a_valid_name_and_keeps_valid_ones(text):
+    made = wire.safe_name(text)
+    assert wire.valid_name(made) and "/" not in made and not made.startswith(".")
+    if wire.valid_name(text):
+        assert made == text
+
+
+def test_a_frame_must_carry_its_topic_s_figure():
+    with pytest.raises(wire.WireError) as error:
+        wire.decode(b"frame/other\0" + _body(**GOOD_FRAME))
+    assert error.value.reason == "bad_field"
+
+
+def test_a_replayed_message_is_the_frame_under_its_envelope():
+    frame = wire.encode("skeleton/walker", {**common(3), **SKELETON})
+    message = wire.decode(wire.replayed("ab12", frame))
+    assert (message.topic, message.replay, message["seq"], message.raw) == ("skeleton/walker", "ab12", 3, frame)
+    assert wire.replay_subscription("ab12", b"skeleton/") == b"replay/ab12/skeleton/"
+    for bad in (b"replay/a/b/../x\0" + _body(**GOOD_FRAME), b"replay/../frame/walker\0" + _body(**GOOD_FRAME)):
+        with pytest.raises(wire.WireError):
+            wire.decode(bad)

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import zmq
 
-from bus_helpers import SHARED_BVH, json_line, synthetic_skeleton
+from bus_helpers import SHARED_BVH, json_line, synthetic_skeleton, wait_until
 from trackcore import formats
 from trackcore.bus import Subscriber, messages, wire
 
@@ -83,24 +83,140 @@ def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, 
     raw.close()
 
 
-def test_frames_whose_time_starts_again_make_a_new_take(tmp_path, broker, processes, bus_config):
-    recorder = processes.start("record", "--out", tmp_path, "--json")
-    json_line(recorder)
-    raw = zmq.Context.instance().socket(zmq.PUB)
-    raw.connect(bus_config.pub)
-    skeleton = synthetic_skeleton("arm", 2)
-    time.sleep(1.0)
-    raw.send(wire.encode("skeleton/arm", {"v": 1, "src": "raw", "seq": 0, "stamp": 0, **skeleton}))
-    time.sleep(0.2)
-    for seq, n in enumerate([0, 1, 2, 0, 1]):
-        frame = messages.frame("arm", skeleton["layout"], n, n * 0.5, [seq, seq])
-        raw.send(wire.encode("frame/arm", {"v": 1, "src": "raw", "seq": seq, "stamp": 0, **frame}))
-    time.sleep(0.5)
+class Raw:
+    """A bare PUB socket sending wire frames as ``src``, counting ``seq`` per topic (no trackcore Publisher)."""
+
+    def __init__(self, endpoint, src="raw"):
+        self.socket = zmq.Context.instance().socket(zmq.PUB)
+        self.socket.setsockopt(zmq.LINGER, 1000)
+        self.socket.connect(endpoint)
+        self.src, self.seq = src, {}
+
+    def send(self, topic, fields):
+        seq = self.seq[topic] = self.seq.get(topic, -1) + 1
+        self.socket.send(wire.encode(topic, {"v": 1, "src": self.src, "seq": seq, "stamp": 0, **fields})
+                         if wire.valid_name(topic.partition("/")[2]) else _raw(topic, {
+                             "v": 1, "src": self.src, "seq": seq, "stamp": 0, **fields}))
+
+    def frame(self, skeleton, n, t, values):
+        self.send(f"frame/{skeleton['figure']}", messages.frame(skeleton["figure"], skeleton["layout"], n, t, values))
+
+    def close(self):
+        self.socket.close()
+
+
+def _raw(topic, fields):
+    import msgpack
+
+    return topic.encode() + b"\0" + msgpack.packb(fields, use_bin_type=True)
+
+
+def recording(processes, tmp_path, *args):
+    recorder = processes.start("record", "--out", tmp_path, "--json", *args)
+    assert json_line(recorder)["event"] == "ready"
+    return recorder
+
+
+def until_heard(bus_config, recorder, send):
+    """Call ``send()`` (a skeleton) until the recorder's heartbeat says it holds one: the path is open."""
+    with Subscriber([f"heartbeat/record-{recorder.pid}"], bus_config) as beats:
+        def heard():
+            send()
+            beat = beats.recv(0.3)
+            return beat is not None and beat["stats"]["skeletons"] > 0
+        assert wait_until(heard, 20)
+
+
+def stopped_takes(processes, recorder):
+    """Stop the recorder; its take events (by source then first time) and its stopped event."""
     assert processes.stop(recorder) == 0
-    takes = [take_of(json_line(recorder)) for _ in range(2)]
-    assert [t.sequence.times.tolist() for t in takes] == [[0.0, 0.5, 1.0], [0.0, 0.5]]
-    assert [t.sequence.sample(t.sequence.times)[:, 0].tolist() for t in takes] == [[0, 1, 2], [3, 4]]
+    lines = []
+    while not lines or lines[-1]["event"] != "stopped":
+        lines.append(json_line(recorder))
+    return [e for e in lines if e["event"] == "take"], [e for e in lines if e["event"] == "warning"], lines[-1]
+
+
+def test_stray_frames_are_dropped_and_counted_and_never_stretch_a_take(tmp_path, broker, processes, bus_config):
+    recorder = recording(processes, tmp_path)
+    raw = Raw(bus_config.pub)
+    skeleton = synthetic_skeleton("arm", 2)
+    until_heard(bus_config, recorder, lambda: raw.send("skeleton/arm", skeleton))
+    with Subscriber(["frame/arm"], bus_config) as witness:
+        assert wait_until(lambda: witness.recv(0.05) is not None or "arm" in witness.skeletons, 5)
+        timeline = [0.0, 0.1, 0.2, ("nan", 0.3), 1e9, 0.4, 0.5, float("inf"), 0.6, 100.0, 100.1, 0.0, 0.1, -5.0]
+        for n, t in enumerate(timeline):
+            values = [np.nan, 1.0] if isinstance(t, tuple) else [n, n]
+            raw.frame(skeleton, n, t[1] if isinstance(t, tuple) else t, values)
+        assert wait_until(lambda: witness.recv(0.05) is None, 5)
+    takes, _, stopped = stopped_takes(processes, recorder)
     raw.close()
+    times = [formats.read(e["paths"][0]).sequence.times.tolist() for e in takes]
+    assert times == [[0.0, 0.1, 0.2, 0.4, 0.5, 0.6], [100.0, 100.1], [0.0, 0.1]]
+    assert [e["strays"] for e in takes] == [1, 0, 1]
+    assert stopped["dropped"] == {"non_finite": 2, "stray": 2}
+
+
+def test_two_publishers_of_one_figure_make_a_take_each_and_two_recorders_never_collide(
+        tmp_path, broker, processes, bus_config):
+    sources = {"sine": SHARED_BVH / "sinusoidal_4joint.bvh", "walk": SHARED_BVH / "walk01_zxy.bvh"}
+    recorders = [recording(processes, tmp_path) for _ in range(2)]
+    raw = Raw(bus_config.pub)
+    for recorder in recorders:
+        until_heard(bus_config, recorder, lambda: raw.send("skeleton/probe", synthetic_skeleton("probe", 1)))
+    raw.close()
+    with Subscriber(["frame/walker"], bus_config) as witness:
+        players = [processes.start("play", path, "--figure", "walker", "--name", name, "--loop", "--speed", "4",
+                                   "--wait", "10") for name, path in sources.items()]
+        playing = set()
+
+        def both_play():
+            playing.update(m["src"] for m in witness.messages(0.2) if m.kind == "frame")
+            return playing == set(sources)
+
+        assert wait_until(both_play, 20)
+    for player in players:
+        assert processes.stop(player) == 0
+    results = [stopped_takes(processes, recorder) for recorder in recorders]
+    names = set()
+    for takes, warnings, stopped in results:
+        assert sorted(e["source"] for e in takes) == sorted(sources)
+        assert len(warnings) == 1 and sorted(warnings[0]["sources"]) == sorted(sources)
+        assert stopped["dropped"] == {} and stopped["kept"] == []
+        for event in takes:
+            take, original = formats.read(event["paths"][0]), formats.read(sources[event["source"]])
+            times, values = original.sequence.frames()
+            n = np.arange(event["frames"])
+            cycle = times[-1] - times[0] + 1 / original.sequence.rate
+            assert take.sequence.meta["first_frame"] == 0 and event["frames"] > 10
+            assert np.array_equal(take.sequence.times, times[n % len(times)] + n // len(times) * cycle)
+            assert np.array_equal(take.sequence.sample(take.sequence.times), values[n % len(times)])
+            names.add(event["paths"][0])
+    assert len(names) == 4 and sorted(map(str, tmp_path.glob("*.trk"))) == sorted(names)
+
+
+def test_bad_figure_names_are_dropped_counted_and_never_become_paths(tmp_path, broker, processes, bus_config):
+    out = tmp_path / "takes"
+    recorder = recording(processes, out)
+    raw = Raw(bus_config.pub)
+    good = synthetic_skeleton("good", 2)
+    until_heard(bus_config, recorder, lambda: raw.send("skeleton/good", good))
+    with Subscriber(["frame/good"], bus_config) as witness:
+        assert wait_until(lambda: witness.recv(0.05) is not None or "good" in witness.skeletons, 5)
+        for name in ("a/b", "../escape", "..", ".hidden", "x" * 65):
+            bad = {**synthetic_skeleton("good", 2), "figure": name}
+            raw.send(f"skeleton/{name}", bad)
+            for n in range(3):
+                raw.send(f"frame/{name}", {**messages.frame(name, bad["layout"], n, n / 10, [n, n])})
+        for n in range(3):
+            raw.frame(good, n, n / 10, [n, n])
+        assert wait_until(lambda: sum(1 for m in witness.messages(0.2) if m.kind == "frame") == 0, 5)
+    late = recording(processes, tmp_path / "late")
+    takes, _, stopped = stopped_takes(processes, recorder)
+    raw.close()
+    assert [e["figure"] for e in takes] == ["good"] and stopped["dropped"] == {"bad_name": 20}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["late", "takes"]
+    assert [p.suffix for p in out.iterdir()] == [".trk"]
+    assert stopped_takes(processes, late)[2]["dropped"] == {}
 
 
 def test_kill_9_mid_take_then_recover_loses_at_most_the_last_second(tmp_path, broker, processes, bus_config):

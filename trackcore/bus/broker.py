@@ -2,11 +2,12 @@
 
 The proxy moves every message in C, in its own thread. Beside it, on inproc
 endpoints of the same two sockets, two small sockets keep the newest ``skeleton/*``
-and ``meshdef/*`` message of each topic (a SUB on the XPUB side, subscribed before
-any client can connect) and replay them
-whenever a subscription covering them arrives (an XPUB on the XSUB side, which the
-proxy forwards every subscription to because the public XPUB is verbose). Replays
-also reach earlier subscribers, who ignore a skeleton whose layout they have.
+and ``meshdef/*`` message of each topic, with the heartbeats that say whose are still
+alive (a SUB on the XPUB side, subscribed before any client can connect; see
+:mod:`trackcore.bus.cache`), and replay them when a replay subscription
+``replay/<token>/<prefix>`` arrives (an XPUB on the XSUB side, which the proxy
+forwards every subscription to because the public XPUB is verbose). A replay goes out
+under ``replay/<token>/``, which only the subscriber that asked has subscribed to.
 """
 
 import os
@@ -17,10 +18,12 @@ import uuid
 import zmq
 
 from trackcore.bus import messages, security, wire
+from trackcore.bus.cache import LastValues
 from trackcore.bus.errors import BusError
 
-RETAINED = ("skeleton/", "meshdef/")
+WATCHED = (*wire.DEFINITIONS, "heartbeat/")
 NODE = "bus"
+_REPLAY = b"\x01" + wire.REPLAY.encode() + b"/"
 
 
 class Broker:
@@ -28,7 +31,7 @@ class Broker:
 
     def __init__(self, config):
         self.config = config
-        self.cached = {}
+        self.cached = LastValues(config.cache)
         self.dropped = 0
         self._stopping = threading.Event()
         self._context = zmq.Context()
@@ -57,10 +60,10 @@ class Broker:
         self._backend.bind(self._inproc_out)
         self._cache = self._context.socket(zmq.SUB)
         self._cache.setsockopt(zmq.LINGER, 0)
-        for head in RETAINED:
+        for head in WATCHED:
             self._cache.setsockopt(zmq.SUBSCRIBE, head.encode())
         self._cache.connect(self._inproc_out)
-        for _ in RETAINED:
+        for _ in WATCHED:
             self._frontend.send(self._backend.recv())
 
     def run(self):
@@ -88,10 +91,12 @@ class Broker:
                     self._keep(cache.recv())
                 while replay.getsockopt(zmq.EVENTS) & zmq.POLLIN:
                     self._replay(replay, replay.recv())
+                self.cached.expire()
                 if time.monotonic() >= next_beat:
                     next_beat = time.monotonic() + 1.0
-                    beat = messages.heartbeat(NODE, os.getpid(), time.monotonic() - started, "running",
-                                              {"cached": len(self.cached), "dropped": self.dropped})
+                    beat = messages.heartbeat(NODE, os.getpid(), time.monotonic() - started, "running", {
+                        "cached": len(self.cached), "cached_bytes": self.cached.size,
+                        "evicted": self.cached.evicted, "expired": self.cached.expired, "dropped": self.dropped})
                     replay.send(wire.encode(f"heartbeat/{NODE}", {
                         "v": wire.VERSION, "src": NODE, "seq": seq, "stamp": time.time_ns(), **beat}))
                     seq += 1
@@ -115,15 +120,18 @@ class Broker:
         except wire.WireError:
             self.dropped += 1
             return
-        self.cached[message.topic] = frame
+        if message.kind == "heartbeat":
+            self.cached.beat(message)
+        else:
+            self.cached.keep(message)
 
     def _replay(self, replay, subscription):
-        if subscription[:1] != b"\x01":
+        """Answer ``replay/<token>/<prefix>``: the cached frames under that prefix, to that token alone."""
+        if not subscription.startswith(_REPLAY):
             return
-        wanted = subscription[1:]
-        for frame in self.cached.values():
-            if frame.startswith(wanted):
-                replay.send(frame)
+        token, _, wanted = subscription[len(_REPLAY):].partition(b"/")
+        for frame in self.cached.matching(wanted):
+            replay.send(wire.replayed(token.decode(errors="replace"), frame))
 
     def _close(self):
         if getattr(self, "_authenticator", None):

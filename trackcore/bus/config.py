@@ -29,8 +29,17 @@ class Keys:
 
 
 @dataclass(frozen=True)
+class Cache:
+    """Bounds of the broker's last-value cache, and how long it keeps a silent publisher's entries."""
+
+    max_entries: int
+    max_bytes: int
+    expire_after: float
+
+
+@dataclass(frozen=True)
 class BusConfig:
-    """Where the broker's two sockets are, queue depths, and keys."""
+    """Where the broker's two sockets are, queue depths, the broker's cache, and keys."""
 
     pub: str
     sub: str
@@ -38,6 +47,7 @@ class BusConfig:
     publisher_hwm: int
     deep_hwm: int
     keys: Keys
+    cache: Cache
 
 
 def load(pub=None, sub=None, path=None):
@@ -52,7 +62,7 @@ def load(pub=None, sub=None, path=None):
             if section not in table or not isinstance(values, dict):
                 raise ParameterError(f"{path}: unknown section [{section}]")
             for key, value in values.items():
-                if key not in table[section] or type(value) is not type(table[section][key]):
+                if key not in table[section] or not _fits(value, table[section][key]):
                     raise ParameterError(f"{path}: bad setting {section}.{key} = {value!r}")
                 table[section][key] = value
     for section in ("endpoints", "security"):
@@ -60,8 +70,17 @@ def load(pub=None, sub=None, path=None):
             table[section][key] = os.environ.get(f"TRACK_BUS_{key.upper()}", table[section][key])
     base = path.parent if path is not None else Path.cwd()
     keys = {k: _resolve(v, base) for k, v in table["security"].items()}
-    config = BusConfig(**table["endpoints"], **table["queues"], keys=Keys(**keys))
+    config = BusConfig(**table["endpoints"], **table["queues"], keys=Keys(**keys), cache=Cache(**table["cache"]))
     return replace(config, pub=pub or config.pub, sub=sub or config.sub)
+
+
+def _fits(value, default):
+    """A setting of the default's type (an integer where a number is expected), and numbers above zero."""
+    if isinstance(default, float):
+        return type(value) in (int, float) and value > 0 and value != float("inf")
+    if isinstance(default, int):
+        return type(value) is int and value > 0
+    return type(value) is type(default)
 
 
 def _resolve(value, base):

@@ -2,6 +2,9 @@
 
 import numpy as np
 
+#: the ``state`` of a node's last heartbeat, sent as it closes: its retained messages go with it
+GOODBYE = "gone"
+
 
 def skeleton(figure, hierarchy, rate):
     """Fields of ``skeleton/<figure>`` for a :class:`~trackcore.hierarchy.Hierarchy`."""

@@ -1,13 +1,17 @@
 """Publishing to the broker: common fields, per-topic ``seq``, retained messages, heartbeats.
 
 The socket is an XPUB connected to the broker's XSUB, so the publisher sees the
-subscriptions the broker forwards: whenever one arrives that covers a retained
-message (a skeleton, a mesh definition), that message is sent again, and so it is at
-the first heartbeat after each (re)connection. A broker that restarts thus gets every
-skeleton back from its publishers without asking. Sending
-never blocks: a full queue drops the message and counts it in ``dropped``.
+subscriptions the broker forwards. A retained message (a skeleton, a mesh definition)
+is sent again in answer to a replay subscription that covers it, to that subscriber
+alone (see :mod:`trackcore.bus.wire`), and to everyone at the first heartbeat after each
+(re)connection to a broker, so a broker that restarts gets every skeleton back from its
+publishers without asking. Closing says goodbye (a last heartbeat in state ``gone``), so
+the broker forgets this node's retained messages. Sending never blocks: a full queue
+drops the message and counts it in ``dropped``. A broker that refuses this node's CURVE
+key raises :class:`~trackcore.bus.errors.BusError` from :meth:`beat` and :meth:`serve`.
 """
 
+import contextlib
 import os
 import time
 
@@ -15,8 +19,10 @@ import zmq
 
 from trackcore.bus import config as bus_config
 from trackcore.bus import messages, security, wire
+from trackcore.bus.errors import BusError
 
 HEARTBEAT_PERIOD = 1.0
+_REPLAY = wire.REPLAY.encode() + b"/"
 
 
 class Publisher:
@@ -24,7 +30,7 @@ class Publisher:
 
     def __init__(self, node, config=None, *, context=None, linger=1.0):
         config = config or bus_config.load()
-        self.src = node
+        self.src = wire.checked_name(node, "node name")
         self.endpoint = config.pub
         self.sent = 0
         self.dropped = 0
@@ -38,8 +44,13 @@ class Publisher:
         self._socket.setsockopt(zmq.XPUB_NODROP, 1)
         self._socket.setsockopt(zmq.IMMEDIATE, 1)
         self._socket.setsockopt(zmq.LINGER, int(linger * 1000))
-        self._connections = self._socket.get_monitor_socket(zmq.EVENT_HANDSHAKE_SUCCEEDED)
-        security.connect(self._socket, config.pub, config.keys)
+        self._handshake = security.Handshake(self._socket, config.pub, config.keys)
+        self._connections = 0
+        try:
+            security.connect(self._socket, config.pub, config.keys)
+        except BaseException:
+            self.close()
+            raise
 
     def send(self, topic, fields, retain=False):
         """Publish ``fields`` on ``topic``; True if queued, False if dropped (queue full).
@@ -56,7 +67,7 @@ class Publisher:
         return self._send(frame)
 
     def serve(self):
-        """Take in the subscriptions that arrived; resend the retained messages new ones cover.
+        """Take in the subscriptions that arrived; answer the replay subscriptions; check the handshakes.
 
         Every :meth:`send` does this first: asking the socket also makes libzmq apply the
         subscriptions that just arrived, so a frame sent right after a subscriber joined
@@ -67,11 +78,15 @@ class Publisher:
             wanted = subscription[1:]
             if subscription[:1] == b"\x00":
                 self._subscriptions.discard(wanted)
+            elif wanted.startswith(_REPLAY):
+                token, _, covered = wanted[len(_REPLAY):].partition(b"/")
+                for frame in self._retained.values():
+                    if frame.startswith(covered):
+                        self._send(_REPLAY + token + b"/" + frame)
             elif subscription[:1] == b"\x01":
                 self._subscriptions.add(wanted)
-                for frame in self._retained.values():
-                    if frame.startswith(wanted):
-                        self._send(frame)
+        if self._handshake.pending():
+            self._handshake.check()
 
     def wanted(self, topic):
         """True if some subscriber, through the broker, subscribes to ``topic`` now."""
@@ -95,17 +110,16 @@ class Publisher:
             self.serve()
             return
         self._next_beat = now + HEARTBEAT_PERIOD
-        if self._connections.poll(0):
+        if self._handshake.check() > self._connections:
             self._resend_after_connecting()
         stats = {"sent": self.sent, "dropped": self.dropped, **stats}
         self.send(f"heartbeat/{self.src}",
                   messages.heartbeat(self.src, os.getpid(), now - self._started, state, stats))
 
     def _resend_after_connecting(self):
-        """Send the retained messages again: libzmq may not report the subscriptions a broker
-        hands over when the connection is made, so a new broker could otherwise miss them."""
-        while self._connections.poll(0):
-            self._connections.recv_multipart()
+        """Send the retained messages again: a new broker's cache needs them, and libzmq may not
+        report the subscriptions a broker hands over when the connection is made."""
+        self._connections = self._handshake.succeeded
         for frame in self._retained.values():
             self._send(frame)
 
@@ -119,9 +133,11 @@ class Publisher:
         return True
 
     def close(self):
-        """Close the socket, giving queued messages up to ``linger`` seconds to leave."""
-        self._socket.disable_monitor()
-        self._connections.close(linger=0)
+        """Say goodbye and close the socket, giving queued messages up to ``linger`` seconds to leave."""
+        with contextlib.suppress(BusError):
+            self.send(f"heartbeat/{self.src}",
+                      messages.heartbeat(self.src, os.getpid(), time.monotonic() - self._started, messages.GOODBYE))
+        self._handshake.close()
         self._socket.close()
 
     def __enter__(self):

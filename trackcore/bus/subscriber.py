@@ -3,14 +3,19 @@
 A topic ending in ``/`` (or empty) is a prefix: ``"frame/"`` is every figure's frames.
 Any other topic is exact. Subscribing to ``frame/<figure>`` or ``mesh/<figure>`` also
 subscribes to the matching ``skeleton/`` or ``meshdef/`` topic, since frames cannot be
-read without them. With ``latest=True`` (viewers, deformers) each stream topic gets
-its own ZMQ_CONFLATE socket, so only the newest frame waits; the rest share one deep
-queue, where ``seq`` gaps are counted as lost messages.
+read without them, and asks for the replay of those definitions, to this subscriber
+alone (under a token of its own). With ``latest=True`` (viewers, deformers) each stream
+topic gets its own ZMQ_CONFLATE socket, so only the newest frame waits; the rest share
+one deep queue, where ``seq`` gaps are counted as lost messages. Frames with a value
+that is not finite are dropped (``non_finite``). A broker that refuses this node's CURVE
+key raises :class:`~trackcore.bus.errors.BusError` from :meth:`Subscriber.recv`.
 """
 
+import secrets
 import time
-from collections import Counter
+from collections import Counter, OrderedDict
 
+import numpy as np
 import zmq
 
 from trackcore.bus import config as bus_config
@@ -18,6 +23,8 @@ from trackcore.bus import security, wire
 
 STREAMS = ("frame/", "mesh/")
 _NEEDS = {"frame/": "skeleton/", "mesh/": "meshdef/"}
+#: skeletons held per subscriber (figure and layout); the oldest goes first past this
+LAYOUTS_KEPT = 1024
 
 
 def _subscription(topic):
@@ -35,48 +42,68 @@ def _with_definitions(topics):
     return topics
 
 
+def _replays(topics, token):
+    """Replay subscriptions for the topics that cover definitions (the broker and publishers answer them)."""
+    return [wire.replay_subscription(token, _subscription(t)) for t in topics
+            if t == "" or t.startswith(wire.DEFINITIONS)]
+
+
 class Subscriber:
     """Receives decoded, checked :class:`~trackcore.bus.wire.Message` objects.
 
     ``dropped`` counts unusable messages by reason, ``lost`` counts ``seq`` gaps by
-    topic (deep queue only), ``skeletons`` holds the newest skeleton of each figure.
+    topic and ``lost_from`` by (``src``, topic) (deep queue only), ``skeletons`` holds
+    the newest skeleton of each figure and :meth:`skeleton` any recent one by layout.
     """
 
     def __init__(self, topics, config=None, *, latest=False, context=None):
         config = config or bus_config.load()
         context = context or zmq.Context.instance()
         self.endpoint = config.sub
+        self.token = secrets.token_hex(8)
         self.received = 0
         self.dropped = Counter()
         self.lost = Counter()
+        self.lost_from = Counter()
         self.skeletons = {}
-        self._layouts = {}
+        self._layouts = OrderedDict()
         self._last_seq = {}
         topics = _with_definitions(topics)
         streams = [t for t in topics if latest and t.startswith(STREAMS)]
         queued = [t for t in topics if t not in streams]
-        self._sockets = []
-        if queued:
-            self._sockets.append(self._open(context, config, queued, conflate=False))
-        for topic in streams:
-            self._sockets.append(self._open(context, config, [topic], conflate=True))
+        self._sockets, self._handshakes = [], []
+        try:
+            if queued:
+                self._open(context, config, [_subscription(t) for t in queued] + _replays(queued, self.token))
+            for topic in streams:
+                self._open(context, config, [_subscription(topic)], conflate=True)
+        except BaseException:
+            self.close()
+            raise
         self._conflated = set(self._sockets[1:] if queued else self._sockets)
         self._poller = zmq.Poller()
         for socket in self._sockets:
             self._poller.register(socket, zmq.POLLIN)
+        for handshake in self._handshakes:
+            self._poller.register(handshake.monitor, zmq.POLLIN)
 
-    def _open(self, context, config, topics, conflate):
+    def _open(self, context, config, subscriptions, conflate=False):
         socket = context.socket(zmq.SUB)
+        self._sockets.append(socket)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.MAXMSGSIZE, wire.TRANSPORT_LIMIT)
         if conflate:
             socket.setsockopt(zmq.CONFLATE, 1)
         else:
             socket.setsockopt(zmq.RCVHWM, config.deep_hwm)
-        for topic in topics:
-            socket.setsockopt(zmq.SUBSCRIBE, _subscription(topic))
+        for subscription in subscriptions:
+            socket.setsockopt(zmq.SUBSCRIBE, subscription)
+        self._handshakes.append(security.Handshake(socket, config.sub, config.keys))
         security.connect(socket, config.sub, config.keys)
-        return socket
+
+    def skeleton(self, figure, layout):
+        """The skeleton message of ``figure`` with ``layout`` if this subscriber holds it, else None."""
+        return self._layouts.get((figure, layout))
 
     def recv(self, timeout=None):
         """The next usable message, or None after ``timeout`` seconds (None: wait for ever)."""
@@ -92,6 +119,8 @@ class Subscriber:
                     return message
                 break
             else:
+                for handshake in self._handshakes:
+                    handshake.check()
                 left = None if deadline is None else deadline - time.monotonic()
                 if left is not None and left <= 0:
                     return None
@@ -111,30 +140,41 @@ class Subscriber:
         except wire.WireError as error:
             self.dropped[error.reason] += 1
             return None
+        if message.replay not in (None, self.token):
+            return None
         if counts_gaps:
             self._count_gap(message)
         if message.kind == "skeleton":
             return self._accept_skeleton(message)
-        if message.kind == "frame":
-            dofs = self._layouts.get((message.name, message["layout"]))
-            if dofs is None:
-                self.dropped["no_skeleton"] += 1
-                return None
-            if len(message["values"]) != 8 * dofs or len(message.get("keyed", b"\0" * dofs)) != dofs:
-                self.dropped["bad_length"] += 1
-                return None
+        if message.kind == "frame" and not self._usable_frame(message):
+            return None
         self.received += 1
         return message
 
+    def _usable_frame(self, message):
+        skeleton = self._layouts.get((message.name, message["layout"]))
+        if skeleton is None:
+            self.dropped["no_skeleton"] += 1
+            return False
+        dofs = len(skeleton["dofs"])
+        if len(message["values"]) != 8 * dofs or len(message.get("keyed", b"\0" * dofs)) != dofs:
+            self.dropped["bad_length"] += 1
+            return False
+        if not np.isfinite(np.frombuffer(message["values"] + message.get("velocities", b""), "<f8")).all():
+            self.dropped["non_finite"] += 1
+            return False
+        return True
+
     def _accept_skeleton(self, message):
-        dofs = message["dofs"]
-        if message["figure"] != message.name or not all(isinstance(d, str) for d in dofs):
+        if not all(isinstance(d, str) for d in message["dofs"]):
             self.dropped["bad_field"] += 1
             return None
         key = (message.name, message["layout"])
         if key in self._layouts:
             return None
-        self._layouts[key] = len(dofs)
+        self._layouts[key] = message
+        if len(self._layouts) > LAYOUTS_KEPT:
+            self._layouts.popitem(last=False)
         self.skeletons[message.name] = message
         self.received += 1
         return message
@@ -146,9 +186,12 @@ class Subscriber:
             return
         if last is not None and seq > last + 1:
             self.lost[message.topic] += seq - last - 1
+            self.lost_from[key] += seq - last - 1
         self._last_seq[key] = seq
 
     def close(self):
+        for handshake in self._handshakes:
+            handshake.close()
         for socket in self._sockets:
             socket.close()
 

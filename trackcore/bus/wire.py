@@ -1,15 +1,19 @@
 """The wire format: one ZeroMQ frame = topic (UTF-8) + NUL + msgpack map (docs/wire-format.md).
 
-Decoding applies hard size limits before and while unpacking, and checks every
-field a message type requires, so a hostile or broken peer can only produce a
-:class:`WireError`, which subscribers count by its ``reason`` and drop.
+Decoding applies hard size limits before and while unpacking, checks the topic's name
+(a figure's name becomes part of file names, so its characters are few) and every field
+a message type requires, so a hostile or broken peer can only produce a
+:class:`WireError`, which subscribers count by its ``reason`` and drop. A replayed
+message (sent to one subscriber only) is the same frame under ``replay/<token>/``.
 """
 
 import functools
+import math
+import re
 
 import msgpack
 
-from trackcore.errors import FormatError
+from trackcore.errors import FormatError, ParameterError
 
 VERSION = 1
 KINDS = ("skeleton", "frame", "input", "meshdef", "mesh", "control", "heartbeat")
@@ -17,6 +21,14 @@ MAX_MESSAGE = 16 * 1024 * 1024
 # beyond this libzmq itself cuts the sender's connection (ZMQ_MAXMSGSIZE), before any Python sees it
 TRANSPORT_LIMIT = 4 * MAX_MESSAGE
 MAX_TOPIC = 255
+MAX_NAME = 64
+NAME_RULE = f"1 to {MAX_NAME} characters of A-Z a-z 0-9 _ - . not starting with ."
+_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+REPLAY = "replay"
+#: the kinds kept by the broker and re-sent to late subscribers: what frames and meshes need to be read
+DEFINITIONS = ("skeleton/", "meshdef/")
+# the kinds whose name is a figure's, carried again in their `figure` field
+_FIGURES = frozenset(("skeleton", "frame", "meshdef", "mesh"))
 LIMITS = dict(
     max_str_len=64 * 1024,
     max_bin_len=MAX_MESSAGE,
@@ -70,12 +82,17 @@ class WireError(FormatError):
 
 
 class Message:
-    """A decoded message: ``topic`` is ``kind/name``, ``fields`` the msgpack map, ``raw`` the frame."""
+    """A decoded message: ``topic`` is ``kind/name``, ``fields`` the msgpack map, ``raw`` the frame.
 
-    __slots__ = ("topic", "kind", "name", "fields", "raw")
+    ``replay`` is the token of the subscriber a replayed message was sent to (None: sent to all);
+    ``raw`` is then the frame without its ``replay/<token>/`` envelope.
+    """
 
-    def __init__(self, topic, kind, name, fields, raw):
+    __slots__ = ("topic", "kind", "name", "fields", "raw", "replay")
+
+    def __init__(self, topic, kind, name, fields, raw, replay=None):
         self.topic, self.kind, self.name, self.fields, self.raw = topic, kind, name, fields, raw
+        self.replay = replay
 
     def __repr__(self):
         return f"Message({self.topic!r}, {self.fields!r})"
@@ -85,6 +102,35 @@ class Message:
 
     def get(self, key, default=None):
         return self.fields.get(key, default)
+
+
+@functools.lru_cache(maxsize=4096)
+def valid_name(name):
+    """True if ``name`` may name a figure, node or device on the bus (see :data:`NAME_RULE`)."""
+    return len(name) <= MAX_NAME and _NAME.fullmatch(name) is not None
+
+
+def checked_name(name, what):
+    """``name`` if it is a valid name, else a ParameterError saying ``what`` it is (an option) and the rule."""
+    if not valid_name(name):
+        raise ParameterError(f"{what} {name!r}: a name on the bus is {NAME_RULE}")
+    return name
+
+
+def safe_name(text, default="figure"):
+    """``text`` made a valid name: other characters become ``_``, leading dots go, cut to the length."""
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", text).lstrip(".")[:MAX_NAME]
+    return name or default
+
+
+def replay_subscription(token, subscription):
+    """The subscription bytes asking for the replay of what ``subscription`` covers, to ``token`` alone."""
+    return f"{REPLAY}/{token}/".encode() + subscription
+
+
+def replayed(token, frame):
+    """``frame`` in the envelope that reaches only the subscriber of :func:`replay_subscription`."""
+    return f"{REPLAY}/{token}/".encode() + frame
 
 
 def topic_of(kind, name):
@@ -134,10 +180,20 @@ def decode(frame):
     frame = bytes(frame)
     topic, start = split(frame)
     kind, _, name = topic.partition("/")
+    token = None
+    if kind == REPLAY:
+        token, _, topic = name.partition("/")
+        if not valid_name(token):
+            raise WireError("bad_topic", f"replay envelope {token!r}")
+        frame = frame[len(REPLAY) + len(token) + 2:]
+        start = len(topic.encode()) + 1
+        kind, _, name = topic.partition("/")
     if kind not in _KNOWN:
         raise WireError("foreign", f"unknown topic {topic!r}")
     if not name:
         raise WireError("bad_topic", f"topic {topic!r} has no name")
+    if not valid_name(name):
+        raise WireError("bad_name", f"{name!r} in {topic!r} is not {NAME_RULE}")
     try:
         fields = _unpack(frame[start:])
     except (ValueError, TypeError, msgpack.UnpackException) as error:
@@ -147,13 +203,18 @@ def decode(frame):
     if fields.get("v") != VERSION:
         raise WireError("version", f"v={fields.get('v')!r}")
     _check_fields(kind, fields)
-    return Message(topic, kind, name, fields, frame)
+    if kind in _FIGURES and fields["figure"] != name:
+        raise WireError("bad_field", f"{topic}: figure {fields['figure']!r}")
+    return Message(topic, kind, name, fields, frame, token)
 
 
 def _check_topic(topic):
     data = topic.encode()
     if not 0 < len(data) <= MAX_TOPIC or b"\0" in data:
         raise WireError("bad_topic", repr(topic))
+    kind, _, name = topic.partition("/")
+    if not kind or not valid_name(name):
+        raise WireError("bad_name", f"{name!r} in {topic!r} is not {NAME_RULE}")
 
 
 def _check_fields(kind, fields):
@@ -170,5 +231,7 @@ def _check_fields(kind, fields):
         count = len(fields["values"])
         if count % 8 or ("velocities" in fields and len(fields["velocities"]) != count):
             raise WireError("bad_length", "values/velocities not float64 of one length")
+        if not math.isfinite(fields["t"]):
+            raise WireError("non_finite", f"frame time {fields['t']!r}")
     if kind == "mesh" and len(fields["vertices"]) % 12:
         raise WireError("bad_length", "vertices not float32 triples")

@@ -16,7 +16,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from trackcore.bus import Publisher, Subscriber
+    from trackcore.bus import Publisher, Subscriber, wire
     from trackcore.errors import ParameterError
     from trackcore.nodes import obj
     from trackcore.nodes.deformer import Deformer
@@ -24,6 +24,8 @@ def run(args):
 
     if args.sides < 3 or args.rings < 1:
         raise ParameterError("--sides must be at least 3 and --rings at least 1")
+    if args.figure:
+        wire.checked_name(args.figure, "--figure")
     mesh = obj.read(args.mesh) if args.mesh else None
     stopping = []
     stop_on_signals(lambda: stopping.append(True))

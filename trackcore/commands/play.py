@@ -9,28 +9,31 @@ EXAMPLE = "track play walk.bvh --loop --speed 0.5"
 
 def add_arguments(parser):
     parser.add_argument("file", help="motion file to play")
-    parser.add_argument("--figure", help="figure name on the bus (default: the file's name without extension)")
+    parser.add_argument("--figure", help="figure name on the bus (default: the file's name without extension, "
+                        "other characters than A-Z a-z 0-9 _ - . made _)")
     parser.add_argument("--loop", action="store_true", help="start again at the end, until stopped")
     parser.add_argument("--speed", type=positive, default=1.0, help="playback speed factor (default 1)")
     parser.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
                         help="wait up to this long for a subscriber to the frames before starting")
-    parser.add_argument("--name", help="node id on the bus (default: play-<figure>)")
+    parser.add_argument("--name", help="node id on the bus (default: play-<figure>-<pid>)")
     parser.add_argument("--json", action="store_true", help="print JSON lines when ready and when done")
     add_scale(parser)
 
 
 def run(args):
+    import os
     from pathlib import Path
 
-    from trackcore.bus import Publisher
+    from trackcore.bus import Publisher, wire
     from trackcore.nodes.lifecycle import event, status, stop_on_signals
     from trackcore.nodes.player import play
 
+    figure = wire.checked_name(args.figure, "--figure") if args.figure else wire.safe_name(Path(args.file).stem)
+    node = wire.checked_name(args.name, "--name") if args.name else wire.safe_name(f"play-{figure}-{os.getpid()}")
     motion = read_motion(args.file, args.scale)
-    figure = args.figure or Path(args.file).stem
     stopping = []
     stop_on_signals(lambda: stopping.append(True))
-    with Publisher(args.name or f"play-{figure}") as publisher:
+    with Publisher(node) as publisher:
         waited = publisher.wait_for_subscriber(f"frame/{figure}", args.wait) if args.wait else None
         event(args.json, event="ready", figure=figure, frames=len(motion.sequence.times),
               rate=motion.sequence.rate, subscriber=waited)

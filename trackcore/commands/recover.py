@@ -1,8 +1,8 @@
 """`track recover`: rebuild a take from the journal of a recorder that died."""
 
 VERB = "recover"
-HELP = ("rebuild a take from a recorder's journal (after a crash or kill -9): every complete frame, "
-        "written as OUT (.trk or .bvh)")
+HELP = ("rebuild a take from a recorder's journal (after a crash, kill -9 or a full disk): every complete "
+        "frame whose checksum holds, written as OUT (.trk or .bvh); records that fail it are skipped and counted")
 EXAMPLE = "track recover takes/walker-20260101-120000-1.journal walker.trk"
 
 
@@ -14,20 +14,31 @@ def add_arguments(parser):
 
 def run(args):
     import json
+    import os
 
     from trackcore.errors import FormatError
     from trackcore.nodes.recorder import write_take
 
+    if os.path.exists(args.out) and os.path.exists(args.journal) and os.path.samefile(args.out, args.journal):
+        raise FormatError("is the journal itself: give another output file", args.out)
     try:
         paths, motion = write_take(args.journal, args.out)
     except (ValueError, KeyError, TypeError) as error:
         raise FormatError(f"damaged journal: {error}", args.journal) from None
+    except OSError as error:
+        raise FormatError(f"cannot write: {error.strerror or error}", args.out) from None
     meta = motion.meta
-    summary = {"out": str(paths[0]), "figure": meta["figure"], "frames": meta["frames"],
-               "lost_frames": meta["lost_frames"], "clean_end": meta["journal_clean"]}
+    summary = {"input": str(args.journal), "output": str(paths[0]), "figure": meta["figure"],
+               "source": meta["source"], "frames": meta["frames"], "lost_frames": meta["lost_frames"],
+               "corrupt_records": meta["corrupt_records"], "clean_end": meta["journal_clean"]}
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{summary['out']}: {summary['frames']} frames of {summary['figure']} recovered"
-              + ("" if summary["clean_end"] else " (a cut-off last record was skipped)"))
+        notes = []
+        if summary["corrupt_records"]:
+            notes.append(f"{summary['corrupt_records']} records failing their checksum skipped")
+        if not summary["clean_end"]:
+            notes.append("a cut-off last record skipped")
+        print(f"{summary['output']}: {summary['frames']} frames of {summary['figure']} recovered"
+              + (f" ({'; '.join(notes)})" if notes else ""))
     return 0

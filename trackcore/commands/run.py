@@ -22,7 +22,7 @@ def add_arguments(parser):
 
 def run(args):
     from trackcore import formats
-    from trackcore.bus import Publisher, Subscriber
+    from trackcore.bus import Publisher, Subscriber, wire
     from trackcore.errors import ParameterError
     from trackcore.figure import humanoid
     from trackcore.nodes.lifecycle import event, status, stop_on_signals
@@ -32,8 +32,8 @@ def run(args):
         raise ParameterError(f"--rate {args.rate}: must be positive")
     mappings = [AxisMap.parse(text) for text in args.map]
     generator = load_generator(args.generator, humanoid(args.height), args.param)
-    figure = args.figure or generator.name
-    node = args.name or figure
+    figure = wire.checked_name(args.figure, "--figure") if args.figure else wire.safe_name(generator.name)
+    node = wire.checked_name(args.name, "--name") if args.name else figure
     stopping = []
     stop_on_signals(lambda: stopping.append(True))
     with Publisher(node) as publisher, Subscriber(["input/", f"control/{node}"]) as subscriber:
