@@ -8,6 +8,7 @@ that figure. Every message is checked here, so the page only gets frames it can 
 """
 
 import asyncio
+import secrets
 import time
 from collections import Counter
 
@@ -47,7 +48,9 @@ class Feed:
         self._context = zmq.asyncio.Context()
         self._sockets = {}
         self._readers = set()
-        self._open("definitions", [t.encode() for t in DEFINITIONS], conflate=False)
+        definitions = [t.encode() for t in DEFINITIONS]
+        replays = [wire.replay_subscription(secrets.token_hex(8), t) for t in definitions]
+        self._open("definitions", definitions + replays, conflate=False)
 
     def bus_alive(self):
         """True when the broker's heartbeat arrived within the last :data:`BUS_SILENCE` seconds."""
