@@ -76,8 +76,7 @@ class Figure:
         self.reference = positions(self.hierarchy, self.values, nodes=self.points)
         self.bound = 0.01 * body_height(self.hierarchy)
         weights = position_weights(self.hierarchy, self.hierarchy.dofs, self.values)[0]
-        rotational = ~self.hierarchy.translational[self.hierarchy.node_of_dof]
-        self.scales = {"standard": np.where(rotational, np.radians(1.0), 1.0),
+        self.scales = {"standard": np.where(self.hierarchy.rotational, np.radians(1.0), 1.0),
                        "scaled": np.where(weights > 0, self.bound / np.maximum(weights, 1e-12), 10.0 * self.bound)}
 
     def error(self, values):

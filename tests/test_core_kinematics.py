@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from trackcore import kinematics
 from trackcore.errors import HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Hierarchy, Node, NodeType
+from trackcore.rotations import cross_matrices
 
 
 @st.composite
@@ -74,6 +75,33 @@ def test_local_rotation_of_a_joint_is_the_rotation_about_its_axis(data):
         else:
             shift = figure.offset[node] + values[0, column] * figure.axis[node]
             assert np.allclose(local[0, node, :3, 3], shift, atol=1e-12)
+
+
+@given(figures())
+@settings(max_examples=60, deadline=None)
+def test_the_dof_map_rotational_mask_and_axes_are_compiled_once_from_the_nodes(data):
+    figure, _ = data
+    assert list(figure.dof_position) == figure.dofs
+    assert figure.dof_index(figure.dofs[::-1]).tolist() == list(range(len(figure.dofs)))[::-1]
+    for column, name in enumerate(figure.dofs):
+        rotational = figure.node(name).kind == ROTATIONAL
+        assert figure.dof_position[name] == column and figure.rotational[column] == rotational
+        assert figure.is_rotational(name) == rotational
+    assert not figure.is_rotational("not a dof")
+    assert not any(figure.is_rotational(n.name) for n in figure.nodes if n.type != NodeType.JOINT)
+    assert np.array_equal(figure.rest_pose, np.zeros(len(figure.dofs)))
+    for i in np.flatnonzero(figure.type == NodeType.JOINT):
+        axis = figure.axis[i]
+        if figure.cardinal[i]:
+            assert axis[figure.axis_index[i]] == figure.axis_sign[i] and np.count_nonzero(axis) == 1
+        else:
+            assert np.count_nonzero(axis) > 1
+
+
+@given(st.lists(st.floats(-5, 5), min_size=6, max_size=6))
+def test_cross_matrices_are_the_cross_product(numbers):
+    a, v = np.array(numbers[:3]), np.array(numbers[3:])
+    assert np.allclose(cross_matrices(a[None])[0] @ v, np.cross(a, v), atol=1e-9)
 
 
 @given(figures(), st.data())

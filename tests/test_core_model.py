@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trackcore.cli import main
-from trackcore.errors import EditError, FormatError
+from trackcore.errors import EditError, FormatError, ParameterError
 from trackcore.figure import humanoid
 from trackcore.formats import native
-from trackcore.sequence import Channel, Motion, Sequence
+from trackcore.sequence import Channel, Motion, Sequence, dof_values, frame_count, frame_times
 from trackcore.track import SlopeMode, Track
 
 finite = st.floats(-1e3, 1e3)
@@ -154,3 +154,31 @@ def test_a_trk_whose_meta_is_not_plain_data_is_a_format_error(tmp_path):
     path.write_bytes(msgpack.packb(payload, use_bin_type=True))
     with pytest.raises(FormatError, match="expected a map"):
         native.read(path)
+
+
+@pytest.mark.parametrize("duration, rate, frames", [(2751 / 120, 120, 2752), (2.0, 100, 201), (0.0, 30, 1),
+                                                    (1.0 - 1e-9, 10, 11), (1.0 - 1e-3, 10, 10), (0.5, 3, 2)])
+def test_one_frame_count_for_every_sampling(duration, rate, frames):
+    assert frame_count(duration, rate) == frames
+    assert frame_times(0.25, duration, rate).size == frames
+    sequence = Sequence.from_frames([0.25, 0.25 + duration] if duration else [0.25], ["a"],
+                                    [[0.0], [1.0]] if duration else [[0.0]], rate=rate)
+    assert sequence.frame_times().size == frames
+
+
+@pytest.mark.parametrize("rate", [0, -1.0, float("nan"), float("inf"), "100", True])
+def test_a_rate_is_a_positive_finite_number_of_hz(rate):
+    with pytest.raises(ParameterError, match="positive finite number of Hz"):
+        frame_count(1.0, rate)
+
+
+def test_a_dof_without_a_track_holds_its_rest_value():
+    figure = humanoid()
+    knee = figure.dofs.index("l_knee.flexion")
+    sequence = Sequence.from_frames([0.0, 1.0], ["l_knee.flexion", "speed"], [[0.2, 1.0], [0.4, 1.0]])
+    values = dof_values(figure, sequence, [0.0, 0.5, 1.0])
+    velocities = dof_values(figure, sequence, [0.0, 0.5, 1.0], derivative=True)
+    others = np.delete(np.arange(len(figure.dofs)), knee)
+    assert np.allclose(values[:, knee], [0.2, 0.3, 0.4]) and np.allclose(velocities[:, knee], 0.2)
+    assert np.array_equal(values[:, others], np.tile(figure.rest_pose[others], (3, 1)))
+    assert np.array_equal(velocities[:, others], np.zeros((3, others.size)))

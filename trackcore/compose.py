@@ -31,16 +31,14 @@ def root_heading(hierarchy):
     for i in hierarchy.groups[0].nodes:
         if hierarchy.dof_of_node[i] < 0:
             continue
-        axis = int(np.argmax(np.abs(hierarchy.axis[i])))
         kind = "translation" if hierarchy.translational[i] else "rotation"
-        found.setdefault((kind, axis), hierarchy.nodes[i].name)
+        found.setdefault((kind, int(hierarchy.axis_index[i])), hierarchy.nodes[i].name)
     return found.get(("translation", 0)), found.get(("translation", 2)), found.get(("rotation", 1))
 
 
 def rotational_tracks(hierarchy, names):
     """The names among ``names`` that are rotational DOFs of ``hierarchy``."""
-    dofs = {d: i for i, d in enumerate(hierarchy.dofs)}
-    return {n for n in names if n in dofs and not hierarchy.translational[hierarchy.node_of_dof[dofs[n]]]}
+    return {n for n in names if hierarchy.is_rotational(n)}
 
 
 def _shifted(sequence, offset):

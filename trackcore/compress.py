@@ -26,7 +26,7 @@ from scipy.linalg import solveh_banded
 
 from trackcore.errors import ParameterError
 from trackcore.kinematics import positions
-from trackcore.sequence import Channel, Sequence
+from trackcore.sequence import Channel, Sequence, dof_values
 from trackcore.track import SlopeMode
 
 METHODS = ("refit", "track1994")
@@ -319,9 +319,7 @@ class Compression:
         """Plain figures (the ``--json`` fields): value errors in degrees for rotations, else file units."""
         angles = set()
         if hierarchy is not None:
-            dofs = {d: i for i, d in enumerate(hierarchy.dofs)}
-            angles = {n for n in self.max_value_error if n in dofs
-                      and not hierarchy.translational[hierarchy.node_of_dof[dofs[n]]]}
+            angles = {n for n in self.max_value_error if hierarchy.is_rotational(n)}
 
         def worst(table, names, scale, reduce):
             values = [table[n] * scale for n in names]
@@ -452,11 +450,10 @@ def _dof_groups(hierarchy, names):
     for k, group in enumerate(hierarchy.groups):
         for node in group.nodes:
             node_group[int(node)] = k
-    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
     labels, member = {}, []
     for name in names:
-        if name in dof_position:
-            node = int(hierarchy.node_of_dof[dof_position[name]])
+        if name in hierarchy.dof_position:
+            node = int(hierarchy.node_of_dof[hierarchy.dof_position[name]])
             key = ("group", node_group.get(node, ("node", node)))
         else:
             key = ("track", name)
@@ -477,13 +474,12 @@ def position_weights(hierarchy, names, values):
     some = world[::_LEVER_STRIDE]
     chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
               for p in points}
-    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
     weights = np.zeros(len(names))
     reach = {}  # the DOFs of one joint share a pivot and the points below it
     for j, name in enumerate(names):
-        if name not in dof_position:
+        if name not in hierarchy.dof_position:
             continue
-        node = int(hierarchy.node_of_dof[dof_position[name]])
+        node = int(hierarchy.node_of_dof[hierarchy.dof_position[name]])
         below = tuple(int(p) for p in points if node in chains[int(p)])
         if hierarchy.translational[node]:
             weights[j] = 1.0 if below or node in points else 0.0
@@ -497,8 +493,8 @@ def position_weights(hierarchy, names, values):
 
 def _movers(hierarchy, member, names, points, chains, weights):
     """For every point, the groups whose tracks move it."""
-    dof_position = {name: i for i, name in enumerate(hierarchy.dofs)}
-    node_of = {j: int(hierarchy.node_of_dof[dof_position[n]]) for j, n in enumerate(names) if n in dof_position}
+    position = hierarchy.dof_position
+    node_of = {j: int(hierarchy.node_of_dof[position[n]]) for j, n in enumerate(names) if n in position}
     return [sorted({int(member[j]) for j, node in node_of.items()
                     if weights[j] > 0 and (node in chains[int(p)] or node == int(p))
                     and (hierarchy.translational[node] or node != int(p))}) for p in points]
@@ -524,7 +520,7 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     """
     if not bound > 0:
         raise ParameterError("a position tolerance must be a positive length")
-    frames = _full_pose(sequence, hierarchy, times)
+    frames = dof_values(hierarchy, sequence, times)
     member = _dof_groups(hierarchy, names)
     order = np.argsort(member, kind="stable")
     names, member, values, slopes = [names[k] for k in order], member[order], values[order], slopes[order]
@@ -535,12 +531,12 @@ def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound
     moves = np.zeros(groups, dtype=bool)
     moves[[g for moving in movers for g in moving]] = True
     tolerance[~moves] = np.inf  # moves no point: two keys are enough
-    dofs = set(hierarchy.dofs)
+    dofs = hierarchy.dof_position
     scalar = np.array([n not in dofs for n in names])
     tolerance[np.unique(member[scalar])] = bound  # tracks that are not DOFs: held to the bound as values
     weights = np.where(scalar | (weights == 0), 1.0, weights)
     dof_names = [n for n in names if n in dofs]
-    columns = [hierarchy.dofs.index(n) for n in dof_names]
+    columns = hierarchy.dof_index(dof_names)
     rows = [j for j, n in enumerate(names) if n in dofs]
     mask, active = None, None
     slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
@@ -583,19 +579,10 @@ def _tightening(group_error, distance, error, movers, bound, margin):
     return factor
 
 
-def _full_pose(sequence, hierarchy, times):
-    """Values of every DOF of the hierarchy at ``times`` (DOFs without a track at 0)."""
-    out = np.zeros((times.size, len(hierarchy.dofs)))
-    present = [j for j, d in enumerate(hierarchy.dofs) if d in sequence.channels]
-    if present:
-        out[:, present] = sequence.sample(times, [hierarchy.dofs[j] for j in present])
-    return out
-
-
 def body_height(hierarchy):
     """The figure's height: vertical extent of its joints and bone tips at the rest pose."""
     points = _points(hierarchy)
-    rest = positions(hierarchy, np.zeros((1, len(hierarchy.dofs))), nodes=points)[0]
+    rest = positions(hierarchy, hierarchy.rest_pose[None], nodes=points)[0]
     return float(np.ptp(rest[:, 1]))
 
 
@@ -611,7 +598,7 @@ def measure(original, compressed, hierarchy=None, names=None):
                          dict(zip(names, error.mean(axis=0).tolist())) if times.size else {})
     if hierarchy is not None and times.size:
         result.max_position_error = float(position_error(
-            hierarchy, _full_pose(original, hierarchy, times), _full_pose(compressed, hierarchy, times)).max())
+            hierarchy, dof_values(hierarchy, original, times), dof_values(hierarchy, compressed, times)).max())
         result.body_height = body_height(hierarchy)
     return result
 
@@ -643,6 +630,4 @@ def resolve_tolerance(hierarchy, names, spec, metric):
         return number / 100.0 * body_height(hierarchy) if percent else number
     if percent:
         raise ParameterError("a percentage tolerance is a share of the body height: use it with --metric position")
-    dofs = {d: i for i, d in enumerate(hierarchy.dofs)}
-    return {n: np.radians(number) if n in dofs and not hierarchy.translational[hierarchy.node_of_dof[dofs[n]]]
-            else number for n in names}
+    return {n: np.radians(number) if hierarchy.is_rotational(n) else number for n in names}

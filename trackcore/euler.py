@@ -52,9 +52,8 @@ def euler_filter(sequence, hierarchy):
     tracks = all_keys(sequence)
     done = set()
     for group in hierarchy.groups:
-        names = [hierarchy.nodes[i].name for i in group.nodes
-                 if hierarchy.dof_of_node[i] >= 0 and not hierarchy.translational[i]]
-        names = [n for n in names if n in tracks]
+        names = [hierarchy.nodes[i].name for i in group.nodes]
+        names = [n for n in names if n in tracks and hierarchy.is_rotational(n)]
         if len(names) == 3 and all(np.array_equal(tracks[n].times, tracks[names[0]].times) for n in names):
             values = np.column_stack([tracks[n].values for n in names])
             slopes = np.column_stack([tracks[n].slopes for n in names])
@@ -62,8 +61,7 @@ def euler_filter(sequence, hierarchy):
             for j, n in enumerate(names):
                 tracks[n].values, tracks[n].slopes = values[:, j], slopes[:, j]
             done.update(names)
-    dof = {d: i for i, d in enumerate(hierarchy.dofs)}
     for name, keys in tracks.items():
-        if name in dof and name not in done and not hierarchy.translational[hierarchy.node_of_dof[dof[name]]]:
+        if name not in done and hierarchy.is_rotational(name):
             keys.values = unwrap(keys.values)
     return assemble(sequence, tracks)

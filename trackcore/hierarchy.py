@@ -12,10 +12,12 @@ chain's last node) gives the joint's position and orientation to its children.
 
 from dataclasses import dataclass, field
 from enum import IntEnum
+from types import MappingProxyType
 
 import numpy as np
 
 from trackcore.errors import HierarchyError
+from trackcore.rotations import cardinal_axes
 
 
 class NodeType(IntEnum):
@@ -68,7 +70,11 @@ class Hierarchy:
     """A figure's node tree, with its arrays (``parent``, ``type``, ``axis``, ``offset``...).
 
     Nodes are kept in topological order (a parent before its children). ``dofs`` lists
-    the JOINT names in value order: the column order of every values array.
+    the JOINT names in value order: the column order of every values array. Compiled once:
+    ``dof_position`` (DOF name -> column), ``rotational`` (D,) (which columns are angles),
+    ``rest_pose`` (D,) (every DOF at 0, the pose of the rest matrices: what a DOF without a
+    track holds) and, per node, whether its axis is a signed x, y or z (``cardinal``,
+    ``axis_index``, ``axis_sign``).
     """
 
     def __init__(self, nodes, groups=(), dofs=None, name="figure", units="", meta=None):
@@ -127,6 +133,10 @@ class Hierarchy:
                 projection_matrix(nd.camera or {}, nd.name)
         self.node_of_dof = np.empty(len(self.dofs), dtype=np.int64)
         self.node_of_dof[self.dof_of_node[self.dof_of_node >= 0]] = np.nonzero(self.dof_of_node >= 0)[0]
+        self.dof_position = MappingProxyType(dof_position)
+        self.rotational = ~self.translational[self.node_of_dof]
+        self.rest_pose = np.zeros(len(self.dofs))
+        self.cardinal, self.axis_index, self.axis_sign = cardinal_axes(self.axis)
         self.depth = np.zeros(n, dtype=np.int64)
         for i in range(n):
             if self.parent[i] >= 0:
@@ -156,11 +166,15 @@ class Hierarchy:
 
     def dof_index(self, names):
         """Column indices of DOF names."""
-        position = {name: i for i, name in enumerate(self.dofs)}
-        missing = [n for n in names if n not in position]
+        missing = [n for n in names if n not in self.dof_position]
         if missing:
             raise HierarchyError(f"{self.name}: unknown DOF(s) {', '.join(missing)}")
-        return np.array([position[n] for n in names], dtype=np.int64)
+        return np.array([self.dof_position[n] for n in names], dtype=np.int64)
+
+    def is_rotational(self, name):
+        """Whether ``name`` is a rotational DOF (an angle); False for a translation or a name that is no DOF."""
+        column = self.dof_position.get(name)
+        return column is not None and bool(self.rotational[column])
 
     def group(self, name):
         try:

@@ -12,6 +12,7 @@ import numpy as np
 
 from trackcore.errors import HierarchyError
 from trackcore.hierarchy import NodeType
+from trackcore.rotations import cardinal_axes, rodrigues_terms
 
 _NEUTRAL, _ROTATIONAL, _TRANSLATIONAL, _FIXED_ROTATION = 0, 1, 2, 3
 _IDENTITY4 = np.eye(4)
@@ -68,18 +69,11 @@ class Chain:
         self._rotational_nodes, self._rotational_dofs = rotational, joint_of_node[rotational]
         self._sliding_nodes, self._sliding_dofs = sliding, joint_of_node[sliding]
         axes = self.axis[rotational]
-        outer = axes[:, :, None] * axes[:, None, :]
-        cross = np.zeros((rotational.size, 3, 3))
-        cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
-        self._outer = outer.reshape(-1, 9)
-        self._across = (np.eye(3) - outer).reshape(-1, 9)
-        self._cross = (cross - np.swapaxes(cross, 1, 2)).reshape(-1, 9)
+        self._outer, self._across, self._cross = (term.reshape(-1, 9) for term in rodrigues_terms(axes))
         self._elementary = _elementary_entries(rotational, axes)
         joint_axes = self.axis[self.joint_nodes]
         self._joint_axes = joint_axes[:, :, None]
-        column = np.argmax(np.abs(joint_axes), axis=1)
-        sign = joint_axes[np.arange(column.size), column]
-        cardinal = np.count_nonzero(joint_axes, axis=1) == 1
+        cardinal, column, sign = cardinal_axes(joint_axes)
         self._cardinal = (column, sign) if cardinal.all() else None  # world axis = a signed column
         self._rest = np.tile(np.eye(4), (self.nodes.size, 1, 1))
         self._rest[:, :3, 3] = self.offset
@@ -170,10 +164,9 @@ class Chain:
 def _elementary_entries(nodes, axes):
     """Flat indices into (n, 4, 4) of the cos, sin and -sin entries of rotations about cardinal axes
     (with each axis' sign), or None when an axis is not cardinal."""
-    if nodes.size == 0 or np.any(np.count_nonzero(axes, axis=1) != 1):
+    cardinal, which, sign = cardinal_axes(axes)
+    if nodes.size == 0 or not cardinal.all():
         return None
-    which = np.argmax(np.abs(axes), axis=1)
-    sign = axes[np.arange(nodes.size), which]
     b, c = (which + 1) % 3, (which + 2) % 3
     base = nodes * 16
     cos_at = np.stack([base + 4 * b + b, base + 4 * c + c], axis=1).reshape(-1)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackcore.hierarchy import NodeType, rigid_inverse
+from trackcore.rotations import axis_rotations
 
 
 @dataclass
@@ -23,34 +24,6 @@ class MotionRoot:
 
     node: int
     world: np.ndarray
-
-
-def axis_rotations(axes, angles):
-    """Rotation matrices about unit ``axes`` (K, 3) by ``angles`` (K, F): (K, F, 3, 3)."""
-    angles = np.asarray(angles, dtype=float)
-    out = np.zeros(angles.shape + (3, 3))
-    cos, sin = np.cos(angles), np.sin(angles)
-    nonzero = np.count_nonzero(axes, axis=1)
-    for a in range(3):
-        rows = np.nonzero((nonzero == 1) & (axes[:, a] != 0))[0]
-        if rows.size:
-            b, c = (a + 1) % 3, (a + 2) % 3
-            s = sin[rows] * np.sign(axes[rows, a])[:, None]
-            out[rows, :, a, a] = 1.0
-            out[rows, :, b, b] = cos[rows]
-            out[rows, :, c, c] = cos[rows]
-            out[rows, :, b, c] = -s
-            out[rows, :, c, b] = s
-    general = np.nonzero(nonzero != 1)[0]
-    if general.size:
-        a = axes[general]
-        cross = np.zeros((general.size, 3, 3))
-        cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
-        cross = cross - np.swapaxes(cross, 1, 2)
-        outer = a[:, :, None] * a[:, None, :]
-        c, s = cos[general, :, None, None], sin[general, :, None, None]
-        out[general] = c * np.eye(3) + s * cross[:, None] + (1 - c) * outer[:, None]
-    return out
 
 
 def local_transforms(hierarchy, values):
@@ -148,10 +121,6 @@ class _Pose:
 
     def __init__(self, hierarchy, values):
         self.h, self.values = hierarchy, values
-        axes = hierarchy.axis
-        self.cardinal = np.count_nonzero(axes, axis=1) == 1
-        self.axis_index = np.argmax(np.abs(axes), axis=1)
-        self.axis_sign = np.sign(axes[np.arange(len(axes)), self.axis_index])
         self._trig = {}
 
     def trig(self, node):
@@ -167,11 +136,11 @@ class _Pose:
             cos, sin = self.trig(node)
             if inverse:
                 sin = -sin
-            if self.cardinal[node]:
-                return _rotate_columns(world, self.axis_index[node], self.axis_sign[node], cos, sin)
+            if h.cardinal[node]:
+                return _rotate_columns(world, h.axis_index[node], h.axis_sign[node], cos, sin)
             local = axis_rotations(h.axis[node][None], np.arctan2(sin, cos)[None])[0]
             return world @ local
-        if h.type[node] == 2:  # FREE: constant rest rotation
+        if h.type[node] == NodeType.FREE:  # a constant rest rotation
             rest = h.rest[node, :3, :3]
             return world @ (rest.T if inverse else rest)
         return world

@@ -10,7 +10,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.metadata import FrozenDict, frozen_map
 from trackcore.track import SlopeMode, Track, evaluate_table, resolve_slopes, segment_table
 
@@ -243,23 +243,35 @@ class Sequence:
 FRAME_SLACK = 1e-6  # of a frame: a duration this close below a whole number of frames counts as whole
 
 
-def frame_count(duration, rate):
-    """How many frames at ``rate`` fit from 0 to ``duration`` inclusive (both ends are frames)."""
-    return int(np.floor(duration * rate + FRAME_SLACK)) + 1
+def check_rate(rate, what="rate"):
+    """``rate`` as a float, or a ParameterError: a rate is a positive finite number of Hz."""
+    if isinstance(rate, bool) or not isinstance(rate, (int, float, np.number)) or not 0 < rate < np.inf:
+        raise ParameterError(f"{what} {rate}: must be a positive finite number of Hz")
+    return float(rate)
 
 
-def frame_times(start, duration, rate):
-    """The frame instants from ``start`` over ``duration`` at ``rate``: start + n / rate."""
-    return start + np.arange(frame_count(duration, rate)) / rate
+def frame_count(duration, rate, what="rate"):
+    """How many frames at ``rate`` fit from 0 to ``duration`` seconds, both ends included."""
+    rate = check_rate(rate, what)
+    count = np.floor(duration * rate + FRAME_SLACK) + 1
+    if not np.isfinite(count):
+        raise ParameterError(f"{what} {rate:g}: {duration:g} s at {rate:g} Hz is too many frames to count")
+    return int(count)
+
+
+def frame_times(start, duration, rate, what="rate"):
+    """The frame instants from ``start`` over ``duration`` seconds at ``rate``: start + n / rate."""
+    return start + np.arange(frame_count(duration, rate, what)) / float(rate)
 
 
 def dof_values(hierarchy, sequence, times, derivative=False):
     """Values (or velocities) (F, D) of every DOF of ``hierarchy`` at ``times``, in its DOF order.
 
-    A DOF without a track in ``sequence`` holds the hierarchy's pose (velocity zero).
+    The one way to sample a pose: a DOF without a track in ``sequence`` holds its value
+    in the hierarchy's rest pose (0; velocity 0).
     """
     times = np.asarray(times, dtype=float).reshape(-1)
-    rest = np.zeros(len(hierarchy.dofs)) if derivative else np.asarray(hierarchy.pose, dtype=float)
+    rest = np.zeros(len(hierarchy.dofs)) if derivative else hierarchy.rest_pose
     out = np.tile(rest, (times.size, 1))
     columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
     if columns and times.size:
@@ -273,10 +285,8 @@ def record(source, duration, rate=100.0, inputs=None, start=0.0):
     ``step`` returns values, or (values, velocities); without velocities they are taken
     from the samples by central differences. The first step gets dt = 0.
     """
-    if rate <= 0 or not np.isfinite(rate):
-        raise EditError(f"rate must be a positive number of Hz, not {rate}")
-    if duration < 0:
-        raise EditError(f"duration must not be negative, not {duration}")
+    if not duration >= 0:
+        raise ParameterError(f"duration {duration}: must not be negative")
     times = frame_times(start, duration, rate)
     count = times.size
     names = list(source.dofs)
