@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trackcore.errors import EditError, FormatError
+from trackcore.errors import EditError, FormatError, ParameterError
 from trackcore.formats import csv, native
 from trackcore.hierarchy import Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence, record
@@ -158,7 +158,7 @@ def test_record_samples_values_and_velocities(velocities):
 
 
 def test_record_refuses_bad_rates():
-    with pytest.raises(EditError, match="rate"):
+    with pytest.raises(ParameterError, match="rate"):
         record(Pendulum(True), 1.0, rate=0)
 
 

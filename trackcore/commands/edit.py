@@ -34,7 +34,7 @@ def display_scale(hierarchy, name):
     """Factor from a person's units (degrees for rotations) to the track's (radians)."""
     import math
 
-    if name in hierarchy.dofs and not hierarchy.translational[hierarchy.node_of_dof[hierarchy.dofs.index(name)]]:
+    if hierarchy.is_rotational(name):
         return math.pi / 180.0
     return 1.0
 

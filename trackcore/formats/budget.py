@@ -16,16 +16,6 @@ def available_bytes():
         return _FALLBACK
 
 
-def frame_count(duration, rate, what="--rate"):
-    """Frames from 0 to ``duration`` seconds at ``rate`` Hz; refuses a rate that is not a positive finite number."""
-    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
-        raise ParameterError(f"{what} {rate}: must be a positive finite number of Hz")
-    count = math.floor(duration * rate + 1e-6) + 1
-    if not math.isfinite(count):
-        raise ParameterError(f"{what} {rate:g}: {duration:g} s at {rate:g} Hz is too many frames to count")
-    return int(count)
-
-
 def check_fits(frames, bytes_per_frame, what):
     """Raise ParameterError when ``frames`` x ``bytes_per_frame`` exceeds the memory available."""
     need = frames * bytes_per_frame

@@ -18,9 +18,9 @@ import numpy as np
 from trackcore.errors import FormatError, HierarchyError
 from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
-from trackcore.formats.budget import check_fits, frame_count
+from trackcore.formats.budget import check_fits
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
-from trackcore.sequence import Motion, Sequence
+from trackcore.sequence import Motion, Sequence, dof_values, frame_times
 
 CHANNELS = {"xposition": (0, TRANSLATIONAL), "yposition": (1, TRANSLATIONAL), "zposition": (2, TRANSLATIONAL),
             "xrotation": (0, ROTATIONAL), "yrotation": (1, ROTATIONAL), "zrotation": (2, ROTATIONAL)}
@@ -254,7 +254,7 @@ def _parse_motion(text, start, lines, path, hierarchy, scale):
     else:
         check_fits(frames, 8, f"{path}: Frames: {frames}")
     values = numbers.reshape(frames, channels)
-    rotational = np.array([not d.lower().endswith("position") for d in hierarchy.dofs], dtype=bool)
+    rotational = hierarchy.rotational
     if frames:
         values[:, rotational] = np.radians(values[:, rotational])
         if scale != 1.0:
@@ -333,11 +333,9 @@ def _group_channels(hierarchy, group):
 def _derived_channels(hierarchy, dof_nodes):
     channels, dofs = [], []
     for i in sorted(dof_nodes, key=lambda i: not hierarchy.translational[i]):
-        axis = hierarchy.axis[i]
-        k = int(np.argmax(np.abs(axis)))
-        if not np.isclose(abs(axis[k]), 1.0):
+        if not hierarchy.cardinal[i]:
             raise FormatError(f"joint {hierarchy.nodes[i].name!r}: BVH needs an X, Y or Z axis")
-        channels.append("XYZ"[k] + ("position" if hierarchy.translational[i] else "rotation"))
+        channels.append("XYZ"[hierarchy.axis_index[i]] + ("position" if hierarchy.translational[i] else "rotation"))
         dofs.append(hierarchy.nodes[i].name)
     return channels, dofs
 
@@ -370,7 +368,7 @@ def write(path, motion, rate=None, precision=None):
     number = _number_format(precision)
     group_of_first = {g.nodes[0]: g for g in hierarchy.groups}
     sites = _sites_by_frame(hierarchy, path)
-    columns, signs, bases, rotational = [], [], [], []
+    columns, signs, bases = [], [], []
     out = ["HIERARCHY"]
 
     def emit(group, depth):
@@ -382,7 +380,6 @@ def write(path, motion, rate=None, precision=None):
         columns.extend(dofs)
         signs.extend(group_signs)
         bases.extend(group_bases)
-        rotational.extend(c.lower().endswith("rotation") for c in channels)
         ends = {end_site_name(group.name, k) for k in range(len(sites.get(group.frame, ())))}
         for child in hierarchy.children[group.frame]:
             if child in group_of_first:
@@ -397,15 +394,11 @@ def write(path, motion, rate=None, precision=None):
         out.append(f"{pad}}}")
 
     emit(_root_group(hierarchy, path), 0)
-    times = sequence.start + np.arange(frame_count(sequence.duration, rate)) / rate \
-        if sequence.times.size else np.zeros(0)
+    times = frame_times(sequence.start, sequence.duration, rate, "--rate") if sequence.times.size else np.zeros(0)
     check_fits(times.size, 8 * len(columns), f"{path}: {rate:g} Hz")
-    values = np.zeros((times.size, len(columns)))
-    present = [j for j, d in enumerate(columns) if d in sequence.channels]
-    if present and times.size:
-        values[:, present] = sequence.sample(times, [columns[j] for j in present])
-    values = values * np.array(signs) + np.array(bases)
-    rot = np.array(rotational, dtype=bool)
+    written = hierarchy.dof_index(columns)
+    values = dof_values(hierarchy, sequence, times)[:, written] * np.array(signs) + np.array(bases)
+    rot = hierarchy.rotational[written]
     if precision is None:
         values[:, rot] = _exact_degrees(values[:, rot])
     else:
