@@ -32,7 +32,7 @@ from trackcore.constraints import in_transition, transition
 from trackcore.ik import Damping, clip_norm, limited_step
 from trackcore.jacobian import Chain
 from trackcore.kinematics import forward_transforms, positions
-from trackcore.sequence import Sequence
+from trackcore.sequence import Sequence, dof_values
 
 _SETTLE_ROUNDS = 8  # at most, for the first frame of a correction to reach the step's fixed point
 
@@ -106,8 +106,7 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
     if times.size == 0:
         raise EditError("the sequence has no frames to correct")
     driven = [name for name in h.dofs if name in sequence.channels]
-    coach = np.zeros((times.size, len(h.dofs)))
-    coach[:, h.dof_index(driven)] = sequence.sample(times, driven)
+    coach = dof_values(h, sequence, times)
     built = _chains(h, effectors, chains, set(driven))
     world_r, world_t = forward_transforms(h, coach)
     trainee = coach.copy()
@@ -173,9 +172,7 @@ def write_plots(correction, hierarchy, directory, tolerance="0.1%"):
                          out=out / "tracks_compressed.png", hierarchy=hierarchy,
                          title="coach vs compressed trainee")
     h = hierarchy
-    trainee_full = np.zeros((correction.times.size, len(h.dofs)))
-    driven = [d for d in h.dofs if d in correction.sequence.channels]
-    trainee_full[:, h.dof_index(driven)] = correction.sequence.sample(correction.times, driven)
+    trainee_full = dof_values(h, correction.sequence, correction.times)
     coach_full = trainee_full.copy()
     coach_full[:, h.dof_index(correction.dofs)] = correction.coach
     paths = {}

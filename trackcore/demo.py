@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from trackcore.formats.atomic import atomic_writer
+from trackcore.sequence import dof_values
 
 FEET = ("l_heel", "l_toe_tip", "r_heel", "r_toe_tip")
 LEG_TRACKS = ("r_hip.flexion", "r_knee.flexion", "r_ankle.flexion", "r_toe.flexion")
@@ -49,10 +50,7 @@ class Result:
 def _frames(motion):
     h, seq = motion.hierarchy, motion.sequence
     times = seq.frame_times()
-    values = np.zeros((times.size, len(h.dofs)))
-    present = [j for j, d in enumerate(h.dofs) if d in seq.channels]
-    values[:, present] = seq.sample(times, [h.dofs[j] for j in present])
-    return times, values
+    return times, dof_values(h, seq, times)
 
 
 def foot_figures(motion):

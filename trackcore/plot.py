@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from trackcore.errors import ParameterError
 from trackcore.formats.atomic import atomic_writer
-from trackcore.sequence import Motion, Sequence
+from trackcore.sequence import Motion, Sequence, dof_values
 
 WIDTH = 1200
 ROW_HEIGHT = 220
@@ -51,9 +51,8 @@ def _sequences(items):
 
 
 def _is_angle(name, hierarchy):
-    if hierarchy is not None and name in hierarchy.dofs:
-        node = hierarchy.node_of_dof[hierarchy.dofs.index(name)]
-        return not hierarchy.translational[node]
+    if hierarchy is not None and name in hierarchy.dof_position:
+        return hierarchy.is_rotational(name)
     return name.lower().endswith("rotation")
 
 
@@ -170,10 +169,7 @@ def joint_paths(motion, joints, rate=None):
     from trackcore.kinematics import positions
 
     hierarchy = motion.hierarchy
-    times = motion.sequence.frame_times(rate)
-    values = np.zeros((times.size, len(hierarchy.dofs)))
-    present = [j for j, d in enumerate(hierarchy.dofs) if d in motion.sequence.channels]
-    values[:, present] = motion.sequence.sample(times, [hierarchy.dofs[j] for j in present])
+    values = dof_values(hierarchy, motion.sequence, motion.sequence.frame_times(rate))
     nodes = [hierarchy.nodes[hierarchy.group(j).frame].name for j in joints]
     world = positions(hierarchy, values, nodes=nodes)
     return {joint: world[:, k] for k, joint in enumerate(joints)}
