@@ -70,7 +70,7 @@ class Keyframe(Generator):
         for dof, pairs in keys.items():
             times = [t for t, _ in pairs]
             values = np.array([v for _, v in pairs], dtype=float)
-            if self.values["degrees"] and not h.translational[h.node_of_dof[h.dof_index([dof])[0]]]:
+            if self.values["degrees"] and h.is_rotational(dof):
                 values = np.radians(values)
             try:
                 tracks[dof] = Track(times, values, modes=self.values["slope"])

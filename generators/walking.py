@@ -108,7 +108,7 @@ class Walking(Generator):
         rest = positions(h, np.zeros((1, len(h.dofs))), ["l_hip", "l_heel"])[0]
         self.ht = float(rest[0, 1] - rest[1, 1])
         self.pelvis_rest = np.array(h.node("pelvis").offset, dtype=float)
-        self.columns = {name: int(h.dof_index([name])[0]) for name in h.dofs}
+        self.columns = h.dof_position
         self.path = Path.parse(self.values["path"])
         self.measured = CurveSet.load(self.values["curves"]) if self.values["curves"] else None
         self.current = self._targets(self.values)
