@@ -1,7 +1,10 @@
-"""What the glTF and USD tests share: the motions to export, world positions, the body height."""
+"""What the glTF, USD and render tests share: the motions to export, world positions, the body height,\nthe optional extras they need."""
+
+import importlib
 
 import numpy as np
 
+from conftest import require
 from motions import humanoid_walk
 from trackcore import formats, kinematics
 from trackcore.sequence import dof_values
@@ -26,3 +29,11 @@ def world_positions(motion, times=None):
 def height(positions):
     """The figure's height: its largest vertical extent over the frames (1 for a flat or empty one)."""
     return max(float(np.ptp(positions[..., 1], axis=1).max()), 1.0) if positions.size else 1.0
+
+
+def needed(module, extra):
+    """``module`` imported; a skip (a failure under CI) naming the extra that installs it when it is missing."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        require(False, f"{module} is not installed (pip install 'trackcore[{extra}]')")

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import require
-from gltf_helpers import SHARED, height, source_motion, world_positions
+from gltf_helpers import SHARED, height, needed, source_motion, world_positions
 from motions import humanoid_walk
 from trackcore import formats, kinematics
 from trackcore.cli import main
@@ -20,12 +19,7 @@ from trackcore.trim import trim
 
 @pytest.fixture(scope="module")
 def gltf_lib():
-    try:
-        import pygltflib
-    except ImportError:
-        pygltflib = None
-    require(pygltflib is not None, "pygltflib is not installed (pip install 'trackcore[gltf]')")
-    return pygltflib
+    return needed("pygltflib", "gltf")
 
 
 def _accessor(gltf, index):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 
-from conftest import require
+from gltf_helpers import needed
 from motions import humanoid_walk
 from trackcore import formats
 from trackcore.cli import main
@@ -29,13 +29,8 @@ def walk(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def imageio():
-    try:
-        import imageio.v3 as iio
-        import imageio_ffmpeg  # noqa: F401
-    except ImportError:
-        iio = None
-    require(iio is not None, "imageio and imageio-ffmpeg are not installed (pip install 'trackcore[render]')")
-    return iio
+    needed("imageio_ffmpeg", "render")
+    return needed("imageio.v3", "render")
 
 
 def figure_mask(frame):

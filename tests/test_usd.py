@@ -4,8 +4,7 @@
 import numpy as np
 import pytest
 
-from conftest import require
-from gltf_helpers import SHARED, height, source_motion, world_positions
+from gltf_helpers import SHARED, height, needed, source_motion, world_positions
 from trackcore import formats
 from trackcore.cli import main
 from trackcore.errors import FormatError
@@ -16,12 +15,7 @@ from trackcore.sequence import dof_values
 
 @pytest.fixture(scope="module")
 def pxr():
-    try:
-        import pxr
-    except ImportError:
-        pxr = None
-    require(pxr is not None, "usd-core is not installed (pip install 'trackcore[usd]')")
-    return pxr
+    return needed("pxr", "usd")
 
 
 def skeleton_query(path):
