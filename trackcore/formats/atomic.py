@@ -11,27 +11,21 @@ from trackcore.errors import FormatError
 @contextlib.contextmanager
 def atomic_writer(path, mode="wb"):
     """Open a temporary file beside ``path``; on success fsync it and rename it over ``path``."""
-    path = Path(path)
-    fd, temporary = _temporary(path, ".tmp")
-    try:
-        os.fchmod(fd, _mode_for(path))
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as handle:
+    with atomic_path(path, ".tmp") as temporary:
+        with open(temporary, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as handle:
             yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise
 
 
 @contextlib.contextmanager
-def atomic_path(path):
-    """A temporary path beside ``path``, with its suffix, for a library that writes files by name;
-    on success the file is synced and renamed over ``path``."""
+def atomic_path(path, suffix=None):
+    """A temporary path beside ``path`` (ending in ``suffix``, default the file's own, for a library that
+    picks the format by name); on success the file is synced and renamed over ``path``."""
     path = Path(path)
-    fd, temporary = _temporary(path, path.suffix)
+    directory = path.parent if str(path.parent) else Path(".")
+    try:
+        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix or ".tmp", dir=directory)
+    except OSError as error:
+        raise FormatError(f"cannot write here: {error.strerror or error}", path) from None
     os.close(fd)
     try:
         yield temporary
@@ -43,14 +37,6 @@ def atomic_path(path):
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
-
-
-def _temporary(path, suffix):
-    directory = path.parent if str(path.parent) else Path(".")
-    try:
-        return tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=directory)
-    except OSError as error:
-        raise FormatError(f"cannot write here: {error.strerror or error}", path) from None
 
 
 def _mode_for(path):
