@@ -7,28 +7,18 @@ JSON (``{"type": "status", ...}``). The page sends JSON pointer events back.
 
 import asyncio
 import json
-import socket
 import time
-from importlib.resources import files
-from pathlib import Path
-from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
 from trackcore.bus import Publisher
 from trackcore.errors import TrackError
-from trackcore.nodes.viewer import pointer
+from trackcore.nodes.viewer import pointer, web as pages
 from trackcore.nodes.viewer.feed import Feed
 from trackcore.nodes.viewer.outbox import Outbox
 
-STATIC = Path(str(files("trackcore.nodes.viewer") / "static"))
-HOST = "127.0.0.1"
 STATUS_PERIOD = 0.5
 _ORDER = ("skeleton", "meshdef", "frame", "mesh", "heartbeat")
-
-
-class ViewerError(TrackError):
-    """The viewer cannot serve (port taken, static files missing)."""
 
 
 class Relay:
@@ -78,7 +68,7 @@ class Relay:
         self.websockets.add(websocket)
         self.pages += 1
         drags = self._drags()
-        sender = asyncio.get_running_loop().create_task(_send(websocket, outbox))
+        sender = asyncio.get_running_loop().create_task(pages.send_all(websocket, outbox))
         try:
             async for message in websocket:
                 if message.type == WSMsgType.TEXT:
@@ -117,65 +107,12 @@ class Relay:
             await websocket.close(code=1001, message=b"viewer stopping")
 
 
-async def _send(websocket, outbox):
-    try:
-        while not websocket.closed:
-            for payload in await outbox.take():
-                if isinstance(payload, bytes):
-                    await websocket.send_bytes(payload)
-                else:
-                    await websocket.send_str(payload)
-    except ConnectionError:
-        pass
-
-
-async def _index(request):
-    return web.FileResponse(STATIC / "index.html")
-
-
-async def _no_cache(request, response):
-    response.headers["Cache-Control"] = "no-store"
-
-
-def _loopback(authority):
-    """True for ``127.0.0.1[:port]``, ``localhost[:port]`` or ``[::1][:port]``."""
-    try:
-        host = urlsplit(f"//{authority}").hostname
-    except ValueError:
-        return False
-    return host in ("127.0.0.1", "localhost", "::1")
-
-
-@web.middleware
-async def _same_machine(request, handler):
-    """Refuse what a web page from elsewhere could ask: another Host (DNS rebinding), or a
-    WebSocket opened from another origin (browsers let any site open one to 127.0.0.1)."""
-    origin = request.headers.get("Origin")
-    if not _loopback(request.host) or (origin is not None and not _loopback(origin.partition("://")[2])):
-        raise web.HTTPForbidden(text="the viewer answers pages of 127.0.0.1 only")
-    return await handler(request)
-
-
 def application(relay):
     """The aiohttp app: the page at ``/``, its files under ``/static/``, ``/ws`` and ``/status``."""
-    app = web.Application(middlewares=[_same_machine])
-    app.router.add_get("/", _index)
+    app = pages.application("viewer", pages.STATIC / "index.html")
     app.router.add_get("/ws", relay.page)
     app.router.add_get("/status", lambda request: web.json_response(relay.status()))
-    app.router.add_static("/static/", STATIC)
-    app.on_response_prepare.append(_no_cache)
     return app
-
-
-def _listen(port):
-    listener = socket.socket()
-    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a restarted viewer gets its port back at once
-    try:
-        listener.bind((HOST, port))
-    except OSError as error:
-        listener.close()
-        raise ViewerError(f"cannot serve on {HOST}:{port}: {error.strerror or error}") from None
-    return listener
 
 
 async def serve(config, port, stopping, ready=lambda url: None, daemon=None):
@@ -183,17 +120,13 @@ async def serve(config, port, stopping, ready=lambda url: None, daemon=None):
 
     ``daemon``: the node name of a device daemon to send Ctrl-drags to (None: publish them here).
     """
-    if not (STATIC / "index.html").is_file():
-        raise ViewerError(f"the page is missing: {STATIC / 'index.html'}")
-    listener = _listen(port)
+    listener = pages.listen(port)
     bound = listener.getsockname()[1]
     with Publisher(f"view-{bound}", config, linger=0.5) as publisher:
         relay = Relay(config, publisher, daemon)
-        runner = web.AppRunner(application(relay), handle_signals=False, access_log=None)
-        await runner.setup()
-        await web.SockSite(runner, listener).start()
+        runner = await pages.start(application(relay), listener)
         tasks = [asyncio.get_running_loop().create_task(job) for job in (relay.feed.run(), relay.tick())]
-        ready(f"http://{HOST}:{bound}/")
+        ready(f"http://{pages.HOST}:{bound}/")
         try:
             await stopping.wait()
         finally:

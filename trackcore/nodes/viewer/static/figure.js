@@ -145,6 +145,13 @@ export class Figure {
     return true;
   }
 
+  /** Pose the figure at `values` (in `dofs` order) at once, without a frame message (the studio). */
+  setPose(values) {
+    this.values = values;
+    pose(this.model, values, this.world);
+    this.drawn++;
+  }
+
   position(i) {
     return position(this.world, i);
   }

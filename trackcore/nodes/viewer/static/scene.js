@@ -6,6 +6,8 @@ import { INSTANCE } from "./renderer.js";
 
 const PALETTE = [[0.78, 0.82, 0.88], [0.95, 0.75, 0.55], [0.62, 0.86, 0.68], [0.85, 0.68, 0.9]];
 const JOINT = [0.98, 0.72, 0.25], FOOT = [1.0, 0.42, 0.2], EFFECTOR = [0.35, 0.8, 0.85], SKIN = [0.76, 0.66, 0.6];
+const HIGHLIGHT = [0.55, 1.0, 0.45];
+const NONE = new Set();
 const WORLD = fromRigid([1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0]);
 
 /** The bone colour of the k-th figure. */
@@ -37,10 +39,11 @@ function join(parts) {
 }
 
 function skeleton(figure, joints, bones) {
-  const r = figure.size;
-  joints.push(instances(figure.joints, (i) => [...figure.position(i), 0, 0, 0, 0.014 * r, ...JOINT]));
-  joints.push(instances(figure.effectors, (i) => [...figure.position(i), 0, 0, 0, 0.011 * r,
-    ...(figure.feet.has(i) ? FOOT : EFFECTOR)]));
+  const r = figure.size, lit = figure.highlight || NONE;
+  joints.push(instances(figure.joints, (i) => [...figure.position(i), 0, 0, 0, (lit.has(i) ? 0.024 : 0.014) * r,
+    ...(lit.has(i) ? HIGHLIGHT : JOINT)]));
+  joints.push(instances(figure.effectors, (i) => [...figure.position(i), 0, 0, 0, (lit.has(i) ? 0.02 : 0.011) * r,
+    ...(lit.has(i) ? HIGHLIGHT : figure.feet.has(i) ? FOOT : EFFECTOR)]));
   bones.push(instances(figure.segments, ([p, c]) => {
     const a = figure.position(p), b = figure.position(c);
     const length = Math.hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
@@ -61,9 +64,11 @@ function axes(figure, lines) {
   }
 }
 
-/** The scene of `figures` (posed), the floor grid under `centre`; `show` = {skeleton, mesh}. */
-export function buildScene(figures, centre, show) {
-  const joints = [], bones = [], meshes = [], lines = [];
+/** The scene of `figures` (posed), the floor grid under `centre`; `show` = {skeleton, mesh}.
+ * A figure's `highlight` (a Set of node indices) draws those joints larger and in green; `extra` adds
+ * instance arrays of `joints` and `lines` (the studio's constraints and targets). */
+export function buildScene(figures, centre, show, extra = { joints: [], lines: [] }) {
+  const joints = [...extra.joints], bones = [], meshes = [], lines = [...extra.lines];
   lines.push(grid(centre[0], centre[2], niceStep(sceneSize(figures) / 4), 12));
   for (const figure of figures.values()) {
     if (show.skeleton) skeleton(figure, joints, bones);
