@@ -1,0 +1,476 @@
+"""The studio page in headless Chromium, driven by real pointer and keyboard events.
+
+One `track studio` process and one browser serve every test of this module; each test opens
+a fresh copy of the motion it needs through the page's Open field. The page is read only
+through ``window.trackStudio`` (state, key and joint positions); every edit is made with the
+mouse and the keyboard, and its result is compared with the `track` verbs and the core.
+"""
+
+import os
+import random
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from bus_helpers import ROOT, json_line
+from conftest import require
+from studio_helpers import assert_same_keys, keys, short_motion, sparse_motion, write
+from trackcore import formats, kinematics
+from trackcore.cli import main
+from trackcore.sequence import dof_values
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+KNEE = "LeftLeg.Xrotation"
+
+
+class Studio:
+    """The page of one `track studio` process, with the few moves every test makes."""
+
+    def __init__(self, page, folder, sources):
+        self.page = page
+        self.folder = folder
+        self.sources = sources
+        self.copies = 0
+        self.errors = []
+        self.dialogs = []
+        page.on("pageerror", self.errors.append)
+        page.on("dialog", self._dialog)
+        self.answer = True
+
+    def _dialog(self, dialog):
+        self.dialogs.append((dialog.type, dialog.message))
+        if dialog.type != "beforeunload":
+            dialog.accept() if self.answer else dialog.dismiss()
+
+    def state(self):
+        return self.page.evaluate("window.trackStudio.state()")
+
+    def wait(self, expression, timeout=20):
+        self.page.wait_for_function(expression, timeout=timeout * 1000)
+
+    def settled(self):
+        """Wait until every request has its answer and the page has drawn it."""
+        self.wait("window.trackStudio.state().idle")
+        self.page.evaluate("new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)))")
+
+    def open_copy(self, source):
+        """Open a fresh copy of ``source`` (a name in ``sources``) through the Open field; return its path."""
+        self.copies += 1
+        path = self.folder / f"{source}-{self.copies}.trk"
+        shutil.copy(self.sources[source], path)
+        self.page.keyboard.press("Escape")
+        self.page.locator("body").press("Control+o")
+        self.page.locator("#file-path").fill(path.name)
+        self.page.locator("#file-path").press("Enter")
+        self.wait(f"window.trackStudio.state().file === {str(path.name)!r} && window.trackStudio.state().idle")
+        self.settled()
+        return path
+
+    def search(self, text):
+        box = self.page.get_by_test_id("track-search")
+        box.click()
+        box.fill("")
+        box.type(text)
+        box.press("Enter")
+        self.settled()
+
+    def evaluate(self, dof, times, derivative=False):
+        """The page's own evaluation of a track (what it draws) at ``times``."""
+        return self.page.evaluate("([d, t, s]) => window.trackStudio.evaluate(d, t, s)",
+                                  [dof, [float(t) for t in times], derivative])
+
+    def key_at(self, dof, index):
+        return self.page.evaluate(f"window.trackStudio.keyAt({dof!r}, {index})")
+
+    def drag(self, start, end, steps=4, modifiers=()):
+        mouse, keyboard = self.page.mouse, self.page.keyboard
+        for key in modifiers:
+            keyboard.down(key)
+        mouse.move(*start)
+        mouse.down()
+        mouse.move(*end, steps=steps)
+        mouse.up()
+        for key in modifiers:
+            keyboard.up(key)
+        self.settled()
+
+    def sequence(self, path):
+        return formats.read(path).sequence
+
+
+@pytest.fixture(scope="module")
+def studio(bvh_dir, tmp_path_factory):
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        sync_playwright = None
+    require(sync_playwright is not None, "the playwright package is not installed (pip install -e '.[test]')")
+    require(os.access(CHROMIUM, os.X_OK), f"no Chromium at {CHROMIUM} (apt-get install chromium)")
+    folder = tmp_path_factory.mktemp("studio-page")
+    sources = {"sparse": write(folder / "sparse.trk", sparse_motion(bvh_dir)),
+               "short": write(folder / "short.trk", short_motion(bvh_dir, 120))}
+    process = subprocess.Popen([sys.executable, "-m", "trackcore.cli", "studio", "sparse.trk", "--port", "0",
+                                "--no-browser", "--json"], cwd=folder, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        import json
+
+        url = json.loads(process.stdout.readline())["url"]
+        with sync_playwright() as playwright:
+            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1150, "height": 760})
+                running = Studio(page, folder, sources)
+                page.goto(url)
+                running.wait("window.trackStudio.state().connected && window.trackStudio.stats.firstDrawMs !== null")
+                yield running
+                assert running.errors == []
+            finally:
+                browser.close()
+    finally:
+        process.terminate()
+        process.wait(10)
+
+
+def test_a_track_is_selected_by_search_by_the_hierarchy_and_by_picking_its_joint(studio):
+    studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    assert studio.state()["selected"] == [KNEE]
+    studio.search("rightupleg")
+    assert studio.state()["selected"] == ["RightUpLeg.Zrotation", "RightUpLeg.Yrotation", "RightUpLeg.Xrotation"]
+    studio.page.locator('[data-node="LeftFoot"]').click()
+    studio.settled()
+    assert studio.state()["selected"] == ["LeftFoot.Zrotation", "LeftFoot.Yrotation", "LeftFoot.Xrotation"]
+    assert studio.page.locator('[data-node="LeftFoot.Xrotation"].selected').count() == 1
+    head = studio.page.evaluate("window.trackStudio.jointAt('Head.Xrotation')")
+    studio.page.mouse.click(head["x"], head["y"])
+    studio.settled()
+    assert studio.state()["selected"] == ["Head.Zrotation", "Head.Yrotation", "Head.Xrotation"]
+    first = studio.key_at("Head.Xrotation", 0)
+    assert first["x"] is not None  # selecting a track frames its whole curve
+    last = studio.key_at("Head.Xrotation", studio.state()["keys"]["Head.Xrotation"] - 1)
+    assert last["x"] is not None and last["x"] > first["x"]
+
+
+def test_dragging_a_key_value_then_saving_changes_that_key_only(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    index = 3
+    key = studio.key_at(KNEE, index)
+    studio.page.mouse.click(key["x"], key["y"])
+    assert studio.state()["key"] == {"dof": KNEE, "index": index}
+    box = studio.page.get_by_test_id("curves").bounding_box()
+    towards = 50 if key["y"] < box["y"] + box["height"] / 2 else -50  # stay in view
+    studio.drag((key["x"], key["y"]), (key["x"], key["y"] + towards))
+    moved = studio.key_at(KNEE, index)
+    assert moved["t"] == key["t"] and (moved["v"] - key["v"]) * towards < 0
+    assert abs(moved["y"] - (key["y"] + towards)) < 1.5
+    state = studio.state()
+    assert state["dirty"] and state["undo"] == ["move key"]
+    studio.page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    before, after = studio.sequence(studio.sources["sparse"]), studio.sequence(path)
+    assert after.names == before.names and np.array_equal(after.times, before.times)
+    for name in before.names:
+        old, new = keys(before, name), keys(after, name)
+        if name != KNEE:
+            assert all(np.array_equal(a, b) for a, b in zip(old, new)), name
+            continue
+        assert np.array_equal(old[0], new[0])
+        changed = np.flatnonzero(old[1] != new[1])
+        assert changed.tolist() == [index] and new[1][index] == pytest.approx(moved["v"], abs=1e-12)
+
+
+def angle(a, b):
+    return np.degrees(np.arctan2(b["y"] - a["y"], b["x"] - a["x"]))
+
+
+def test_dragging_a_slope_handle_makes_the_key_free_with_the_slope_drawn(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    key = studio.key_at(KNEE, 2)
+    studio.page.mouse.click(key["x"], key["y"])
+    studio.settled()
+    handle = studio.page.evaluate("window.trackStudio.handleAt()")
+    target = (handle["right"]["x"] + 5, handle["right"]["y"] - 35)
+    studio.drag((handle["right"]["x"], handle["right"]["y"]), target)
+    after = studio.key_at(KNEE, 2)
+    drawn = studio.page.evaluate("window.trackStudio.handleAt()")
+    assert after["mode"] == "free" and after["s"] != key["s"] and (after["v"], after["t"]) == (key["v"], key["t"])
+    assert abs(angle(drawn["key"], drawn["right"]) - angle(drawn["key"], {"x": target[0], "y": target[1]})) < 1.5
+    studio.page.locator("body").press("Control+s")
+    studio.wait("!window.trackStudio.state().dirty")
+    expected = formats.read(studio.sources["sparse"]).sequence
+    from trackcore import edit
+
+    assert_same_keys(studio.sequence(path), edit.set_slope(expected, key["t"], after["s"], [KNEE]))
+
+
+def scrub(studio, t):
+    """Click the curve editor's time ruler at time ``t`` (the play head goes there, on the frame grid)."""
+    box = studio.page.get_by_test_id("curves").bounding_box()
+    first, last = studio.key_at(KNEE, 0), studio.key_at(KNEE, studio.state()["keys"][KNEE] - 1)
+    x = first["x"] + (t - first["t"]) / (last["t"] - first["t"]) * (last["x"] - first["x"])
+    studio.page.mouse.click(x, box["y"] + 8)
+    studio.settled()
+    return studio.state()["time"]
+
+
+def test_i_inserts_keys_on_the_curve_and_delete_removes_them(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg")
+    names = studio.state()["selected"]
+    before = studio.page.evaluate("window.trackStudio.tracks()")
+    t0, t1 = before[KNEE]["t"][1], before[KNEE]["t"][2]
+    at = scrub(studio, (t0 + t1) / 2)
+    assert t0 < at < t1
+    probe = list(np.linspace(t0, t1, 9))
+    curve = studio.evaluate(KNEE, probe)
+    studio.page.get_by_test_id("curves").press("i")
+    studio.settled()
+    after = studio.page.evaluate("window.trackStudio.tracks()")
+    for name in names:
+        assert len(after[name]["t"]) == len(before[name]["t"]) + 1 and at in after[name]["t"]
+    np.testing.assert_allclose(studio.evaluate(KNEE, probe), curve, rtol=0, atol=1e-9)  # the key takes the curve's value and slope
+    inserted = after[KNEE]["t"].index(at)
+    key = studio.key_at(KNEE, inserted)
+    studio.page.mouse.click(key["x"], key["y"])
+    studio.page.get_by_test_id("curves").press("Delete")
+    studio.settled()
+    assert studio.state()["keys"][KNEE] == len(before[KNEE]["t"])
+    assert studio.state()["undo"] == ["remove key", "insert keys (3)"]
+    studio.page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    saved = studio.sequence(path)
+    expected = formats.read(studio.sources["sparse"]).sequence
+    from trackcore import edit
+
+    expected = edit.remove_key(edit.insert_key(expected, at, names), at, [KNEE])
+    assert_same_keys(saved, expected)
+
+
+def test_all_six_slope_modes_from_the_panel(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    from trackcore import edit
+
+    expected = formats.read(studio.sources["sparse"]).sequence
+    modes = ["cardinal", "clamped", "flat", "linear", "free", "stepped"]
+    for index, mode in zip([2, 3, 4, 5, 6, 2], modes):  # keys 0 and 1 are a frame apart: too close to click
+        key = studio.key_at(KNEE, index)
+        studio.page.mouse.click(key["x"], key["y"])
+        studio.page.locator(f'#modes button[data-mode="{mode}"]').click()
+        studio.settled()
+        assert studio.key_at(KNEE, index)["mode"] == mode
+        expected = edit.set_mode(expected, key["t"], mode, [KNEE])
+    assert studio.state()["undo"] == [f"slope mode {m}" for m in reversed(modes)]
+    studio.page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    assert_same_keys(studio.sequence(path), expected)
+
+
+def retimed(tmp_path, source, *options):
+    out = tmp_path / "out.trk"
+    assert main(["retime", str(source), str(out), *map(str, options)]) == 0
+    return formats.read(out).sequence
+
+
+def dope_key(studio, dof, index):
+    return studio.page.evaluate(f"window.trackStudio.dopeKeyAt({'null' if dof is None else repr(dof)}, {index})")
+
+
+def test_dragging_key_times_equals_track_retime_single_shift_and_squeeze_stretch(studio, tmp_path):
+    dope = studio.page.get_by_test_id("dopesheet")
+    for mode in ("single", "shift", "squeeze-stretch"):
+        path = studio.open_copy("sparse")
+        studio.search("leftleg.x")
+        dof = KNEE if mode == "single" else None
+        if dof is None:
+            box = dope.bounding_box()
+            studio.page.mouse.move(box["x"] + 300, box["y"] + 60)
+            studio.page.mouse.wheel(0, -3000)  # scroll up to the time base row
+            studio.settled()
+        index = 3 if mode == "single" else 4
+        key = dope_key(studio, dof, index)
+        left, right = dope_key(studio, dof, index - 1), dope_key(studio, dof, index + 1)
+        options = []
+        modifiers = ()
+        if mode == "squeeze-stretch":
+            for mark, neighbour in (("[", dope_key(studio, None, 1)), ("]", dope_key(studio, None, index + 3))):
+                studio.page.mouse.click((neighbour["x"] + dope_key(studio, None, 2 if mark == "[" else index + 2)["x"]) / 2,
+                                        box["y"] + 10)
+                dope.press(mark)
+            marks = studio.state()["marks"]
+            assert marks["left"] < key["t"] < marks["right"]
+            options = ["--left", repr(marks["left"]), "--right", repr(marks["right"])]
+            target = (key["x"] + right["x"]) / 2
+        elif mode == "shift":
+            modifiers = ("Shift",)
+            options = ["--side", "after"]
+            target = (key["x"] + right["x"]) / 2
+        else:
+            target = (key["x"] + left["x"]) / 2
+        studio.drag((key["x"], key["y"]), (target, key["y"]), modifiers=modifiers)
+        to = dope_key(studio, dof, index)["t"]
+        assert to != key["t"] and studio.state()["undo"] == [f"retime {mode}"]
+        studio.page.get_by_test_id("save").click()
+        studio.wait("!window.trackStudio.state().dirty")
+        options += ["--dofs", KNEE] if dof else []
+        expected = retimed(tmp_path, studio.sources["sparse"], "--mode", mode, "--at", repr(key["t"]), "--to", repr(to),
+                           *options)
+        assert_same_keys(studio.sequence(path), expected)
+        dope.press("\\")
+
+
+def test_compress_and_correct_from_the_panel_equal_the_verbs(studio, tmp_path):
+    page = studio.page
+    path = studio.open_copy("short")
+    page.get_by_test_id("compress-tolerance").fill("1%")
+    page.get_by_test_id("compress").click()
+    studio.wait("!document.getElementById('apply').disabled")
+    preview = page.inner_text("#pending")
+    assert "keys kept" in preview and "largest error" in preview and "joint positions" in preview
+    assert not studio.state()["dirty"]  # a preview changes nothing
+    page.get_by_test_id("apply").click()
+    studio.wait("window.trackStudio.state().dirty")
+    studio.settled()
+    page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    assert main(["compress", str(studio.sources["short"]), str(tmp_path / "c.trk"), "--tolerance", "1%"]) == 0
+    assert_same_keys(studio.sequence(path), formats.read(tmp_path / "c.trk").sequence)
+
+    path = studio.open_copy("short")
+    page.locator("#add-floor").click()
+    page.locator('.constraint[data-kind="floor"] input[data-field="height"]').fill("1.5")
+    page.locator("#effectors").fill("LeftFoot, LeftToeBase.end")
+    page.locator("#thickness").fill("0.5")
+    page.get_by_test_id("correct").click()
+    studio.wait("!document.getElementById('apply').disabled")
+    preview = page.inner_text("#pending")
+    assert "before:" in preview and "after: 0 violating frames" in preview
+    page.get_by_test_id("apply").click()
+    studio.wait("window.trackStudio.state().dirty")
+    studio.settled()
+    page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    assert main(["correct", str(studio.sources["short"]), str(tmp_path / "k.trk"), "--floor", "1.5", "--thickness",
+                 "0.5", "--effectors", "LeftFoot,LeftToeBase.end"]) == 0
+    assert_same_keys(studio.sequence(path), formats.read(tmp_path / "k.trk").sequence)
+    page.locator('.constraint[data-kind="floor"] button:has-text("×")').click()
+
+
+def random_edit(studio, rng):
+    """One edit by pointer and keyboard: a key's value or time, a slope handle, a slope mode, insert, remove."""
+    page, state = studio.page, studio.state()
+    count = state["keys"][KNEE]
+    index = int(rng.integers(2, count - 1))  # keys 0 and 1 are a frame apart
+    key = studio.key_at(KNEE, index)
+    box = page.get_by_test_id("curves").bounding_box()
+    kind = rng.choice(["value", "time", "slope", "mode", "insert"] + (["remove"] if count > 5 else []))
+    if kind in ("value", "time"):
+        dy = float(rng.uniform(10, 40)) * (1 if key["y"] < box["y"] + box["height"] / 2 else -1)
+        dx = float(rng.uniform(-6, 6)) if kind == "time" else 0.0
+        studio.drag((key["x"], key["y"]), (key["x"] + dx, key["y"] + dy), modifiers=("Control",) if dx else ())
+    elif kind == "slope":
+        page.mouse.click(key["x"], key["y"])
+        studio.settled()
+        end = page.evaluate("window.trackStudio.handleAt()")["right"]
+        studio.drag((end["x"], end["y"]), (end["x"], end["y"] + float(rng.uniform(-30, 30))))
+    elif kind == "mode":
+        page.mouse.click(key["x"], key["y"])
+        page.locator(f'#modes button[data-mode="{rng.choice(["clamped", "flat", "linear", "stepped"])}"]').click()
+    elif kind == "insert":
+        t = studio.page.evaluate("window.trackStudio.tracks()")[KNEE]["t"]
+        scrub(studio, (t[index] + t[index + 1]) / 2)
+        page.get_by_test_id("curves").press("i")
+    else:
+        page.mouse.click(key["x"], key["y"])
+        page.get_by_test_id("curves").press("Delete")
+    studio.settled()
+    return kind
+
+
+def test_twenty_random_edits_then_twenty_undos_give_back_the_original_and_redo_replays_them(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    original = studio.page.evaluate("window.trackStudio.tracks()")
+    rng = np.random.default_rng(12)
+    done = []
+    while len(studio.state()["undo"]) < 20:
+        done.append(random_edit(studio, rng))
+    edited = studio.page.evaluate("window.trackStudio.tracks()")
+    assert edited != original and len(studio.state()["undo"]) == 20
+    for _ in range(20):
+        studio.page.get_by_test_id("curves").press("Control+z")
+    studio.settled()
+    state = studio.state()
+    assert state["undo"] == [] and len(state["redo"]) == 20 and not state["dirty"]
+    assert studio.page.evaluate("window.trackStudio.tracks()") == original
+    for _ in range(20):
+        studio.page.get_by_test_id("curves").press("Control+Shift+z")
+    studio.settled()
+    assert studio.page.evaluate("window.trackStudio.tracks()") == edited and studio.state()["redo"] == []
+    studio.page.get_by_test_id("undo").click()
+    studio.page.get_by_test_id("redo").click()
+    studio.settled()
+    assert studio.page.evaluate("window.trackStudio.tracks()") == edited
+    studio.page.locator("body").press("Control+s")
+    studio.wait("!window.trackStudio.state().dirty")
+    saved = studio.sequence(path)
+    for name, track in edited.items():
+        assert keys(saved, name)[0].tolist() == track["t"] and keys(saved, name)[1].tolist() == track["v"]
+
+
+def test_the_page_draws_what_the_core_computes(studio):
+    path = studio.open_copy("sparse")
+    motion = formats.read(path)
+    sequence = motion.sequence
+    times = list(np.linspace(sequence.start - 0.1, sequence.end + 0.1, 97))
+    for name in (KNEE, "Hips.Yposition", "RightArm.Zrotation"):
+        track = sequence.track(name)
+        for derivative in (False, True):
+            drawn = studio.evaluate(name, times, derivative)
+            expected = track.derivative(times) if derivative else track(times)
+            np.testing.assert_allclose(drawn, expected, rtol=1e-9, atol=1e-9 * (1 + np.abs(expected).max()))
+    at = scrub(studio, 0.8)
+    drawn = np.array(studio.page.evaluate("window.trackStudio.worldPositions()"))
+    hierarchy = motion.hierarchy
+    expected = kinematics.positions(hierarchy, dof_values(hierarchy, sequence, [at]), nodes=range(len(hierarchy)))[0]
+    np.testing.assert_allclose(drawn, expected, atol=1e-6 * np.abs(expected).max())
+
+
+def test_leaving_with_unsaved_changes_asks_first(studio):
+    """Closing the tab or reloading it asks (beforeunload); this Chromium shows the prompt on a reload, not on
+    Playwright's close(run_before_unload=True), so the test leaves by reloading."""
+    studio.open_copy("sparse")
+    page = studio.page.context.browser.new_page()
+    asked = []
+    answer = {"stay": True}
+    page.on("dialog", lambda dialog: (asked.append(dialog.type), dialog.dismiss() if answer["stay"] else dialog.accept()))
+    page.goto(studio.page.url)
+    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().file !== null")
+    page.reload()  # nothing unsaved: no question
+    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().file !== null")
+    assert asked == []
+    page.get_by_test_id("track-search").fill("leftleg.x")
+    page.get_by_test_id("track-search").press("Enter")
+    page.wait_for_function("(window.trackStudio.keyAt('LeftLeg.Xrotation', 2) || {}).x")
+    key = page.evaluate(f"window.trackStudio.keyAt({KNEE!r}, 2)")
+    page.mouse.click(key["x"], key["y"])
+    page.get_by_test_id("curves").press("Delete")
+    page.wait_for_function("window.trackStudio.state().dirty")
+    with pytest.raises(Exception):
+        page.reload(timeout=2000)  # the person chose to stay
+    assert asked == ["beforeunload"] and page.evaluate("window.trackStudio.state().dirty")
+    answer["stay"] = False
+    page.reload()
+    assert asked == ["beforeunload"] * 2
+    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().dirty")
+    page.close()
+    studio.wait("window.trackStudio.state().dirty")  # the first page sees the same unsaved edit

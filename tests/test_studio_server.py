@@ -1,0 +1,123 @@
+"""`track studio` as a process: its URL, the WebSocket protocol, loopback only, one-line errors, stopping."""
+
+import asyncio
+import json
+import signal
+import socket
+import subprocess
+import sys
+
+import aiohttp
+import msgpack
+import numpy as np
+import pytest
+
+from bus_helpers import ROOT, Processes, json_line
+from studio_helpers import sparse_motion, write
+from trackcore import formats
+
+
+@pytest.fixture
+def studio(bvh_dir, tmp_path):
+    """A `track studio` process on a copy of a short compressed clip; yields (process, url, file)."""
+    opened = write(tmp_path / "walk.trk", sparse_motion(bvh_dir))
+    processes = Processes({"PYTHONUNBUFFERED": "1", "PATH": "/usr/bin:/bin"})
+    process = processes.start("studio", opened, "--port", "0", "--no-browser", "--json")
+    ready = json_line(process, timeout=30)
+    yield process, ready["url"], opened
+    processes.cleanup()
+
+
+def decode(data):
+    topic, _, body = data.partition(b"\0")
+    return topic.decode(), msgpack.unpackb(body)
+
+
+async def exchange(url, requests, headers=None):
+    """Connect, take the session, send each request and collect one reply per request."""
+    async with aiohttp.ClientSession() as client:
+        async with client.ws_connect(url + "ws", max_msg_size=0, headers=headers) as ws:
+            replies = [decode((await ws.receive(timeout=20)).data)]
+            for request in requests:
+                await ws.send_str(request if isinstance(request, str) else json.dumps(request))
+                replies.append(decode((await ws.receive(timeout=20)).data))
+            return replies
+
+
+def test_the_page_gets_the_session_and_each_edit_answers_with_the_changed_tracks(studio):
+    process, url, opened = studio
+    motion = formats.read(opened)
+    name = "LeftLeg.Xrotation"
+    replies = asyncio.run(exchange(url, [
+        {"id": 1, "op": "set_value", "keys": [{"dof": name, "index": 2, "value": 0.75}]},
+        "{broken", {"id": 3, "op": "undo"}, {"id": 4, "op": "redo"}, {"id": 5, "op": "save"}]))
+    (kind, session), (_, update), (_, error), (_, undone), (_, redone), (_, saved) = replies
+    assert kind == "studio/session" and session["file"] == str(opened) and session["figure"] == "studio"
+    assert session["order"] == motion.sequence.names and session["skeleton"]["dofs"] == motion.hierarchy.dofs
+    sent = session["tracks"][name]
+    ch = motion.sequence.channels[name]
+    assert np.array_equal(np.frombuffer(sent["t"], "<f8"), motion.sequence.times[ch.index])
+    assert np.array_equal(np.frombuffer(sent["s"], "<f8"), ch.slopes)
+    assert list(update["tracks"]) == [name] and update["reply"] == 1 and update["dirty"]
+    assert np.frombuffer(update["tracks"][name]["v"], "<f8")[2] == 0.75 and update["ms"] >= 0
+    assert update["history"] == ["open", "move key"] and update["position"] == 1
+    assert error == {"reply": None, "message": "not JSON"}
+    assert undone["position"] == 0 and not undone["dirty"] and list(undone["tracks"]) == [name]
+    assert redone["position"] == 1 and redone["dirty"]
+    assert saved["file"] == str(opened) and not saved["dirty"]
+    assert formats.read(opened).sequence.channels[name].values[2] == 0.75
+    status = asyncio.run(get_json(url + "status"))
+    assert status["handled"] == 5 and status["errors"] == 1 and status["pages"] == 0 and not status["dirty"]
+
+
+async def get_json(url):
+    async with aiohttp.ClientSession() as client:
+        async with client.get(url) as response:
+            return await response.json()
+
+
+def test_only_pages_of_this_machine_are_answered(studio):
+    _, url, _ = studio
+
+    async def ask(headers):
+        async with aiohttp.ClientSession() as client:
+            async with client.get(url, headers=headers) as response:
+                return response.status
+
+    assert asyncio.run(ask({})) == 200
+    assert asyncio.run(ask({"Host": "evil.example:80"})) == 403
+    assert asyncio.run(ask({"Origin": "http://evil.example"})) == 403
+    assert asyncio.run(ask({"Origin": "http://127.0.0.1:9"})) == 200
+    with pytest.raises(aiohttp.WSServerHandshakeError):
+        asyncio.run(exchange(url, [], headers={"Origin": "http://evil.example"}))
+
+
+def test_stopping_keeps_unsaved_changes_in_a_file_of_their_own(studio):
+    process, url, opened = studio
+    asyncio.run(exchange(url, [{"op": "remove", "keys": [{"dof": "Hips.Xrotation", "index": 1}]}]))
+    before = opened.read_bytes()
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(15) == 0
+    stopped = json_line(process)
+    assert stopped["event"] == "stopped" and stopped["dirty"] and stopped["edits"] == 1
+    kept = formats.read(stopped["recovered"]).sequence
+    assert kept.key_count() == formats.read(opened).sequence.key_count() - 1
+    assert opened.read_bytes() == before  # the opened file is only replaced by a save
+
+
+def run_track(*args):
+    return subprocess.run([sys.executable, "-m", "trackcore.cli", *map(str, args)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=60)
+
+
+def test_user_errors_are_one_line(tmp_path):
+    result = run_track("studio", tmp_path / "missing.bvh", "--no-browser")
+    assert result.returncode == 2 and result.stderr.strip() == f"track: error: {tmp_path / 'missing.bvh'}: No such file"
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        result = run_track("studio", "--no-browser", "--port", taken.getsockname()[1])
+    assert result.returncode == 2 and "cannot serve on 127.0.0.1" in result.stderr
+    assert "Traceback" not in result.stderr
+    help_text = run_track("studio", "--help").stdout
+    assert "example: track studio" in help_text and "--bus" in help_text and "--no-browser" in help_text

@@ -1,0 +1,76 @@
+"""`track studio`: the interactive track editor, a page on 127.0.0.1 over the core tools."""
+
+VERB = "studio"
+HELP = ("edit tracks in the browser with the figure beside them: curve editor, dope sheet, hierarchy, "
+        "3D view and the tools (compress, Euler filter, correct, concat, blend, retime), undo and redo; "
+        "with --bus it is a node on the bus: its play head publishes frames, it records generators "
+        "and drives them")
+EXAMPLE = "track studio walk.bvh --port 8766   (then open http://127.0.0.1:8766/; Ctrl-C stops)"
+
+
+def add_arguments(parser):
+    from trackcore.commands.view import node, port
+
+    parser.add_argument("file", nargs="?", help="a motion file to open (.bvh, .trk); default: an empty "
+                                                "sequence on the built-in humanoid")
+    parser.add_argument("--port", type=port, default=8766,
+                        help="TCP port on 127.0.0.1 for the page (default 8766; 0: any free port)")
+    parser.add_argument("--no-browser", action="store_true", help="do not open the page in the default browser")
+    parser.add_argument("--bus", action="store_true",
+                        help="be a bus node: publish the play head as frames, record and control generators")
+    parser.add_argument("--figure", type=node, default="studio",
+                        help="the figure's name on the bus (default: studio)")
+    parser.add_argument("--sub", help="bus endpoint to subscribe to (default: $TRACK_BUS_SUB, then the bus settings)")
+    parser.add_argument("--pub", help="bus endpoint to publish to (default: $TRACK_BUS_PUB, then the bus settings)")
+    parser.add_argument("--trackball-daemon", metavar="NODE", type=node,
+                        help="with --bus: send Ctrl-drags in the 3D view to this device daemon instead of "
+                             "publishing input/trackball")
+    parser.add_argument("--json", action="store_true",
+                        help='print {"event": "ready", "url": ...} when serving and {"event": "stopped", ...} at the end')
+
+
+def run(args):
+    import asyncio
+    import signal
+    import webbrowser
+
+    from trackcore.errors import ParameterError
+    from trackcore.figure import humanoid
+    from trackcore.nodes.lifecycle import event, status
+    from trackcore.nodes.studio.server import serve
+    from trackcore.nodes.studio.session import Session, recover
+
+    if args.trackball_daemon and not args.bus:
+        raise ParameterError("--trackball-daemon goes with --bus")
+    session = Session.open(args.file) if args.file else Session.empty(humanoid())
+    live = None
+    if args.bus:
+        from trackcore.bus import config as bus_config
+        from trackcore.nodes.studio.live import Live
+
+        config = bus_config.load(args.pub, args.sub)
+
+        def live(studio, port):
+            return Live(studio, config, f"studio-{port}", daemon=args.trackball_daemon)
+
+    def ready(url):
+        event(args.json, event="ready", url=url, file=args.file, figure=args.figure, bus=args.bus)
+        status(f"studio: {url} ({args.file or 'new sequence on the humanoid'}; Ctrl-C stops)")
+        if not args.no_browser:
+            webbrowser.open(url)
+
+    async def main():
+        stopping = asyncio.Event()
+        loop = asyncio.get_running_loop()
+        for number in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(number, stopping.set)
+        return await serve(session, args.port, stopping, ready, args.figure, live)
+
+    studio = asyncio.run(main())
+    kept = recover(studio.session) if studio.session.dirty else None
+    if kept:
+        status(f"studio: unsaved changes kept in {kept}")
+    event(args.json, event="stopped", file=None if studio.session.path is None else str(studio.session.path),
+          dirty=studio.session.dirty, recovered=None if kept is None else str(kept), edits=studio.handled,
+          errors=studio.errors)
+    return 0

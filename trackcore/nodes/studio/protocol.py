@@ -1,0 +1,75 @@
+"""The studio's messages to the page, framed like bus messages, and the page's requests.
+
+To the page: ``studio/<type>``, a NUL byte, one msgpack map (the framing of the bus, so the
+page reads both with the viewer's ``wire.js``); key arrays travel as little-endian bins:
+``t`` and ``v``, ``s`` (float64) and ``m`` (int8 slope modes) per track, ``o`` the original
+samples drawn under a compressed track. From the page: one JSON map per text message.
+"""
+
+import json
+
+import msgpack
+import numpy as np
+
+from trackcore import formats
+from trackcore.nodes.studio.operations import OperationError
+
+MAX_REQUEST = 1 << 20  # bytes of one page request
+
+
+def frame(kind, fields):
+    """``studio/<kind>`` with ``fields`` as one frame."""
+    return f"studio/{kind}".encode() + b"\0" + msgpack.packb(fields, use_bin_type=True, default=formats.plain)
+
+
+def _bin(array, dtype):
+    return np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tobytes()
+
+
+def track(sequence, name, originals):
+    ch = sequence.channels[name]
+    out = {"t": _bin(sequence.times[ch.index], "f8"), "v": _bin(ch.values, "f8"), "s": _bin(ch.slopes, "f8"),
+           "m": _bin(ch.modes, "i1")}
+    if name in originals:
+        times, values = originals[name]
+        out["o"] = {"t": _bin(times, "f8"), "v": _bin(values, "f8")}
+    return out
+
+
+def tracks(sequence, names, originals):
+    return {name: track(sequence, name, originals) for name in names}
+
+
+def _same(old, new, name):
+    a, b = old.channels[name], new.channels[name]
+    if a.values is b.values and a.slopes is b.slopes and a.modes is b.modes and (
+            old.times is new.times and a.index is b.index):
+        return True
+    return (a.index.size == b.index.size and np.array_equal(a.values, b.values)
+            and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes)
+            and np.array_equal(old.times[a.index], new.times[b.index]))
+
+
+def changed(old, new, old_originals, new_originals):
+    """Names of the tracks of ``new`` that differ from ``old`` (or whose originals do), and those gone."""
+    out = [name for name in new.channels
+           if name not in old.channels or not _same(old, new, name)
+           or (old_originals.get(name) is not new_originals.get(name))]
+    return out, [name for name in old.channels if name not in new.channels]
+
+
+def request(text):
+    """A page's request as a dict with a string ``op``, or an OperationError."""
+    if len(text) > MAX_REQUEST:
+        raise OperationError("request too long")
+    try:
+        message = json.loads(text)
+    except ValueError:
+        raise OperationError("not JSON") from None
+    if not isinstance(message, dict):
+        raise OperationError("a request is a JSON map")
+    if message.get("type") == "pointer":
+        return message
+    if not isinstance(message.get("op"), str):
+        raise OperationError("a request names its op")
+    return message
