@@ -35,15 +35,38 @@ class PostureIK(Generator):
         Param("turn_speed", float, 1.0, low=0, unit="rad/s", help="target turn rate at full deflection"),
         Param("orientation", bool, False, help="reach the target's orientation too"),
         Param("max_step", float, 0.05, low=0, low_open=True, unit="rad", help="largest joint step per frame"),
+        Param("goal", tuple, None, length=3, help="while running: move the target to this world point"),
     )
 
     def start(self):
+        self._build(np.array(self.hierarchy.pose, dtype=float))
+
+    def set(self, **params):
+        """Change parameters while running; a new ``root``, ``end`` or ``target`` makes a new chain from the
+        posture reached so far (refused whole if there is no such chain), ``goal`` places the target."""
+        before = dict(self.values)
+        try:
+            super().set(**params)
+        except ParameterError:
+            self.values = before
+            raise
+
+    def changed(self, changes):
+        if changes.keys() & {"root", "end", "target"}:
+            posture = self.pose.copy()
+            posture[self.chain.dofs] = self.theta
+            self._build(posture)
+        if changes.get("goal") is not None:
+            self.target[:3, 3] = changes["goal"]
+
+    def _build(self, posture):
         h, v = self.hierarchy, self.values
         try:
-            self.chain = Chain(h, v["root"], [v["end"]])
+            chain = Chain(h, v["root"], [v["end"]])
         except HierarchyError as error:
             raise ParameterError(f"ik: {error}") from None
-        self.pose = np.array(h.pose, dtype=float)
+        self.chain = chain
+        self.pose = posture
         self.dofs = [h.dofs[d] for d in self.chain.dofs]
         rotations, translations = forward_transforms(h, self.pose[None])
         self.base = (rotations[0, self.chain.base], translations[0, self.chain.base]) if self.chain.base >= 0 \
