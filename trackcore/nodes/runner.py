@@ -79,7 +79,8 @@ class Runner:
         self.refused = 0
         self.kept = [] if keep else None
         hierarchy = generator.hierarchy
-        self.columns = hierarchy.dof_index(list(generator.dofs))
+        self._dofs = list(generator.dofs)
+        self.columns = hierarchy.dof_index(self._dofs)
         self.pose = np.array(hierarchy.pose, dtype=float)
         self.skeleton = messages.skeleton(figure, hierarchy, rate)
 
@@ -122,6 +123,9 @@ class Runner:
     def _publish(self, n, t, dt):
         out = self.generator.step(t, dt, self.inputs)
         values, velocities = out if isinstance(out, tuple) else (out, None)
+        if list(self.generator.dofs) != self._dofs:  # a running change may change what it drives (a new IK chain)
+            self._dofs = list(self.generator.dofs)
+            self.columns = self.generator.hierarchy.dof_index(self._dofs)
         pose = self.pose.copy()
         pose[self.columns] = values
         rates = None
@@ -130,6 +134,7 @@ class Runner:
             rates[self.columns] = velocities
         self.publisher.send(f"frame/{self.figure}",
                             messages.frame(self.figure, self.skeleton["layout"], n, t, pose, rates))
+        self.pose = pose  # a DOF the generator no longer drives holds its last value
         self.publisher.beat("running", frame=n, refused=self.refused)
         if self.kept is not None:
             self.kept.append((t, pose, rates))
