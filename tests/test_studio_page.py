@@ -105,35 +105,49 @@ class Studio:
 
 
 @pytest.fixture(scope="module")
-def studio(bvh_dir, tmp_path_factory):
+def browser():
+    """One headless Chromium for every page of this module."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         sync_playwright = None
     require(sync_playwright is not None, "the playwright package is not installed (pip install -e '.[test]')")
     require(os.access(CHROMIUM, os.X_OK), f"no Chromium at {CHROMIUM} (apt-get install chromium)")
+    with sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
+        try:
+            yield launched
+        finally:
+            launched.close()
+
+
+def start_studio(browser, folder, sources, *args, env=None):
+    """`track studio ARGS` in ``folder`` and a page on it; returns (process, Studio)."""
+    import json
+
+    process = subprocess.Popen([sys.executable, "-m", "trackcore.cli", "studio", *map(str, args), "--port", "0",
+                                "--no-browser", "--json"], cwd=folder, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})})
+    line = process.stdout.readline()
+    assert line, process.stderr.read().decode()
+    page = browser.new_page(viewport={"width": 1150, "height": 760})
+    running = Studio(page, folder, sources)
+    page.goto(json.loads(line)["url"])
+    running.wait("window.trackStudio.state().connected && window.trackStudio.stats.firstDrawMs !== null")
+    return process, running
+
+
+@pytest.fixture(scope="module")
+def studio(browser, bvh_dir, tmp_path_factory):
     folder = tmp_path_factory.mktemp("studio-page")
     sources = {"sparse": write(folder / "sparse.trk", sparse_motion(bvh_dir)),
                "short": write(folder / "short.trk", short_motion(bvh_dir, 120))}
-    process = subprocess.Popen([sys.executable, "-m", "trackcore.cli", "studio", "sparse.trk", "--port", "0",
-                                "--no-browser", "--json"], cwd=folder, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    process, running = start_studio(browser, folder, sources, "sparse.trk")
     try:
-        import json
-
-        url = json.loads(process.stdout.readline())["url"]
-        with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1150, "height": 760})
-                running = Studio(page, folder, sources)
-                page.goto(url)
-                running.wait("window.trackStudio.state().connected && window.trackStudio.stats.firstDrawMs !== null")
-                yield running
-                assert running.errors == []
-            finally:
-                browser.close()
+        yield running
+        assert running.errors == []
     finally:
+        running.page.close()
         process.terminate()
         process.wait(10)
 
@@ -474,3 +488,172 @@ def test_leaving_with_unsaved_changes_asks_first(studio):
     page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().dirty")
     page.close()
     studio.wait("window.trackStudio.state().dirty")  # the first page sees the same unsaved edit
+
+
+# -- live on the bus -------------------------------------------------------------------------------------
+
+DEVICES = "[daemon]\nhid = false\nstartup_delay = 0.05\nscan_interval = 0.2\n[defaults]\ndead_zone = 0\n"
+
+
+@pytest.fixture(scope="module")
+def live(browser, tmp_path_factory):
+    """A broker, `track studio --bus` (the humanoid, no file) and its page; yields (studio, processes, config)."""
+    from bus_helpers import Processes, free_endpoint
+    from trackcore.bus import config as bus_config
+
+    folder = tmp_path_factory.mktemp("studio-live")
+    env = {"TRACK_BUS_PUB": free_endpoint(), "TRACK_BUS_SUB": free_endpoint()}
+    processes = Processes({**os.environ, "PYTHONUNBUFFERED": "1", **env})
+    try:
+        assert json_line(processes.start("bus", "--json"))["event"] == "ready"
+        process, running = start_studio(browser, folder, {}, "--bus", env=env)
+        running.wait("window.trackStudio.state().connected && !document.getElementById('live-box').hidden")
+        yield running, processes, bus_config.load(env["TRACK_BUS_PUB"], env["TRACK_BUS_SUB"]), folder
+        assert running.errors == []
+        running.page.close()
+        process.terminate()
+        process.wait(10)
+    finally:
+        processes.cleanup()
+
+
+def wait_for_live_figure(studio, name):
+    studio.wait(f"window.trackStudio.live({name!r}) !== null && "
+                f"[...document.querySelectorAll('#live-figure option')].some((o) => o.value === {name!r})")
+    studio.page.select_option("#live-figure", name)
+
+
+def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live, humanoid):
+    from trackcore.bus import Subscriber
+
+    studio, processes, config, folder = live
+    runner = processes.start("run", "walking", "--rate", "50", "--record", folder / "published.trk", "--json")
+    assert json_line(runner, 30)["event"] == "ready"
+    wait_for_live_figure(studio, "walking")
+    record = studio.page.get_by_test_id("record")
+    record.click()
+    studio.wait("/Stop \\((\\d{2,}) frames/.test(document.getElementById('record').textContent) && "
+                "Number(document.getElementById('record').textContent.match(/(\\d+) frames/)[1]) >= 60", 30)
+    with Subscriber(["control/walking"], config) as controls:
+        slider = studio.page.locator('#walking-controls input[data-param="rv"]')
+        slider.focus()
+        for _ in range(5):
+            slider.press("ArrowRight")
+        sent = [m for m in controls.messages(1.5) if m.kind == "control"]
+    assert sent and sent[-1]["set"] == {"rv": pytest.approx(float(slider.input_value()))}
+    assert float(slider.input_value()) > 1.0  # the default RV, moved up
+    record.click()
+    studio.wait("window.trackStudio.state().undo.length === 1 && window.trackStudio.state().idle")
+    label = studio.state()["undo"][0]
+    assert label.startswith("record walking ") and label.endswith(" s")
+    assert processes.stop(runner, 2) == 0  # SIGINT: the runner writes what it published
+    assert json_line(runner, 20)["event"] == "done"
+    published = formats.read(folder / "published.trk").sequence
+    taken = studio.page.evaluate("window.trackStudio.tracks()")
+    assert sorted(taken) == sorted(humanoid.dofs)
+    frames = published.sample(published.times)
+    keyed = np.array([taken[name]["v"] for name in published.names]).T
+    first = int(np.flatnonzero(np.all(frames == keyed[0], axis=1))[0])  # where the take began
+    np.testing.assert_array_equal(keyed, frames[first:first + len(keyed)])  # every frame, exactly
+    times = np.array(taken["l_knee.flexion"]["t"])
+    np.testing.assert_allclose(times, published.times[first:first + len(times)] - published.times[first], atol=1e-9)
+    assert {m for name in taken for m in taken[name]["m"]} == {4}  # FREE: the published velocities
+
+    with Subscriber(["frame/studio"], config) as frames_seen:
+        at = scrub_dope(studio, 0.5)
+        heard = [m for m in frames_seen.messages(2.0) if m.kind == "frame"]
+    assert heard, "the play head published no frame/studio"
+    last = heard[-1]
+    from trackcore.bus import messages
+
+    studio.page.locator("body").press("Control+Shift+s")
+    studio.page.locator("#file-path").fill("recorded.trk")
+    studio.page.locator("#file-path").press("Enter")
+    studio.wait("window.trackStudio.state().file === 'recorded.trk' && !window.trackStudio.state().dirty")
+    saved = formats.read(folder / "recorded.trk")
+    assert last["t"] == at
+    np.testing.assert_array_equal(messages.values_of(last), dof_values(saved.hierarchy, saved.sequence, [at])[0])
+
+
+def scrub_dope(studio, t):
+    """Click the dope sheet's time ruler at ``t``; returns the play head's time (on the frame grid)."""
+    x = studio.page.evaluate(f"window.trackStudio.dopeX({t})")
+    box = studio.page.get_by_test_id("dopesheet").bounding_box()
+    studio.page.mouse.click(x, box["y"] + 8)
+    studio.settled()
+    return studio.state()["time"]
+
+
+def spaceball_motion(tx):
+    """A Spaceball ``D`` packet pushing along x (``tx`` of 8000 is full deflection)."""
+    import struct
+
+    from trackcore_devices.spaceball_protocol import escape
+
+    return b"D" + escape(struct.pack(">h6h", 16, tx, 0, 0, 0, 0, 0)) + b"\r"
+
+
+def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid):
+    from devices_helpers import emulators
+    from trackcore.bus import Subscriber
+
+    studio, processes, config, folder = live
+    page = studio.page
+    while studio.state()["undo"]:  # back to the empty sequence the studio started with
+        page.get_by_test_id("curves").press("Control+z")
+        studio.settled()
+    assert studio.state()["keys"] == {}
+    (folder / "devices.toml").write_text(DEVICES)
+    device = emulators.spaceball()
+    try:
+        runner = processes.start("run", "ik", "--rate", "50", "--param", "root=l_shoulder", "--param", "end=l_hand",
+                                 "--json")
+        assert json_line(runner, 30)["event"] == "ready"
+        with Subscriber(["input/"], config) as inputs:
+            daemon = processes.start("devices", "--config", folder / "devices.toml", "--serial",
+                                     f"{device.port}:spaceball", "--no-hid")
+            assert wait_until(lambda: any(m["kind"] == "added" for m in inputs.messages(0.2)), 15), daemon.errors
+        wait_for_live_figure(studio, "ik")
+        for what, node in (("root", "r_shoulder"), ("end", "r_hand")):
+            page.locator(f"#pick-ik-{what}").click()
+            page.locator(f'[data-node="{node}"]').click()
+        assert page.input_value("#ik-root") == "r_shoulder" and page.input_value("#ik-end") == "r_hand"
+        page.locator("#ik-send").click()
+        studio.settled()
+
+        def hand():
+            drawn = page.evaluate("window.trackStudio.live('ik')")
+            return np.array(drawn["positions"][drawn["names"].index("r_hand")])
+
+        rest = hand()
+        device.write(spaceball_motion(4000))  # half deflection along +x
+        assert wait_until(lambda: hand()[0] - rest[0] > 0.08, 10), "the IK hand did not follow the Spaceball"
+        device.write(spaceball_motion(0))
+        time.sleep(0.5)
+        studio.page.locator("#key-pose").click()
+        studio.wait("window.trackStudio.state().undo[0] === 'key pose of ik' && window.trackStudio.state().idle")
+        keyed = page.evaluate("window.trackStudio.tracks()")
+        chain = [n for n in humanoid.dofs if n.startswith(("r_shoulder", "r_elbow", "r_wrist"))]
+        assert set(chain) <= set(keyed) and not any(n.startswith("l_") for n in keyed)
+        pose = np.array(humanoid.pose, dtype=float)
+        for name, track in keyed.items():
+            pose[humanoid.dofs.index(name)] = track["v"][0]
+        placed = kinematics.positions(humanoid, pose[None], ["r_hand"])[0, 0]
+        still = kinematics.positions(humanoid, np.array(humanoid.pose, float)[None], ["r_hand"])[0, 0]
+        assert placed[0] - still[0] > 0.08  # keyed where the Spaceball took the right hand
+
+        with Subscriber(["input/trackball"], config) as listener:
+            time.sleep(0.3)
+            box = page.get_by_test_id("view3d").bounding_box()
+            centre = (box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+            studio.drag(centre, (centre[0] + 80, centre[1] - 40), modifiers=("Control",))
+            got = [m for m in listener.messages(1.5) if m.kind == "input"]
+        assert got and all(m["device"] == "trackball" for m in got)
+    finally:
+        device.close()
+
+
+def wait_until(predicate, timeout):
+    from bus_helpers import wait_until as until
+
+    return until(predicate, timeout, step=0.05)

@@ -165,9 +165,8 @@ def test_an_edit_on_some_tracks_equals_the_same_edit_on_the_whole_sequence(seque
         return
     got = scoped.on_tracks(sequence, names, function, at, *args)
     assert_same_keys(got, expected)
-    for name in sequence.names:
-        if name not in names:  # untouched tracks share their arrays with the step before
-            assert got.channels[name].values is sequence.channels[name].values
+    if np.array_equal(got.times, sequence.times):  # the same instants: untouched tracks are shared, not copied
+        assert all(got.channels[n] is sequence.channels[n] for n in sequence.names if n not in names)
 
 
 # -- history ------------------------------------------------------------------------------------------
@@ -204,7 +203,8 @@ def test_history_keeps_what_fits_its_budget_and_counts_shared_arrays_once():
     shared = History("open", base, budget=1 << 30)
     same = Sequence(base.times, dict(base.channels), base.rate)
     shared.push("nothing", same)
-    assert shared.nbytes() == History("open", base, budget=1 << 30).nbytes()
+    copied = 0 if same.times is base.times else same.times.nbytes  # the channels are the same objects
+    assert shared.nbytes() == History("open", base, budget=1 << 30).nbytes() + copied
 
 
 def _sequence(value, size=3):

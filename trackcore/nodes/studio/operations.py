@@ -152,14 +152,18 @@ def insert(session, sequence, message):
     present = [n for n in names if n in sequence.channels]
     if present:
         sequence = scoped.on_tracks(sequence, present, edit.insert_key, at)
-    missing = [n for n in names if n not in sequence.channels]
-    if missing:
-        pose = dict(zip(session.hierarchy.dofs, session.hierarchy.pose))
-        flat = np.array([SlopeMode.CARDINAL], np.int8)
-        new = {n: edit.Keys(np.array([at]), np.array([float(pose.get(n, 0.0))]), np.zeros(1), flat.copy(), 0.0)
-               for n in missing}
-        sequence = scoped.merge(sequence, edit.assemble(sequence, new))
+    pose = dict(zip(session.hierarchy.dofs, session.hierarchy.pose))
+    sequence = add_tracks(sequence, at, {n: float(pose.get(n, 0.0)) for n in names if n not in sequence.channels})
     return Edit(_count(len(names), "insert key", "insert keys"), sequence)
+
+
+def add_tracks(sequence, at, values):
+    """New tracks (name -> value) of one key each at ``at``, after the tracks of ``sequence``."""
+    if not values:
+        return sequence
+    new = {name: edit.Keys(np.array([at]), np.array([value]), np.zeros(1), np.array([SlopeMode.CARDINAL], np.int8),
+                           0.0) for name, value in values.items()}
+    return scoped.merge(sequence, edit.assemble(sequence, new))
 
 
 def remove(session, sequence, message):

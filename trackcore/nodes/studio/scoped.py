@@ -32,14 +32,19 @@ def merge(sequence, edited):
         union = base  # the same key times: every index stays
     else:
         union = np.union1d(base[_used_by_others(sequence, edited.channels)], edited.times)
+        if np.array_equal(union, base):
+            union = base
     channels = {}
     for name in list(sequence.channels) + [n for n in edited.channels if n not in sequence.channels]:
         if name in edited.channels:
-            ch, index = edited.channels[name], np.searchsorted(union, times[name])
+            ch = edited.channels[name]
+            channels[name] = Channel(np.searchsorted(union, times[name]), ch.values, ch.slopes, ch.modes, ch.tension)
+        elif union is base:
+            channels[name] = sequence.channels[name]  # Channels never change: the step before shares it
         else:
             ch = sequence.channels[name]
-            index = ch.index if union is base else np.searchsorted(union, base[ch.index])
-        channels[name] = Channel(index, ch.values, ch.slopes, ch.modes, ch.tension)
+            channels[name] = Channel(np.searchsorted(union, base[ch.index]), ch.values, ch.slopes, ch.modes,
+                                     ch.tension)
     return Sequence(union, channels, sequence.rate, sequence.meta)
 
 

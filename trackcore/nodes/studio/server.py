@@ -187,6 +187,14 @@ class Studio:
             self.session.history.push(result.label, result.sequence, result.originals)
             self._answer(before, page, message.get("id"), 0.0, result)
 
+    async def commit(self, page, reply, label, make):
+        """Make ``make(current sequence)`` the next step of the history (a take, a pose from the bus)."""
+        async with self.lock:
+            history = self.session.history
+            before = history.current
+            history.push(label, make(before.sequence))
+            self._updated(before, page, reply, 0.0, label)
+
     async def step(self, page, message):
         """``undo``, ``redo``, or ``go`` to a ``position`` of the history."""
         async with self.lock:

@@ -45,9 +45,8 @@ class Session:
     """The open motion: ``hierarchy``, ``path`` (None: never saved), ``history`` of sequences."""
 
     def __init__(self, motion, path=None, budget=None):
+        self.opened = motion
         self.hierarchy = motion.hierarchy
-        self.source = motion.source
-        self.meta = dict(motion.meta)
         self.path = None if path is None else Path(path)
         self.history = History("open" if path else "new", motion.sequence, budget)
         self.rotational = {name: not self.hierarchy.translational[self.hierarchy.node_of_dof[i]]
@@ -76,8 +75,8 @@ class Session:
         return self.motion_of(self.sequence)
 
     def motion_of(self, sequence):
-        """``sequence`` as a Motion of this session's figure (what a verb would have read from the file)."""
-        return Motion(self.hierarchy, sequence, self.source, dict(self.meta))
+        """``sequence`` as the Motion that was opened (its metadata and further takes carried along)."""
+        return self.opened.replace(sequence=sequence)
 
     def save(self, path=None, overwrite=False):
         """Write the current sequence to ``path`` (default: the opened file); return the path written."""
