@@ -20,8 +20,11 @@ import pytest
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.correct import boundary_jumps, coach_trainee, compressed, velocity_jumps, write_plots
+from trackcore.compress import compress, resolve_tolerance
+from trackcore.correct import coach_trainee
+from trackcore.jumps import boundary_jumps, velocity_jumps
 from trackcore.kinematics import positions
+from trackcore.plot import plot_correction
 
 HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
 BVH_FEET = ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"]
@@ -73,14 +76,14 @@ def test_trainee_is_the_coach_wherever_no_constraint_or_zone_is_active(cases, na
     for root, members in result.chains.items():
         feet = [result.effectors.index(m) for m in members]
         joints = [result.dofs.index(h.dofs[d]) for d in h.chain_dofs(root, members[0])]
-        quiet = (result.activity[:, feet] == 0).all(axis=1)
+        quiet = (result.lift[:, feet] == 0).all(axis=1)
         assert quiet.sum() >= 10, f"{root}: too few frames free of the floor to check"
-        assert np.abs(result.trainee[quiet][:, joints] - result.coach[quiet][:, joints]).max() < 1e-9
+        assert np.array_equal(result.trainee[quiet][:, joints], result.coach[quiet][:, joints])
         assert np.abs(result.trainee[:, joints] - result.coach[:, joints]).max() > 0.01
         # and it is back on the coach at the first free frame after every contact
         released = np.nonzero(~quiet[:-1] & quiet[1:])[0] + 1
         assert released.size >= 1
-        assert np.abs(result.trainee[released][:, joints] - result.coach[released][:, joints]).max() < 1e-9
+        assert np.array_equal(result.trainee[released][:, joints], result.coach[released][:, joints])
 
 
 def test_the_trainee_path_is_the_coach_path_outside_the_zone(cases):
@@ -94,7 +97,7 @@ def test_the_trainee_path_is_the_coach_path_outside_the_zone(cases):
     chain_quiet = np.ones_like(far)
     for members in result.chains.values():
         feet = [result.effectors.index(m) for m in members]
-        chain_quiet[:, feet] = (result.activity[:, feet] == 0).all(axis=1, keepdims=True)
+        chain_quiet[:, feet] = (result.lift[:, feet] == 0).all(axis=1, keepdims=True)
     assert np.abs(trainee_feet - coach_feet)[chain_quiet].max() < 1e-9
     assert (trainee_feet[..., 1] - level).min() > -0.1
 
@@ -149,7 +152,8 @@ def test_a_correction_that_starts_inside_a_zone_starts_smoothly(bvh_walk):
 
 def test_the_corrected_walk_compresses_to_few_keys(cases):
     h, result, millimetre, level = cases["humanoid"]
-    keys = compressed(result, h)
+    keys = compress(result.sequence, resolve_tolerance(h, result.sequence.names, "0.1%", "position"),
+                    metric="position", hierarchy=h)
     assert keys.key_count() < 0.25 * result.sequence.key_count()
     values = keys.sample(result.times, h.dofs)
     feet = positions(h, values, result.effectors)
@@ -159,7 +163,7 @@ def test_the_corrected_walk_compresses_to_few_keys(cases):
 @pytest.mark.parametrize("name", ["humanoid", "bvh"])
 def test_pictures_are_written(cases, tmp_path, name):
     h, result, _, _ = cases[name]
-    written = write_plots(result, h, tmp_path / "pictures")
+    written = plot_correction(result, h, tmp_path / "pictures", result.sequence)
     assert len(written) == 3
     for path in written:
         with open(path, "rb") as handle:

@@ -7,10 +7,14 @@ import pytest
 
 from trackcore import formats
 from trackcore.cli import main
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from trackcore.constraints import Sphere, floor, in_transition
-from trackcore.correct import boundary_frames, boundary_jumps, coach_trainee, correct, crossing_speed, velocity_jumps
+from trackcore.correct import coach_trainee, correct, deviations
 from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
+from trackcore.jumps import boundary_frames, boundary_jumps, crossing_speed, velocity_jumps
 from trackcore.kinematics import positions
 from trackcore.sequence import Motion, Sequence
 
@@ -45,9 +49,9 @@ def test_no_penetration_and_coach_elsewhere():
     result = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
     assert result.coach_distance.min() < -0.02
     assert result.trainee_distance.min() > -1e-4
-    quiet = result.activity[:, 0] == 0
+    quiet = result.lift[:, 0] == 0
     assert quiet.sum() > 50
-    assert np.abs(result.trainee[quiet] - result.coach[quiet]).max() < 1e-9
+    assert np.array_equal(result.trainee[quiet], result.coach[quiet])
     assert np.abs(result.trainee - result.coach).max() > 0.05
 
 
@@ -69,7 +73,7 @@ def test_hard_switching_also_keeps_the_tip_above_and_the_zone_starts_earlier():
     hard = coach_trainee(seq, h, [floor(0.05)], ["tip"])
     soft = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"])
     assert hard.trainee_distance.min() > -1e-4
-    assert (soft.activity > 0).sum() > (hard.activity > 0).sum()
+    assert (soft.lift > 0).sum() > (hard.lift > 0).sum()
 
 
 def test_at_100_hz_a_smooth_coach_keeps_its_smoothness_through_the_zone():
@@ -101,7 +105,8 @@ def test_boundary_jumps_are_measured_per_chain_at_its_own_events():
     h, seq = leg(), bobbing()
     result = coach_trainee(seq, h, [floor(0.05, 0.04)], ["tip"])
     expected = in_transition(result.coach_distance, 0.04)
-    assert np.array_equal(result.transition, expected)
+    assert (result.transition <= expected).all()  # lifted, not yet on the boundary: inside the zone's passage
+    assert result.transition.sum() >= 0.9 * expected.sum()
     assert expected.any() and not expected.all()
     near = boundary_frames(result.coach_distance, 2, result.transition)
     assert set(np.nonzero(expected[:, 0])[0]) <= set(near)
@@ -176,6 +181,56 @@ def test_effector_outside_the_chains_is_refused(humanoid):
         coach_trainee(seq, humanoid, [], ["l_heel"])
 
 
+def test_the_trainee_starts_in_the_coach_pose_and_follows_its_jumps_where_nothing_is_near(bvh_dir, tmp_path,
+                                                                                        capsys):
+    """cmu_01_01 jumps from its T-pose at frame 0 to the motion at frame 1, by more than --max-step:
+    with a floor no foot reaches, the trainee is the coach at every frame, the first included."""
+    source, out = bvh_dir / "cmu_01_01.bvh", tmp_path / "cf.trk"
+    assert main(["correct", str(source), str(out), "--floor", "-100", "--effectors", "LeftToeBase,RightToeBase",
+                 "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["before"]["violating_frames"] == 0
+    assert figures["after"]["largest_angle_deviation_rad"] == 0 and figures["after"]["largest_angle_deviation_dof"] is None
+    coach, trainee = formats.read(source), formats.read(out)
+    times = coach.sequence.frame_times()
+    names = coach.sequence.names
+    values = coach.sequence.sample(times, names)
+    assert np.abs(np.diff(values[:2], axis=0)).max() > 0.25  # the coach does jump by more than a step
+    assert np.array_equal(trainee.sequence.sample(times, names), values)
+
+
+def test_a_turn_of_an_euler_angle_is_followed_and_no_deviation(bvh_dir):
+    """LeftHip.Zrotation of the mocapbank file wraps from +pi to -pi at frame 287 (a whole turn in
+    a frame, the same pose): a correction follows it, far from the floor or on it, and reports no
+    false deviation of a turn."""
+    motion = formats.read(bvh_dir / "mocapbank_19joint_crlf.bvh")
+    h, seq = motion.hierarchy, motion.sequence
+    feet = ["LeftAnkle", "LeftAnkle.end", "RightAnkle", "RightAnkle.end"]
+    far = coach_trainee(seq, h, [floor(-1000.0)], feet)
+    column = far.dofs.index("LeftHip.Zrotation")
+    assert abs(far.coach[288, column] - far.coach[287, column]) > 6
+    assert np.array_equal(far.trainee, far.coach)
+    assert far.summary()["after"]["largest_angle_deviation_rad"] == 0
+    near = coach_trainee(seq, h, [floor(2.5, 0.5)], feet)  # the left toe is on it at the turn
+    assert near.lift[287, 1] > 0 and near.trainee_distance.min() > -1e-3
+    after = near.summary()["after"]
+    assert 0 < after["largest_angle_deviation_rad"] < 0.5
+    assert np.abs(near.trainee[287:290, column] - near.coach[287:290, column]).max() < 0.5
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-10, 10), min_size=2, max_size=2), st.lists(st.integers(-3, 3), min_size=2, max_size=2))
+def test_deviations_of_angles_are_modulo_a_turn_and_of_lengths_not(difference, turns):
+    reference = np.array([[0.3, 1.0]])
+    rotational = np.array([True, False])
+    values = reference + np.array(difference) + 2 * np.pi * np.array(turns)
+    measured = deviations(values, reference, rotational)[0]
+    assert 0 <= measured[0] <= np.pi + 1e-12
+    assert measured[0] == pytest.approx(deviations(reference + np.array(difference), reference, rotational)[0, 0],
+                                        abs=1e-9)
+    assert measured[1] == pytest.approx(abs(difference[1] + 2 * np.pi * turns[1]))
+
+
 def write_leg_file(tmp_path):
     path = tmp_path / "leg.trk"
     formats.write(path, Motion(leg(), bobbing(), None, {}))
@@ -191,8 +246,9 @@ def test_cli_prints_before_and_after_as_json(tmp_path, capsys):
     figures = json.loads(capsys.readouterr().out)
     assert figures["before"]["violating_frames"] > 0
     assert figures["after"]["violating_frames"] == 0
-    assert figures["after"]["deepest_penetration"] < 1e-4 < figures["before"]["deepest_penetration"]
-    assert figures["after"]["largest_deviation"] > 0
+    assert figures["after"]["deepest_penetration_units"] < 1e-4 < figures["before"]["deepest_penetration_units"]
+    assert figures["after"]["largest_angle_deviation_rad"] > 0
+    assert figures["after"]["largest_length_deviation_units"] == 0  # the chain has no translational joint
     written = formats.read(out)
     values = written.sequence.sample(written.sequence.times, written.hierarchy.dofs)
     assert positions(written.hierarchy, values, ["tip"])[:, 0, 1].min() > 0.05 - 1e-4

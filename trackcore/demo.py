@@ -106,7 +106,7 @@ def _correct(coach):
     correction = coach_trainee(coach.sequence, coach.hierarchy, [floor(0.0, CORRECTION_ZONE)], list(FEET))
     trainee = Motion(coach.hierarchy, correction.sequence, source="coach_trainee",
                      meta={**coach.meta, "corrected": "floor, heels and toe tips"})
-    return trainee, {"floor_m": 0.0, "zone_m": CORRECTION_ZONE, **correction.summary()}
+    return trainee, {"floor_m": 0.0, "zone_m": CORRECTION_ZONE, **correction.summary("m")}
 
 
 def _compress(motion):

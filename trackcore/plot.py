@@ -4,6 +4,7 @@
   their slopes, for one or several sequences overlaid (coach vs trainee, before vs
   after compression); time in seconds, angles in degrees.
 - :func:`plot_paths`: paths of points seen from above or aside (foot paths, targets).
+- :func:`plot_correction`: the pictures of a Coach-Trainee correction.
 
 Both write a PNG atomically and return its path and pixel size.
 """
@@ -15,6 +16,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from trackcore.correct import deviations
 from trackcore.errors import ParameterError
 from trackcore.formats.atomic import atomic_writer
 from trackcore.sequence import Motion, Sequence, dof_values
@@ -162,6 +164,45 @@ def plot_paths(paths, out, plane="xz", width=800, height=800, title=None, marks=
         axes.set_title(title)
     _save(figure, out)
     return {"out": str(out), "width": int(width), "height": int(height)}
+
+
+def plot_correction(correction, hierarchy, directory, compressed=None):
+    """Pictures of a Coach-Trainee correction (:class:`trackcore.correct.Correction`) as PNG files in
+    ``directory``: coach vs trainee tracks of the first chain's joints, the same with the trainee's
+    ``compressed`` sequence and its keys (when given), and the effector paths seen from the side.
+    Returns the paths written."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    c = correction
+    coach = Sequence.from_frames(c.times, c.dofs, c.coach, rate=c.sequence.rate)
+    trainee = Sequence.from_frames(c.times, c.dofs, c.trainee, rate=c.sequence.rate)
+    shown = _most_corrected(c, hierarchy)
+    written = [plot_tracks({"coach": coach, "trainee": trainee}, dofs=shown, out=out / "tracks_sampled.png",
+                           keys=False, hierarchy=hierarchy, title="coach vs trainee (sampled)")["out"]]
+    if compressed is not None:
+        written.append(plot_tracks({"coach": coach, f"trainee, {compressed.key_count()} keys": compressed},
+                                   dofs=shown, out=out / "tracks_compressed.png", hierarchy=hierarchy,
+                                   title="coach vs compressed trainee")["out"])
+    paths = {f"{label} {name}": points[:, k] for label, points in (("coach", c.coach_points),
+                                                                    ("trainee", c.trainee_points))
+             for k, name in enumerate(c.effectors)}
+    written.append(plot_paths(paths, out=out / "effector_paths.png", plane="zy", width=1200, height=500,
+                              title="effector paths, side view (z forward, y up)")["out"])
+    return written
+
+
+def _most_corrected(correction, hierarchy):
+    """For each joint of the first chain (hip, knee, ankle, toe), its DOF the correction moved most."""
+    root = next(iter(correction.chains))
+    nodes = set(hierarchy.chain(root, correction.chains[root][-1]))
+    deviation = deviations(correction.trainee, correction.coach, correction.rotational).max(axis=0)
+    shown = []
+    for group in hierarchy.groups:
+        columns = [correction.dofs.index(hierarchy.nodes[n].name) for n in group.nodes
+                   if n in nodes and hierarchy.nodes[n].name in correction.dofs]
+        if columns:
+            shown.append(correction.dofs[max(columns, key=lambda k: deviation[k])])
+    return shown
 
 
 def joint_paths(motion, joints, rate=None):

@@ -27,7 +27,8 @@ def add_arguments(parser):
                         help="transition zone thickness in file units (default 0: hard switching)")
     parser.add_argument("--rate", type=float, default=None, help="resample at this rate in Hz (default: the file's)")
     parser.add_argument("--max-step", type=float, default=0.25,
-                        help="largest joint-space step toward the coach per frame, radians (default 0.25)")
+                        help="largest change per frame of the trainee's deviation from the coach, radians "
+                             "(default 0.25; the coach's own motion is never limited)")
     parser.add_argument("--plots", default=None, metavar="DIR",
                         help="write coach/trainee track plots and foot paths (PNG) into DIR")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
@@ -78,7 +79,7 @@ def run(args):
     import json
 
     from trackcore import formats
-    from trackcore.correct import coach_trainee, write_plots
+    from trackcore.correct import coach_trainee
     from trackcore.errors import ParameterError
 
     constraints = constraints_from(args)
@@ -92,10 +93,10 @@ def run(args):
                                max_step=args.max_step)
     formats.write(args.output, motion.replace(sequence=correction.sequence))
     figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
-               "effectors": correction.effectors, "chains": correction.chains,
+               "units": motion.hierarchy.units, "effectors": correction.effectors, "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
     if args.plots:
-        figures["plots"] = write_plots(correction, motion.hierarchy, args.plots)
+        figures["plots"] = _plots(correction, motion.hierarchy, args.plots)
     if args.json:
         print(json.dumps(figures))
         return 0
@@ -104,9 +105,19 @@ def run(args):
     print(f"{'':8}{'violating frames':>18}{'deepest penetration':>21}{'largest deviation':>19}")
     for label in ("before", "after"):
         row = figures[label]
-        where = f" ({row['largest_deviation_dof']})" if row["largest_deviation_dof"] else ""
-        print(f"{label:8}{row['violating_frames']:>18}{row['deepest_penetration']:>21.6g}"
-              f"{row['largest_deviation']:>13.4f} rad{where}")
+        where = f" ({row['largest_angle_deviation_dof']})" if row["largest_angle_deviation_dof"] else ""
+        print(f"{label:8}{row['violating_frames']:>18}{row['deepest_penetration_units']:>21.6g}"
+              f"{row['largest_angle_deviation_rad']:>13.4f} rad{where}")
     for path in figures.get("plots", []):
         print(f"wrote {path}")
     return 0
+
+
+def _plots(correction, hierarchy, directory):
+    """The correction's pictures, the compressed one with the trainee kept within 0.1 % of the body height."""
+    from trackcore.compress import compress, resolve_tolerance
+    from trackcore.plot import plot_correction
+
+    bound = resolve_tolerance(hierarchy, correction.sequence.names, "0.1%", "position")
+    keys = compress(correction.sequence, bound, metric="position", hierarchy=hierarchy)
+    return plot_correction(correction, hierarchy, directory, keys)
