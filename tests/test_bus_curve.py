@@ -38,11 +38,10 @@ def settings(curve_bus, client, server="server"):
 
 
 def refusal(make, use):
-    """The BusError ``use(made)`` raises, and how long it took from making the node."""
-    started = time.monotonic()
+    """The BusError ``use(node)`` raises, and how long the node ran (from its connecting) before saying so."""
     with make() as node, pytest.raises(BusError) as error:
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
+        started = time.monotonic()
+        while time.monotonic() < started + 10:
             use(node)
     return str(error.value), time.monotonic() - started
 

@@ -97,3 +97,23 @@ def test_user_errors_are_one_line_and_exit_2(args, message):
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert lines[-1].startswith("track: error: ") and message in lines[-1]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["play", str(SHARED_BVH / "simple_2joint.bvh"), "--wait", "nan"], "--wait"),
+    (["play", str(SHARED_BVH / "simple_2joint.bvh"), "--speed", "inf"], "--speed"),
+    (["play", str(SHARED_BVH / "simple_2joint.bvh"), "--figure", "a/b"], "--figure 'a/b': a name on the bus is"),
+    (["run", "os:path"], "is not a generator class"),
+    (["run", "level", "--rate", "inf"], "--rate inf"),
+    (["run", "level", "--duration", "-1"], "--duration -1"),
+    (["record", "--out", "/tmp/x", "--max-jump", "0"], "--max-jump"),
+    (["record", "--out", "/tmp/x", "--figure", "../up"], "--figure '../up'"),
+    (["bus", "--pub", "tcp://127.0.0.1:99999"], "PORT 0 to 65535"),
+    (["keys", "/tmp/x", "--name", "../evil"], "--name '../evil'"),
+])
+def test_bad_arguments_of_the_bus_verbs_are_one_line_before_any_socket(args, message, capsys, monkeypatch):
+    monkeypatch.setenv("TRACK_BUS_PUB", "tcp://127.0.0.1:1")
+    monkeypatch.setenv("TRACK_BUS_SUB", "tcp://127.0.0.1:2")
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("track: error: ") and message in err

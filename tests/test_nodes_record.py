@@ -1,9 +1,11 @@
 """Player -> broker -> recorder with real processes: exact takes, new takes, lost frames, kill -9 and recover."""
 
+import os
 import signal
 import time
 
 import numpy as np
+import pytest
 import zmq
 
 from bus_helpers import SHARED_BVH, json_line, synthetic_skeleton, wait_until
@@ -278,3 +280,45 @@ def test_player_and_recorder_ride_out_a_broker_restart_and_the_take_counts_the_g
     frame_numbers = np.rint(take.sequence.times * 60).astype(int)
     missing = frame_numbers[-1] - frame_numbers[0] + 1 - len(frame_numbers)
     assert missing >= 30 and take.sequence.meta["lost_frames"] == event["lost"] == missing
+
+
+def test_recover_skips_and_counts_records_whose_checksum_fails(tmp_path, capsys):
+    import json
+
+    from trackcore.cli import main
+    from trackcore.nodes import journal
+
+    skeleton = synthetic_skeleton("arm", 2)
+    writer = journal.create(tmp_path, "arm", skeleton, "src")
+    for n in range(10):
+        writer.append(wire.decode(wire.encode("frame/arm", {"v": 1, "src": "src", "seq": n, "stamp": 0, **messages.frame(
+            "arm", skeleton["layout"], n, n / 10, [n + 0.5, -n])})), 0)
+    writer.close()
+    data = bytearray(writer.path.read_bytes())
+    spot = data.index(np.array([4.5, -4.0]).tobytes())
+    data[spot] ^= 0x40
+    writer.path.write_bytes(bytes(data))
+    assert main(["recover", str(writer.path), str(tmp_path / "out.trk"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["corrupt_records"] == 1 and summary["frames"] == 9 and summary["clean_end"] is True
+    assert summary["source"] == "src" and summary["input"] == str(writer.path)
+    times = formats.read(tmp_path / "out.trk").sequence.times
+    assert np.allclose(times, [n / 10 for n in range(10) if n != 4])
+
+
+def test_journal_names_are_unique_and_never_beside_an_existing_take(tmp_path):
+    from trackcore.nodes import journal
+
+    skeleton = synthetic_skeleton("arm", 2)
+    first = journal.create(tmp_path, "arm", skeleton, "a")
+    first.path.with_suffix(".trk").write_bytes(b"a take")
+    first.close()
+    first.path.unlink()
+    others = [journal.create(tmp_path, "arm", skeleton, "b") for _ in range(3)]
+    names = [w.path.name for w in others]
+    assert len(set(names)) == 3 and first.path.name not in names
+    assert all(name.startswith(f"arm-") and f"-{os.getpid()}-" in name for name in names)
+    for writer in others:
+        writer.close()
+    with pytest.raises(ValueError):
+        journal.create(tmp_path, "../arm", skeleton, "c")

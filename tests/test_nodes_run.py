@@ -83,3 +83,39 @@ def test_an_unknown_generator_is_one_line_exit_2(processes):
     assert runner.wait(20) == 2
     assert wait_until(lambda: runner.errors, 2)
     assert "".join(runner.errors).startswith("track: error: no generator named 'no-such-generator'")
+
+
+SLOW = '''
+import time
+
+from trackcore.generator import Generator
+from trackcore.params import Schema
+
+
+class Slow(Generator):
+    """Takes 20 ms a step: at 100 Hz it falls behind real time by 10 ms a frame."""
+
+    name = "slow"
+    params = Schema()
+
+    def start(self):
+        self.dofs = ["pelvis.tx"]
+
+    def step(self, t, dt, inputs):
+        time.sleep(0.02)
+        return [t]
+'''
+
+
+def test_a_runner_that_falls_behind_real_time_says_so_and_still_sends_every_frame(tmp_path, broker, processes):
+    (tmp_path / "slow_gen.py").write_text(SLOW)
+    runner = processes.start("run", "slow_gen:Slow", "--rate", "100", "--duration", "1", "--json",
+                             env={"PYTHONPATH": str(tmp_path)})
+    assert json_line(runner)["event"] == "ready"
+    behind = json_line(runner)
+    assert behind["event"] == "behind" and behind["seconds"] > 0.2 and 0 < behind["frame"] < 100
+    done = json_line(runner, timeout=20)
+    assert done["event"] == "done" and done["sent"] == 101 and done["late"] > 50
+    assert runner.wait(10) == 0
+    warnings = [line for line in runner.errors if line.startswith("track: warning: ")]
+    assert warnings[0].startswith("track: warning: run slow is ") and "behind real time" in warnings[0]

@@ -71,7 +71,22 @@ def load(pub=None, sub=None, path=None):
     base = path.parent if path is not None else Path.cwd()
     keys = {k: _resolve(v, base) for k, v in table["security"].items()}
     config = BusConfig(**table["endpoints"], **table["queues"], keys=Keys(**keys), cache=Cache(**table["cache"]))
-    return replace(config, pub=pub or config.pub, sub=sub or config.sub)
+    config = replace(config, pub=pub or config.pub, sub=sub or config.sub)
+    for role, endpoint in (("publishers' endpoint", config.pub), ("subscribers' endpoint", config.sub)):
+        _check_endpoint(role, endpoint)
+    return config
+
+
+def _check_endpoint(role, endpoint):
+    """Refuse what libzmq would misread (it takes tcp port 99999 as 34463) or cannot use."""
+    scheme, _, rest = endpoint.partition("://")
+    if scheme in ("ipc", "inproc") and rest:
+        return
+    host, _, port = rest.rpartition(":")
+    if scheme == "tcp" and host and (port == "*" or (port.isdigit() and int(port) <= 65535)):
+        return
+    raise ParameterError(f"{role} {endpoint!r}: expected tcp://HOST:PORT (PORT 0 to 65535 or *), "
+                         "ipc://PATH or inproc://NAME")
 
 
 def _fits(value, default):

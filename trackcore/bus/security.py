@@ -15,6 +15,7 @@ import zmq.auth
 from zmq.auth.thread import ThreadAuthenticator
 from zmq.utils.monitor import recv_monitor_message
 
+from trackcore.bus import wire
 from trackcore.bus.config import is_local
 from trackcore.bus.errors import BusError
 from trackcore.errors import ParameterError
@@ -36,6 +37,7 @@ def make_keypair(directory, name):
     secret one readable by its owner alone from its first byte.
     """
     directory = Path(directory)
+    wire.checked_name(name, "--name")
     public, secret = (directory / f"{name}{ext}" for ext in (".key", ".key_secret"))
     public_key, secret_key = (key.decode() for key in zmq.curve_keypair())
     try:

@@ -21,13 +21,17 @@ def add_arguments(parser):
 
 
 def run(args):
+    import math
     import os
     from pathlib import Path
 
     from trackcore.bus import Publisher, wire
+    from trackcore.errors import ParameterError
     from trackcore.nodes.lifecycle import event, status, stop_on_signals
     from trackcore.nodes.player import play
 
+    if not (math.isfinite(args.speed) and math.isfinite(args.wait) and args.wait >= 0):
+        raise ParameterError(f"--speed {args.speed:g}, --wait {args.wait:g}: must be finite, --wait not negative")
     figure = wire.checked_name(args.figure, "--figure") if args.figure else wire.safe_name(Path(args.file).stem)
     node = wire.checked_name(args.name, "--name") if args.name else wire.safe_name(f"play-{figure}-{os.getpid()}")
     motion = read_motion(args.file, args.scale)

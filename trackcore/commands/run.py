@@ -21,6 +21,9 @@ def add_arguments(parser):
 
 
 def run(args):
+    import math
+    import sys
+
     from trackcore import formats
     from trackcore.bus import Publisher, Subscriber, wire
     from trackcore.errors import ParameterError
@@ -28,21 +31,28 @@ def run(args):
     from trackcore.nodes.lifecycle import event, status, stop_on_signals
     from trackcore.nodes.runner import AxisMap, Runner, load_generator
 
-    if not args.rate > 0:
-        raise ParameterError(f"--rate {args.rate}: must be positive")
+    for option, value in (("--rate", args.rate), ("--duration", args.duration), ("--height", args.height)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ParameterError(f"{option} {value}: must be a positive number")
     mappings = [AxisMap.parse(text) for text in args.map]
     generator = load_generator(args.generator, humanoid(args.height), args.param)
     figure = wire.checked_name(args.figure, "--figure") if args.figure else wire.safe_name(generator.name)
     node = wire.checked_name(args.name, "--name") if args.name else figure
     stopping = []
     stop_on_signals(lambda: stopping.append(True))
+
+    def behind(seconds, n):
+        event(args.json, event="behind", seconds=round(seconds, 3), frame=n)
+        print(f"track: warning: run {figure} is {seconds:.2f} s behind real time at frame {n}: its steps take "
+              f"longer than 1/{args.rate:g} s; lower --rate or lighten the generator", file=sys.stderr, flush=True)
+
     with Publisher(node) as publisher, Subscriber(["input/", f"control/{node}"]) as subscriber:
         runner = Runner(generator, publisher, subscriber, figure, node, args.rate, mappings,
-                        keep=bool(args.record))
+                        keep=bool(args.record), on_behind=behind)
         event(args.json, event="ready", figure=figure, node=node, dofs=len(runner.skeleton["dofs"]))
         status(f"run {generator.name} as {figure} at {args.rate:g} Hz (Ctrl-C stops)")
         sent = runner.run(lambda: bool(stopping), args.duration)
     if args.record:
         formats.write(args.record, runner.recorded())
-    event(args.json, event="done", sent=sent, refused=runner.refused, record=args.record)
+    event(args.json, event="done", sent=sent, refused=runner.refused, late=runner.late, record=args.record)
     return 0

@@ -48,9 +48,12 @@ def generator_class(name):
     if ":" in name:
         module, _, attribute = name.partition(":")
         try:
-            return getattr(importlib.import_module(module), attribute)
+            found = getattr(importlib.import_module(module), attribute)
         except (ImportError, AttributeError) as error:
             raise ParameterError(f"cannot load generator {name!r}: {error}") from None
+        if not (isinstance(found, type) and all(hasattr(found, a) for a in ("params", "reset", "step"))):
+            raise ParameterError(f"{name!r} is not a generator class (one with params, reset and step)")
+        return found
     found = plugins.generators()
     if name not in found:
         raise ParameterError(f"no generator named {name!r} (registered: {', '.join(sorted(found)) or 'none'})")
@@ -64,10 +67,20 @@ def load_generator(name, hierarchy, params):
     return instance
 
 
-class Runner:
-    """Runs ``generator`` as ``figure`` on ``publisher``, listening on ``subscriber`` as node ``node``."""
+#: seconds late after which the runner says it has fallen behind real time
+BEHIND = 0.2
 
-    def __init__(self, generator, publisher, subscriber, figure, node, rate=100.0, mappings=(), keep=False):
+
+class Runner:
+    """Runs ``generator`` as ``figure`` on ``publisher``, listening on ``subscriber`` as node ``node``.
+
+    Frame ``n`` is due at ``n / rate`` seconds after the start; a late frame is sent at once, never
+    skipped. ``on_behind(seconds, n)`` hears when frames become :data:`BEHIND` seconds late (again
+    only after the runner caught up); ``late`` counts the frames sent more than a period late.
+    """
+
+    def __init__(self, generator, publisher, subscriber, figure, node, rate=100.0, mappings=(), keep=False,
+                 on_behind=None):
         self.generator = generator
         self.publisher = publisher
         self.subscriber = subscriber
@@ -77,6 +90,9 @@ class Runner:
         self.mappings = list(mappings)
         self.inputs = {}
         self.refused = 0
+        self.late = 0
+        self.on_behind = on_behind or (lambda seconds, n: None)
+        self._behind = False
         self.kept = [] if keep else None
         hierarchy = generator.hierarchy
         self._dofs = list(generator.dofs)
@@ -91,8 +107,18 @@ class Runner:
         while not stopped() and (duration is None or n / self.rate <= duration):
             self._listen(max(0.0, start + n * dt - time.monotonic()))
             self._publish(n, n / self.rate, 0.0 if n == 0 else dt)
+            self._check_lateness(time.monotonic() - start - n * dt, n, dt)
             n += 1
         return n
+
+    def _check_lateness(self, lateness, n, dt):
+        if lateness > dt:
+            self.late += 1
+        if lateness > BEHIND and not self._behind:
+            self._behind = True
+            self.on_behind(lateness, n)
+        elif lateness <= dt:
+            self._behind = False
 
     def _listen(self, wait):
         deadline = time.monotonic() + wait
@@ -135,7 +161,7 @@ class Runner:
         self.publisher.send(f"frame/{self.figure}",
                             messages.frame(self.figure, self.skeleton["layout"], n, t, pose, rates))
         self.pose = pose  # a DOF the generator no longer drives holds its last value
-        self.publisher.beat("running", frame=n, refused=self.refused)
+        self.publisher.beat("running", frame=n, refused=self.refused, late=self.late)
         if self.kept is not None:
             self.kept.append((t, pose, rates))
 
