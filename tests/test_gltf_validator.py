@@ -7,6 +7,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import require
@@ -40,7 +41,23 @@ def exports(bvh_dir, tmp_path_factory):
         if name not in ("zero_frames.bvh", "cmu_rest_1frame.bvh"):
             assert main(["convert", source, str(folder / f"{stem}_capsules.glb"), "--mesh", "capsule"]) == 0
             files.append(folder / f"{stem}_capsules.glb")
-    return files
+    obj = folder / "boxes.obj"  # an OBJ mesh of the user's: a box around every joint of the walk's rest pose
+    obj.write_text(_boxes(source_motion(bvh_dir, "walk01_zxy.bvh")))
+    assert main(["convert", str(bvh_dir / "walk01_zxy.bvh"), str(folder / "walk_obj.gltf"), "--mesh", str(obj)]) == 0
+    return files + [folder / "walk_obj.gltf"]
+
+
+def _boxes(motion, size=3.0):
+    """OBJ text: a quad-faced box around each joint at the rest pose."""
+    from trackcore.formats.rig import rest_world, rig_of
+
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size
+    quads = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = []
+    for k, world in enumerate(rest_world(motion.hierarchy, rig_of(motion.hierarchy))):
+        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in corners + world[:3, 3]]
+        lines += ["f " + " ".join(str(8 * k + i) for i in quad) for quad in quads]
+    return "\n".join(lines) + "\n"
 
 
 def test_the_khronos_validator_reports_no_error_and_no_warning(exports, capsys):
