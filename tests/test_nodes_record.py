@@ -25,9 +25,8 @@ def test_a_played_bvh_file_is_recorded_exactly(tmp_path, broker, processes):
     player = processes.start("play", source, "--figure", "walker", "--speed", "4", "--wait", "10", "--json")
     assert json_line(player)["subscriber"] is True
     assert json_line(player, timeout=20) == {"event": "done", "figure": "walker", "sent": 101, "dropped": 0}
-    time.sleep(0.3)
+    event = json_line(recorder, timeout=20)  # the player's goodbye ends the take
     assert processes.stop(recorder, signal.SIGINT) == 0
-    event = json_line(recorder)
     take, original = take_of(event), formats.read(source)
     times, values = original.sequence.frames()
     assert event["frames"] == 101 and event["lost"] == 0 and take.sequence.meta["lost_frames"] == 0
@@ -49,9 +48,8 @@ def test_takes_can_be_compressed_within_a_position_tolerance(tmp_path, broker, p
     player = processes.start("play", source, "--figure", "walker", "--speed", "4", "--wait", "10", "--json")
     json_line(player)
     assert json_line(player, timeout=20)["sent"] == 101
-    time.sleep(0.3)
+    take, original = take_of(json_line(recorder, timeout=20)), formats.read(source)  # ended by the goodbye
     assert processes.stop(recorder) == 0
-    take, original = take_of(json_line(recorder)), formats.read(source)
     times, values = original.sequence.frames()
     assert take.sequence.key_count() < original.sequence.key_count() / 2
     error = np.linalg.norm(positions(take.hierarchy, take.sequence.sample(times))
@@ -66,12 +64,13 @@ def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, 
     raw.connect(bus_config.pub)
     first, second = synthetic_skeleton("arm", 2), synthetic_skeleton("arm", 3)
     with Subscriber(["frame/arm"], bus_config) as witness:
-        time.sleep(1.0)
+        opening = wire.encode("skeleton/arm", {"v": 1, "src": "raw", "seq": 0, "stamp": 0, **first})
+        until_heard(bus_config, recorder, lambda: raw.send(opening))  # the recorder hears the raw socket
+        assert wait_until(lambda: witness.recv(0.05) is not None or "arm" in witness.skeletons, 5)  # so does the witness
         for seq, n in enumerate(range(8)):
             skeleton = first if n < 5 else second
             if n in (0, 5):
                 raw.send(wire.encode("skeleton/arm", {"v": 1, "src": "raw", "seq": n // 5, "stamp": 0, **skeleton}))
-                time.sleep(0.2)
             if n in (2, 3):
                 continue
             frame = messages.frame("arm", skeleton["layout"], n, n * 0.1, [n] * len(skeleton["dofs"]))
@@ -254,7 +253,7 @@ def test_recover_refuses_a_file_that_is_no_journal_in_one_line(tmp_path, process
     bogus.write_bytes(b"\x93\x01\x02")
     recover = processes.start("recover", bogus, tmp_path / "out.trk")
     assert recover.wait(20) == 2
-    time.sleep(0.2)
+    assert wait_until(lambda: recover.stderr.closed, 5)  # all of stderr has been read
     assert "".join(recover.errors) == f"track: error: {bogus}: not a trackcore journal\n"
 
 
