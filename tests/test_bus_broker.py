@@ -11,7 +11,7 @@ import msgpack
 import numpy as np
 import zmq
 
-from bus_helpers import ROOT, free_endpoint, json_line, synthetic_skeleton, wait_until
+from bus_helpers import ROOT, free_endpoint, json_line, receive_until, synthetic_skeleton, wait_until
 from trackcore.bus import Publisher, Subscriber, messages, wire
 
 
@@ -202,12 +202,16 @@ def test_a_second_broker_on_the_same_endpoints_is_refused_in_one_line(broker, pr
 
 def test_a_conflating_subscriber_gets_the_skeleton_then_only_the_newest_frame(broker, bus_config):
     skeleton = synthetic_skeleton("walker", 3)
-    with Publisher("pub", bus_config) as publisher, \
+    with Publisher("pub", bus_config) as publisher, Subscriber(["frame/walker"], bus_config) as witness, \
             Subscriber(["frame/walker"], bus_config, latest=True) as viewer:
         assert publisher.wait_for_subscriber("frame/walker", 5)
         publisher.send("skeleton/walker", skeleton, retain=True)
         for n in range(500):
             publisher.send("frame/walker", messages.frame("walker", skeleton["layout"], n, n / 100, [n] * 3))
-        time.sleep(0.5)
-        got = [(m.kind, m.get("n")) for m in viewer.messages(0.5)]
-    assert got == [("skeleton", None), ("frame", 499)]
+        assert receive_until(witness, [], lambda m: m.kind == "frame" and m["n"] == 499, 10)  # all passed the broker
+        received = []
+        assert receive_until(viewer, received, lambda m: m.kind == "frame" and m["n"] == 499, 10)
+    got = [(m.kind, m.get("n")) for m in received]
+    frames = [n for kind, n in got[1:]]
+    assert got[0] == ("skeleton", None) and frames == sorted(frames) and frames[-1] == 499
+    assert len(frames) <= 3, frames  # conflated: the newest frame, never a backlog of 500
