@@ -1,10 +1,15 @@
 """File formats: BVH, the native .trk, CSV export; chosen by extension (see :func:`read`, :func:`write`)."""
 
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from trackcore.errors import FormatError
+
+if TYPE_CHECKING:
+    from trackcore.sequence import Motion
 
 
 def read_bytes(path):
@@ -35,7 +40,7 @@ def _format_for(path):
     raise FormatError(f"unknown file type {suffix or '(none)'!r} (known: {', '.join(known)})", path)
 
 
-def read(path, **options):
+def read(path: str | os.PathLike, **options: object) -> "Motion":
     """Read a motion file of any registered format, by extension."""
     if not Path(path).is_file():
         raise FormatError("No such file" if not Path(path).exists() else "not a file", path)
@@ -45,7 +50,7 @@ def read(path, **options):
     return fmt.read(path, **options)
 
 
-def write(path, motion, **options):
+def write(path: str | os.PathLike, motion: "Motion", **options: object) -> None:
     """Write a motion file of any registered format, by extension."""
     fmt = _format_for(path)
     if not hasattr(fmt, "write"):
