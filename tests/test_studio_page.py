@@ -24,8 +24,9 @@ from trackcore.cli import main
 from trackcore.sequence import dof_values
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--disable-gpu-compositing",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+                "--disable-quic"]
 KNEE = "LeftLeg.Xrotation"
 
 
@@ -641,6 +642,13 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         placed = kinematics.positions(humanoid, pose[None], ["r_hand"])[0, 0]
         still = kinematics.positions(humanoid, np.array(humanoid.pose, float)[None], ["r_hand"])[0, 0]
         assert placed[0] - still[0] > 0.08  # keyed where the Spaceball took the right hand
+
+        page.locator("#ik-place").click()  # a target placed in the view: on the studio figure's right hip
+        hip = page.evaluate("window.trackStudio.jointAt('r_hip')")
+        page.mouse.click(hip["x"], hip["y"])
+        goal = kinematics.positions(humanoid, pose[None], ["r_hip"])[0, 0]
+        start = np.linalg.norm(hand() - goal)
+        assert wait_until(lambda: np.linalg.norm(hand() - goal) < 0.5 * start, 10), "the IK did not go for the target"
 
         with Subscriber(["input/trackball"], config) as listener:
             time.sleep(0.3)

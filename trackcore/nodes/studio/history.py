@@ -27,19 +27,15 @@ def memory_budget(share=0.25):
         return 1 << 30
 
 
-def _arrays(step):
-    sequence = step.sequence
-    yield sequence.times
-    for channel in sequence.channels.values():
-        yield from (channel.index, channel.values, channel.slopes, channel.modes)
-    for times, values in step.originals.values():
-        yield from (times, values)
-
-
 def _memory(step):
-    """The memory of a step's arrays as (address, bytes): a view of an array is that array."""
-    for array in _arrays(step):
-        yield array.__array_interface__["data"][0], array.nbytes
+    """What a step holds, as (key, bytes): a Channel by identity (Channels never change, so steps share
+    them whole), the other arrays by address (a view of an array is that array)."""
+    arrays = [step.sequence.times, *(a for pair in step.originals.values() for a in pair)]
+    for array in arrays:
+        yield ("array", array.__array_interface__["data"][0], array.nbytes), array.nbytes
+    for channel in step.sequence.channels.values():
+        yield ("channel", id(channel)), (channel.index.nbytes + channel.values.nbytes + channel.slopes.nbytes
+                                         + channel.modes.nbytes)
 
 
 class History:
@@ -51,7 +47,7 @@ class History:
         self.saved = 0
         self.dropped = 0
         self.budget = memory_budget() if budget is None else budget
-        self._held = {}  # (address, bytes) of an array's memory -> number of steps holding it
+        self._held = {}  # what steps hold (see _memory) -> [bytes, number of steps holding it]
         self._bytes = 0
         self._add(Step(label, sequence))
 
@@ -125,15 +121,17 @@ class History:
     def _add(self, step):
         self.steps.append(step)
         self.position = len(self.steps) - 1
-        for key in _memory(step):
-            if key not in self._held:
-                self._held[key] = 0
-                self._bytes += key[1]
-            self._held[key] += 1
+        for key, size in _memory(step):
+            held = self._held.get(key)
+            if held is None:
+                held = self._held[key] = [size, 0]
+                self._bytes += size
+            held[1] += 1
 
     def _forget(self, step):
-        for key in _memory(step):
-            self._held[key] -= 1
-            if self._held[key] == 0:
+        for key, _ in _memory(step):
+            held = self._held[key]
+            held[1] -= 1
+            if held[1] == 0:
                 del self._held[key]
-                self._bytes -= key[1]
+                self._bytes -= held[0]

@@ -40,10 +40,9 @@ def tracks(sequence, names, originals):
     return {name: track(sequence, name, originals) for name in names}
 
 
-def _same(old, new, name):
+def _same(old, new, name, same_base):
     a, b = old.channels[name], new.channels[name]
-    if a.values is b.values and a.slopes is b.slopes and a.modes is b.modes and (
-            old.times is new.times and a.index is b.index):
+    if a is b and same_base:  # Channels never change: one shared by both steps is the same track
         return True
     return (a.index.size == b.index.size and np.array_equal(a.values, b.values)
             and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes)
@@ -52,8 +51,9 @@ def _same(old, new, name):
 
 def changed(old, new, old_originals, new_originals):
     """Names of the tracks of ``new`` that differ from ``old`` (or whose originals do), and those gone."""
+    same_base = old.times is new.times or np.array_equal(old.times, new.times)
     out = [name for name in new.channels
-           if name not in old.channels or not _same(old, new, name)
+           if name not in old.channels or not _same(old, new, name, same_base)
            or (old_originals.get(name) is not new_originals.get(name))]
     return out, [name for name in old.channels if name not in new.channels]
 

@@ -72,12 +72,12 @@ export class TrackBrowser {
 
   /** Key counts and the selection, as they are now. */
   refresh() {
-    if (this.shownVersion !== this.model.version) {
+    if (this.shownVersion !== this.model.timing) {
       for (const [name, item] of this.items) {
         const track = this.model.tracks.get(name);
         item.count.textContent = track ? String(track.t.length) : "-";
       }
-      this.shownVersion = this.model.version;
+      this.shownVersion = this.model.timing;
     }
     const selected = new Set(this.model.selected);
     for (const [name, item] of this.items) item.row.classList.toggle("selected", selected.has(name));

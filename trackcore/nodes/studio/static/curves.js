@@ -388,8 +388,17 @@ export class CurveEditor {
       this.box = { x0: x, y0: y, x1: x, y1: y };
       this.changed = true;
     });
+    // a drag's moves as soon as they happen (pointerrawupdate) where the browser has them, not at the next frame
+    const raw = "onpointerrawupdate" in window;
+    const editing = () => drag && (drag.kind === "key" || drag.kind === "slope");
+    canvas.addEventListener("pointerrawupdate", (event) => {
+      if (!editing()) return;
+      const [x, y] = local(event);
+      if (drag.kind === "key") this.dragKeys(drag, x, y, event);
+      else this.dragSlope(drag, x, y, event);
+    });
     canvas.addEventListener("pointermove", (event) => {
-      if (!drag) return;
+      if (!drag || (raw && editing())) return;
       const [x, y] = local(event);
       if (drag.kind === "pan") this.pan(x - drag.x, y - drag.y, drag);
       else if (drag.kind === "scrub") this.actions.scrub(this.timeAt(x));

@@ -52,9 +52,9 @@ export class DopeSheet {
 
   /** The instants of the time base (every key time of every track), kept until the tracks change. */
   timeBase() {
-    if (this.instantsVersion !== this.model.version) {
+    if (this.instantsVersion !== this.model.timing) {
       this.instants = { t: union([...this.model.tracks.values()].map((track) => track.t)) };
-      this.instantsVersion = this.model.version;
+      this.instantsVersion = this.model.timing;
     }
     return this.instants;
   }
@@ -79,7 +79,7 @@ export class DopeSheet {
   }
 
   draw() {
-    const key = [this.model.version, this.model.selection, this.model.view.t0, this.model.view.t1, this.scroll].join("|");
+    const key = [this.model.timing, this.model.selection, this.model.view.t0, this.model.view.t1, this.scroll].join("|");
     this.layers.draw(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
     this.changed = false;
   }

@@ -1,10 +1,14 @@
 // A 2D canvas drawn in two layers: what changes with the data (kept in an offscreen canvas until its
-// key changes) and what moves every frame (the play head, a selection box) drawn over it.
+// key changes) and what moves every frame (the play head, a selection box) drawn over it. Both are
+// rastered on the CPU (willReadFrequently): with a software GPU, as on a machine without one, lines and
+// text are far cheaper there.
+
+const SOFTWARE = { willReadFrequently: true };
 
 export class Layered {
   constructor(canvas) {
     this.canvas = canvas;
-    this.g = canvas.getContext("2d");
+    this.g = canvas.getContext("2d", SOFTWARE);
     this.layer = document.createElement("canvas");
     this.key = "";
   }
@@ -18,7 +22,7 @@ export class Layered {
     if (full !== this.key) {
       this.layer.width = w;
       this.layer.height = h;
-      const g = this.layer.getContext("2d");
+      const g = this.layer.getContext("2d", SOFTWARE);
       g.setTransform(ratio, 0, 0, ratio, 0, 0);
       under(g);
       this.key = full;

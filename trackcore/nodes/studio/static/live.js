@@ -82,8 +82,23 @@ export class Live {
     };
     const send = element("button", { id: "ik-send", title: "make the IK generator drive this chain" }, "Use chain");
     send.addEventListener("click", () => this.control(this.ikNode.value, "ik", { root: this.root.value, end: this.end.value }));
+    const place = element("button", { id: "ik-place", title: "click in the 3D view: on a joint, or on the floor" },
+      "place target");
+    place.addEventListener("click", () => {
+      place.classList.add("active");
+      this.app.pick("ik target", (node, floorPoint) => {
+        const point = node ? this.app.worldOf(node) : floorPoint;
+        if (!point) return true;
+        this.goal = point;
+        this.app.view.changed = true;
+        this.control(this.ikNode.value, "ik", { goal: point });
+        return false;
+      }, () => place.classList.remove("active"));
+    });
+    this.goal = null;
+    this.app.view.markers = () => this.markers();
     const rows = [element("div", { class: "row" }), element("div", { class: "row" })];
-    rows[0].append(element("b", {}, "IK"), this.ikNode, send);
+    rows[0].append(element("b", {}, "IK"), this.ikNode, send, place);
     rows[1].append(this.root, pick(this.root, "root"), this.end, pick(this.end, "end"));
     box.append(...rows, element("div", { class: "hint" },
       "a Spaceball through `track devices`, or Ctrl-drag in the 3D view, moves the target; Key pose keys the chain"));
@@ -92,6 +107,15 @@ export class Live {
 
   chainDofs() {
     return this.chain || [];
+  }
+
+  /** The IK target placed last (white) and the live IK figure's end node (cyan), which follows the target. */
+  markers() {
+    const out = [];
+    if (this.goal) out.push({ position: this.goal, color: [1, 1, 1] });
+    const figure = this.app.view.live.get(this.ikNode.value), end = this.end.value || "r_hand";
+    if (figure && figure.drawn && figure.node(end) >= 0) out.push({ position: figure.position(figure.node(end)), color: [0.3, 0.9, 1] });
+    return out;
   }
 
   async control(node, generator, values) {

@@ -21,7 +21,16 @@ const $ = (id) => document.getElementById(id);
 const model = new Model();
 model.view = { t0: 0, t1: 1 };
 const stats = { framesDrawn: 0, curvesDrawn: 0, dragLatencyMs: [], serverEditMs: [], errors: 0, lastError: null,
-  connected: false, sessions: 0, openedMs: null, firstDrawMs: null };
+  connected: false, sessions: 0, openedMs: null, firstDrawMs: null, dragPhasesMs: [],
+  workMs: { pose: 0, view: 0, curves: 0, dope: 0, panels: 0, messages: 0 } };
+
+/** Run `job`, adding its milliseconds to stats.workMs[part] (the benchmark shows where the page's time goes). */
+function timed(part, job) {
+  const started = performance.now();
+  const out = job();
+  stats.workMs[part] += performance.now() - started;
+  return out;
+}
 const play = { started: 0, from: 0, speed: 1 };
 const drag = { events: [], waiting: [], next: 1 };
 let picking = null, live = null, tools = null;
@@ -40,6 +49,10 @@ const requests = new Requests(connection);
 requests.onError = showError;
 
 function onFrame(buffer) {
+  timed("messages", () => takeFrame(buffer));
+}
+
+function takeFrame(buffer) {
   let message;
   try {
     message = parse(buffer);
@@ -68,6 +81,7 @@ function openSession(fields) {
   stats.openedMs = performance.now();
   stats.firstDrawMs = null;
   view.setFigure(fields.skeleton);
+  drawn.values = null;
   graph.show(fields.skeleton.hierarchy);
   browser.fill();
   const [start, end] = model.span();
@@ -142,8 +156,11 @@ const actions = {
 function dragStep(id, fields, stamp) {
   drag.events.push(stamp);
   requests.drag(id, fields, {
-    sent: () => drag.events.splice(0),
-    replied: (events) => drag.waiting.push(...events),
+    sent: () => ({ events: drag.events.splice(0), sent: performance.now() }),
+    replied: (step) => {
+      drag.waiting.push({ ...step, replied: performance.now() });
+      if (model.skeleton) render();
+    },
   });
 }
 
@@ -366,40 +383,56 @@ function tick(now) {
   requestAnimationFrame(tick);
   if (!model.skeleton) return;
   advance(now);
-  const tracksChanged = drawn.version !== model.version, selectionChanged = drawn.selection !== model.selection;
-  const timeChanged = drawn.time !== model.time;
-  if (tracksChanged || timeChanged) {
-    view.setPose(model.values(model.time));
-    if (live && timeChanged) live.playhead(model.time);
-  }
-  if (selectionChanged) highlight();
-  if (view.draw()) stats.framesDrawn++;
-  if (curves.changed || tracksChanged || selectionChanged || timeChanged) {
-    curves.draw();
-    stats.curvesDrawn++;
-  }
-  if (dope.changed || tracksChanged || selectionChanged || timeChanged) dope.draw();
-  if (tracksChanged || selectionChanged) browser.refresh();
-  if (tracksChanged) tools.renderHistory();
-  if (tracksChanged || selectionChanged) tools.renderKey();
-  drawn = { version: model.version, selection: model.selection, time: model.time };
-  const done = performance.now();
-  if (drag.waiting.length) {
-    for (const stamp of drag.waiting.splice(0)) stats.dragLatencyMs.push(done - stamp);
-  }
-  if (stats.firstDrawMs === null && stats.openedMs !== null) stats.firstDrawMs = done;
+  render();
+  if (stats.firstDrawMs === null && stats.openedMs !== null) stats.firstDrawMs = performance.now();
   showStatus(now);
 }
 
-let lastStatus = 0;
+/** Draw what changed since the last drawing: the pose at the play head, the 3D view, curves, dope sheet,
+ * panels. Called at each display refresh, and at once when a drag's answer arrives (its pixels then show
+ * at the next refresh without waiting a frame to be drawn). */
+function render() {
+  const tracksChanged = drawn.version !== model.version, selectionChanged = drawn.selection !== model.selection;
+  const timeChanged = drawn.time !== model.time;
+  if (tracksChanged || timeChanged) {
+    timed("pose", () => {
+      const values = model.values(model.time);
+      if (!drawn.values || values.some((v, d) => v !== drawn.values[d])) view.setPose(values);
+      drawn.values = values;
+    });
+    if (live && timeChanged) live.playhead(model.time);
+  }
+  if (selectionChanged) highlight();
+  if (timed("view", () => view.draw())) stats.framesDrawn++;
+  if (curves.changed || tracksChanged || selectionChanged || timeChanged) {
+    timed("curves", () => curves.draw());
+    stats.curvesDrawn++;
+  }
+  if (dope.changed || tracksChanged || selectionChanged || timeChanged) timed("dope", () => dope.draw());
+  timed("panels", () => {
+    if (tracksChanged || selectionChanged) browser.refresh();
+    if (tracksChanged) tools.renderHistory();
+    if (tracksChanged || selectionChanged) tools.renderKey();
+  });
+  drawn = { ...drawn, version: model.version, selection: model.selection, time: model.time };
+  const done = performance.now();
+  for (const step of drag.waiting.splice(0)) {
+    for (const stamp of step.events) stats.dragLatencyMs.push(done - stamp);
+    const newest = step.events[step.events.length - 1];
+    stats.dragPhasesMs.push([step.sent - newest, step.replied - step.sent, done - step.replied]);
+  }
+}
+
+let lastStatus = 0, lastStatusText = "";
 function showStatus(now) {
   if (now - lastStatus < 200) return;
   lastStatus = now;
-  $("clock").textContent = `${model.time.toFixed(3)} s`;
-  $("file").textContent = model.file || "(new: not saved yet)";
-  $("dirty").hidden = !model.dirty;
-  $("undo").disabled = model.position === 0;
-  $("redo").disabled = model.position >= model.history.length - 1;
+  const set = (element, property, value) => { if (element[property] !== value) element[property] = value; };
+  set($("clock"), "textContent", `${model.time.toFixed(3)} s`);
+  set($("file"), "textContent", model.file || "(new: not saved yet)");
+  set($("dirty"), "hidden", !model.dirty);
+  set($("undo"), "disabled", model.position === 0);
+  set($("redo"), "disabled", model.position >= model.history.length - 1);
   let keys = 0;
   for (const track of model.tracks.values()) keys += track.t.length;
   const items = [["figure", model.figure], ["tracks", String(model.tracks.size)], ["keys", String(keys)],
@@ -408,6 +441,9 @@ function showStatus(now) {
   if (last !== undefined) items.push(["last edit", `${last.toFixed(1)} ms`]);
   if (live) items.push(...live.statusItems());
   const message = $("message");
+  const text = items.map((item) => item.join(" ")).join("|");
+  if (text === lastStatusText && message) return;
+  lastStatusText = text;
   $("status").replaceChildren(...items.map(([label, value]) => {
     const span = document.createElement("span");
     const name = document.createElement("b");

@@ -16,6 +16,12 @@ function track(name, fields) {
   return out;
 }
 
+function sameTimes(a, b) {
+  if (a.length !== b.length) return false;
+  for (let i = 0; i < a.length; i++) if (a[i] !== b[i]) return false;
+  return true;
+}
+
 export class Model {
   constructor() {
     this.tracks = new Map();
@@ -33,6 +39,7 @@ export class Model {
     this.file = null;
     this.rate = null;
     this.version = 0;  // bumped whenever tracks change
+    this.timing = 0;  // bumped whenever key times change (what the dope sheet and key counts show)
     this.selection = 0;  // bumped whenever the selection changes
     this.live = null;
   }
@@ -58,13 +65,20 @@ export class Model {
     this.key = null;
     this.state(fields);
     this.version++;
+    this.timing++;
     this.selection++;
   }
 
   /** An update: the tracks that changed, the history, the file. */
   update(fields) {
-    for (const [name, data] of Object.entries(fields.tracks)) this.tracks.set(name, track(name, data));
+    let retimed = fields.removed.length > 0;
+    for (const [name, data] of Object.entries(fields.tracks)) {
+      const held = this.tracks.get(name), updated = track(name, data);
+      retimed = retimed || !held || !sameTimes(held.t, updated.t);
+      this.tracks.set(name, updated);
+    }
     for (const name of fields.removed) this.tracks.delete(name);
+    if (retimed) this.timing++;
     this.order = fields.order;
     this.state(fields);
     this.keys = this.keys.filter((k) => this.tracks.has(k.dof) && k.index < this.tracks.get(k.dof).t.length);

@@ -1,6 +1,9 @@
-// Requests to the studio server: each gets an id and a promise of its reply. A drag sends at most one
-// request at a time: while one is on its way, only the newest position waits, so the server is never
-// behind the pointer by more than one edit.
+// Requests to the studio server: each gets an id and a promise of its reply. A drag has at most two
+// requests on their way (the server answers in order, so the second is applied as soon as the first is
+// done); beyond that only the newest position waits, so the server is never behind the pointer by more
+// than a couple of edits, however fast the pointer moves.
+
+const IN_FLIGHT = 2;
 
 export class Requests {
   constructor(connection) {
@@ -28,21 +31,21 @@ export class Requests {
   /** One step of drag `drag`: sent now if nothing of this drag is on its way, else kept as the newest.
    * `hooks.sent()` is called when it goes, `hooks.replied()` when its answer is in. */
   drag(drag, fields, hooks = {}) {
-    const state = this.drags.get(drag) || { busy: false, pending: null };
+    const state = this.drags.get(drag) || { busy: 0, pending: null };
     this.drags.set(drag, state);
-    if (state.busy) {
+    if (state.busy >= IN_FLIGHT) {
       state.pending = { fields, hooks };
       return;
     }
-    state.busy = true;
+    state.busy++;
     const token = hooks.sent ? hooks.sent() : null;
     const done = () => {
-      state.busy = false;
+      state.busy--;
       if (hooks.replied) hooks.replied(token);
       const pending = state.pending;
       state.pending = null;
       if (pending) this.drag(drag, pending.fields, pending.hooks);
-      else if (state.ended) this.drags.delete(drag);
+      else if (state.ended && !state.busy) this.drags.delete(drag);
     };
     this.send(fields, drag).then(done, (error) => { this.onError(error.message); done(); });
   }
@@ -52,7 +55,7 @@ export class Requests {
     const state = this.drags.get(drag);
     if (!state) return;
     state.ended = true;
-    if (!state.busy) this.drags.delete(drag);
+    if (!state.busy && !state.pending) this.drags.delete(drag);
   }
 
   /** Idle: no request is waiting for its reply. */

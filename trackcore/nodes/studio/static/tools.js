@@ -63,6 +63,9 @@ export class Tools {
   // -- history and the selected key ------------------------------------------------------------------
   renderHistory() {
     const { history, position } = this.app.model;
+    const shown = `${position}|${history.join("\n")}`;
+    if (shown === this.historyShown) return;
+    this.historyShown = shown;
     const list = $("history");
     list.replaceChildren(...history.map((label, i) => {
       const item = document.createElement("li");
@@ -79,12 +82,16 @@ export class Tools {
     const track = key && model.tracks.get(key.dof);
     const fields = [$("key-t"), $("key-v"), $("key-s")];
     if (!track || key.index >= track.t.length) {
+      this.keyShown = null;
       $("key-what").textContent = "no key selected";
       for (const field of fields) if (document.activeElement !== field) field.value = "";
       return;
     }
     const scale = model.scale(key.dof), mode = model.modes[track.m[key.index]];
     const values = [track.t[key.index], track.v[key.index] * scale, track.s[key.index] * scale];
+    const shown = `${key.dof}#${key.index}|${values.join("|")}|${mode}`;
+    if (shown === this.keyShown) return;
+    this.keyShown = shown;
     fields.forEach((field, i) => { if (document.activeElement !== field) field.value = fixed(values[i], 7); });
     $("key-what").textContent = `${key.dof} #${key.index} (${model.unit(key.dof)}, ${mode})`;
     for (const button of $("modes").children) button.classList.toggle("active", button.dataset.mode === mode);

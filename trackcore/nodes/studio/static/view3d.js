@@ -20,6 +20,7 @@ export class View3D {
     this.live = new Map();  // bus figures: name -> Figure
     this.constraints = [];
     this.targets = [];  // points drawn as markers: [{position, color}]
+    this.markers = () => [];  // more markers, asked for at each drawing (after the live figures are posed)
     this.changed = true;
     this.viewProjection = null;
     this.fitted = false;
@@ -87,10 +88,10 @@ export class View3D {
     if (!changed || !this.figure) return false;
     const figures = new Map([[this.figure.name, this.figure]]);
     for (const [name, figure] of this.live) if (figure.drawn) figures.set(`live:${name}`, figure);
-    const size = sceneSize(figures);
-    const extra = { joints: this.targets.map((t) => sphereAt(t.position, 0.02 * size, t.color)),
+    const size = sceneSize(figures), targets = [...this.targets, ...this.markers()];
+    const extra = { joints: targets.map((t) => sphereAt(t.position, 0.02 * size, t.color)),
       lines: this.constraints.flatMap((c) => constraintLines(c, this.camera.target, size)) };
-    for (const target of this.targets) extra.lines.push(circle(target.position, 0.05 * size, target.color));
+    for (const target of targets) extra.lines.push(circle(target.position, 0.05 * size, target.color));
     this.viewProjection = this.camera.matrix(this.canvas.width / this.canvas.height);
     this.renderer.draw(this.viewProjection, this.camera.light(), buildScene(figures, this.camera.target,
       { skeleton: true, mesh: true }, extra));
