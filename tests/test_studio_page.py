@@ -355,6 +355,12 @@ def test_compress_and_correct_from_the_panel_equal_the_verbs(studio, tmp_path):
     page.get_by_test_id("apply").click()
     studio.wait("window.trackStudio.state().dirty")
     studio.settled()
+    original = formats.read(studio.sources["short"]).sequence
+    shown = page.evaluate("window.trackStudio.tracks()")
+    drawn_under = [name for name, track in shown.items() if "o" in track]
+    assert drawn_under and all(len(shown[n]["t"]) < 120 for n in drawn_under)
+    for name in drawn_under:  # the original samples drawn under the compressed track
+        assert shown[name]["o"]["v"] == original.channels[name].values.tolist()
     page.get_by_test_id("save").click()
     studio.wait("!window.trackStudio.state().dirty")
     assert main(["compress", str(studio.sources["short"]), str(tmp_path / "c.trk"), "--tolerance", "1%"]) == 0

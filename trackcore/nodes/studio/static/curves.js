@@ -185,7 +185,6 @@ export class CurveEditor {
     g.beginPath();
     g.rect(LEFT, plot[0], width, plot[1] - plot[0]);
     g.clip();
-    if (track.o) this.originals(g, track.o, scale, plot);
     const values = sample(track, t0, t1, count);
     g.strokeStyle = color;
     g.lineWidth = 1.6;
@@ -195,6 +194,7 @@ export class CurveEditor {
       if (i) g.lineTo(x, y); else g.moveTo(x, y);
     });
     g.stroke();
+    if (track.o) this.originals(g, track.o, scale, plot);
     const [first, last] = keysIn(track, t0, t1);
     if (last - first + 1 <= width / (2 * KEY + 2)) {
       for (let i = first; i <= last; i++) {
@@ -213,16 +213,16 @@ export class CurveEditor {
     const { t0, t1 } = this.model.view;
     const [first, last] = keysIn(original, t0, t1);
     if (last < first) return;
-    const dots = last - first + 1 <= (this.width - LEFT) / 4;
-    g.fillStyle = g.strokeStyle = "rgba(200, 205, 214, 0.45)";
+    const dots = last - first + 1 <= (this.width - LEFT) / 3;
+    g.strokeStyle = "rgba(235, 238, 242, 0.75)";
     g.lineWidth = 1;
     g.beginPath();
     for (let i = Math.max(0, first - 1); i <= Math.min(original.t.length - 1, last + 1); i++) {
       const x = this.x(original.t[i]), y = this.y(original.v[i] * scale, this.values, plot);
-      if (dots) g.fillRect(x - 1.5, y - 1.5, 3, 3);
+      if (dots) { g.moveTo(x + 1.8, y); g.arc(x, y, 1.8, 0, 2 * Math.PI); }
       else if (i > first - 1) g.lineTo(x, y); else g.moveTo(x, y);
     }
-    if (!dots) g.stroke();
+    g.stroke();
   }
 
   slopeRange(names) {

@@ -2,7 +2,7 @@
 // node type. Clicking a node picks it: a JOINT selects its track, a NEUTRAL its joint's tracks.
 
 const SVG = "http://www.w3.org/2000/svg";
-const DX = 64, DY = 13, PAD = 12;
+const DX = 84, DY = 13, PAD = 12;
 const TYPES = {
   NEUTRAL: "hollow circle: a fixed offset",
   JOINT: "one DOF: a filled circle rotates, a square translates",

@@ -317,6 +317,8 @@ $("undo").addEventListener("click", () => app.request({ op: "undo" }));
 $("redo").addEventListener("click", () => app.request({ op: "redo" }));
 $("play").addEventListener("click", togglePlay);
 $("frame").addEventListener("click", () => curves.frame());
+$("follow").addEventListener("change", (event) => { view.following = event.target.checked; view.changed = true; });
+$("fit").addEventListener("click", () => { view.fit(); view.changed = true; });
 $("show-slopes").addEventListener("change", (event) => { curves.showSlopes = event.target.checked; curves.changed = true; });
 window.addEventListener("beforeunload", (event) => {
   if (!model.dirty) return;
@@ -469,9 +471,11 @@ window.trackStudio = {
   },
   keyAt: (dof, index) => curves.keyAt(dof, index),
   handleAt: () => curves.handleAt(),
-  /** Every track's keys as the page holds them: {dof: {t, v, s, m}} (lists). */
+  /** Every track's keys as the page holds them: {dof: {t, v, s, m}} (lists), with `o` ({t, v}: the original
+   * samples drawn under it) for a compressed track. */
   tracks: () => Object.fromEntries([...model.tracks].map(([name, track]) => [name,
-    { t: [...track.t], v: [...track.v], s: [...track.s], m: [...track.m] }])),
+    { t: [...track.t], v: [...track.v], s: [...track.s], m: [...track.m],
+      ...(track.o ? { o: { t: [...track.o.t], v: [...track.o.v] } } : {}) }])),
   jointAt: (name) => view.jointAt(name),
   dopeKeyAt: (dof, index) => dope.keyAt(dof, index),
   dopeX: (t) => dope.pageX(t),

@@ -25,6 +25,7 @@ export class View3D {
     this.viewProjection = null;
     this.fitted = false;
     this.drawn = 0;
+    this.following = true;  // keep the camera's target over the figure's root (its height stays)
     attachControls(canvas, this.camera, isOwnedElsewhere);
     let down = null;
     canvas.addEventListener("pointerdown", (event) => { down = { x: event.clientX, y: event.clientY }; });
@@ -66,6 +67,7 @@ export class View3D {
   setPose(values) {
     this.figure.setPose(values);
     if (!this.fitted) this.fit();
+    if (this.following) this.camera.follow(this.figure.position(this.figure.root));
     this.changed = true;
   }
 
