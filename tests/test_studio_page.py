@@ -227,6 +227,28 @@ def test_dragging_a_slope_handle_makes_the_key_free_with_the_slope_drawn(studio)
     assert_same_keys(studio.sequence(path), edit.set_slope(expected, key["t"], after["s"], [KNEE]))
 
 
+def test_the_inspector_takes_t_v_and_s_as_numbers(studio):
+    path = studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    key, following = studio.key_at(KNEE, 3), studio.key_at(KNEE, 4)
+    studio.page.mouse.click(key["x"], key["y"])
+    to = round(key["t"] + 0.25 * (following["t"] - key["t"]), 4)
+    for field, text in (("#key-t", repr(to)), ("#key-v", "12.5"), ("#key-s", "-30")):
+        studio.page.locator(field).fill(text)
+    studio.page.locator("#key-s").press("Enter")
+    studio.settled()
+    moved = studio.key_at(KNEE, 3)
+    assert (moved["t"], moved["mode"]) == (to, "free") and studio.state()["undo"] == ["key t, v, s"]
+    assert moved["v"] == pytest.approx(np.radians(12.5), abs=1e-12) and moved["s"] == pytest.approx(np.radians(-30))
+    studio.page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    from trackcore import edit
+
+    expected = edit.move_key(formats.read(studio.sources["sparse"]).sequence, key["t"], to, [KNEE])
+    expected = edit.set_slope(edit.set_value(expected, to, moved["v"], [KNEE]), to, moved["s"], [KNEE])
+    assert_same_keys(studio.sequence(path), expected)
+
+
 def scrub(studio, t):
     """Click the curve editor's time ruler at time ``t`` (the play head goes there, on the frame grid)."""
     box = studio.page.get_by_test_id("curves").bounding_box()

@@ -30,8 +30,6 @@ def add_arguments(parser):
 
 
 def run(args):
-    import asyncio
-    import signal
     import webbrowser
 
     from trackcore.errors import ParameterError
@@ -39,6 +37,7 @@ def run(args):
     from trackcore.nodes.lifecycle import event, status
     from trackcore.nodes.studio.server import serve
     from trackcore.nodes.studio.session import Session, recover
+    from trackcore.nodes.viewer.web import run_until_signalled
 
     if args.trackball_daemon and not args.bus:
         raise ParameterError("--trackball-daemon goes with --bus")
@@ -59,14 +58,7 @@ def run(args):
         if not args.no_browser:
             webbrowser.open(url)
 
-    async def main():
-        stopping = asyncio.Event()
-        loop = asyncio.get_running_loop()
-        for number in (signal.SIGINT, signal.SIGTERM):
-            loop.add_signal_handler(number, stopping.set)
-        return await serve(session, args.port, stopping, ready, args.figure, live)
-
-    studio = asyncio.run(main())
+    studio = run_until_signalled(lambda stopping: serve(session, args.port, stopping, ready, args.figure, live))
     kept = recover(studio.session) if studio.session.dirty else None
     if kept:
         status(f"studio: unsaved changes kept in {kept}")

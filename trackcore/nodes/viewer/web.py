@@ -6,6 +6,8 @@ open one to 127.0.0.1). The viewer's page code in ``static/`` is served to both 
 ``/static/``, so the studio draws the figure with the very same modules.
 """
 
+import asyncio
+import signal
 import socket
 from importlib.resources import files
 from pathlib import Path
@@ -95,3 +97,16 @@ async def send_all(websocket, outbox):
                     await websocket.send_str(payload)
     except ConnectionError:
         pass
+
+
+def run_until_signalled(serve):
+    """``asyncio.run`` of ``serve(stopping)`` (a coroutine function), ``stopping`` set by SIGINT or SIGTERM."""
+
+    async def main():
+        stopping = asyncio.Event()
+        loop = asyncio.get_running_loop()
+        for number in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(number, stopping.set)
+        return await serve(stopping)
+
+    return asyncio.run(main())
