@@ -91,7 +91,7 @@ def test_correct_equals_track_correct(clip, tmp_path):
     assert_same_keys(session.sequence, expected)
     before, after = result.summary["before"], result.summary["after"]
     assert before["violating_frames"] > 0 and after["violating_frames"] == 0
-    assert after["deepest_penetration"] < before["deepest_penetration"]
+    assert after["deepest_penetration_units"] < before["deepest_penetration_units"]
 
 
 def test_concat_blend_and_euler_equal_the_core(clip, tmp_path):

@@ -277,7 +277,8 @@ def correct(session, sequence, message):
     correction = coach_trainee(sequence, session.hierarchy, constraints, effectors, chains,
                                rate=number(message, "rate", None, positive=True),
                                max_step=number(message, "max_step", 0.25, positive=True))
-    summary = {"tool": "correct", "frames": int(correction.times.size), "effectors": correction.effectors,
+    summary = {"tool": "correct", "frames": int(correction.times.size), "units": session.hierarchy.units,
+               "effectors": correction.effectors,
                "chains": correction.chains, "constraints": [c.describe() for c in constraints],
                **correction.summary()}
     return Edit(f"correct ({len(constraints)} constraint{'s' if len(constraints) > 1 else ''})",

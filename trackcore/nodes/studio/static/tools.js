@@ -37,9 +37,11 @@ export function describe(result) {
     lines.push(`largest error: ${errors.join(", ")}`);
     return lines.join("\n");
   }
+  const unit = result.units || "units";
   const row = (label, r) => `${label}: ${r.violating_frames} violating frames, deepest penetration ` +
-    `${fixed(r.deepest_penetration)}, largest deviation ${fixed(r.largest_deviation)} rad` +
-    (r.largest_deviation_dof ? ` (${r.largest_deviation_dof})` : "");
+    `${fixed(r.deepest_penetration_units)} ${unit}, largest deviation ${fixed(r.largest_angle_deviation_rad)} rad` +
+    (r.largest_angle_deviation_dof ? ` (${r.largest_angle_deviation_dof})` : "") +
+    (r.largest_length_deviation_units ? `, ${fixed(r.largest_length_deviation_units)} ${unit}` : "");
   return [`${result.label || "correct"} on ${result.frames} frames`, row("before", result.before),
     row("after", result.after)].join("\n");
 }
