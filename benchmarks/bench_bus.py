@@ -27,6 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 DOFS = 180
 FIGURE = "bench"
+# subscribers end a run after 1.5 s without a frame, but wait this long for the first one (a
+# publisher process can take seconds to start on a loaded machine)
+FIRST_FRAME_WAIT = 60
 
 
 def free_endpoint():
@@ -91,9 +94,11 @@ def bare_publisher(pub, rate, seconds, up, ready, spent):
     import zmq
 
     context = zmq.Context()
-    socket_ = context.socket(zmq.PUB)
+    socket_ = context.socket(zmq.XPUB)
     socket_.setsockopt(zmq.LINGER, 2000)
     socket_.connect(pub)
+    while socket_.recv() != b"\x01frame/bench\0":  # as trackcore's publisher waits for a subscriber
+        pass
     up.set()
     ready.wait()
     values = np.zeros(DOFS).tobytes()
@@ -123,7 +128,7 @@ def trackcore_subscriber(sub, results, connected):
     with Subscriber([f"frame/{FIGURE}"], config.load(None, sub)) as subscriber:
         connected.release()
         begin, latencies, numbers = time.process_time(), [], []
-        while (message := subscriber.recv(1.5)) is not None:
+        while (message := subscriber.recv(1.5 if numbers else FIRST_FRAME_WAIT)) is not None:
             if message.kind == "frame":
                 latencies.append(time.time_ns() - message["stamp"])
                 numbers.append((time.monotonic(), message["n"]))
@@ -142,7 +147,7 @@ def bare_subscriber(sub, results, connected):
     socket_.connect(sub)
     connected.release()
     begin, latencies, numbers = time.process_time(), [], []
-    while socket_.poll(1500):
+    while socket_.poll(1500 if numbers else FIRST_FRAME_WAIT * 1000):
         topic, _, body = socket_.recv().partition(b"\0")
         message = msgpack.unpackb(body)
         latencies.append(time.time_ns() - message["stamp"])

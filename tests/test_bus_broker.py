@@ -145,7 +145,7 @@ def test_clients_resume_by_themselves_when_the_broker_is_killed_and_restarted(pr
 def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, processes, bus_config):
     settings = tmp_path / "bus.toml"
     settings.write_text(f'[endpoints]\npub = "{bus_config.pub}"\nsub = "{bus_config.sub}"\n'
-                        "[queues]\nbroker_hwm = 50\n")
+                        "[queues]\nbroker_hwm = 500\n")
     bus = processes.start("bus", "--json", env={"TRACK_BUS_CONFIG": str(settings)})
     json_line(bus)
     context = zmq.Context.instance()

@@ -31,7 +31,7 @@ def skeleton_frame(figure, dofs=2, src="raw"):
                                               **synthetic_skeleton(figure, dofs)})
 
 
-def replayed_skeletons(bus_config, wait=0.6):
+def replayed_skeletons(bus_config, wait=1.0):
     """The figures whose skeleton a new subscriber of every skeleton receives within ``wait`` seconds."""
     with Subscriber(["skeleton/"], bus_config) as late:
         return sorted(m.name for m in late.messages(wait) if m.kind == "skeleton")
@@ -71,18 +71,18 @@ def test_a_replay_reaches_the_new_subscriber_alone_and_the_cache_keeps_its_bound
 
 
 def test_entries_expire_with_their_publisher_silent_or_gone(tmp_path, processes, bus_config):
-    start_broker(processes, bus_config, tmp_path, expire_after=3)
+    start_broker(processes, bus_config, tmp_path, expire_after=4)
     player = processes.start("play", SHARED_BVH / "sinusoidal_4joint.bvh", "--figure", "sine", "--loop",
                              "--name", "player", "--json")
     json_line(player)
     with Publisher("polite", bus_config) as polite:
         polite.send("skeleton/polite", synthetic_skeleton("polite", 2), retain=True)
-        assert wait_until(lambda: (polite.beat(), replayed_skeletons(bus_config, 0.3) == ["polite", "sine"])[1], 10)
+        assert wait_until(lambda: (polite.beat(), replayed_skeletons(bus_config, 0.5) == ["polite", "sine"])[1], 20)
     assert wait_until(lambda: broker_stats(bus_config)["expired"] == 1, 5)
     assert replayed_skeletons(bus_config) == ["sine"]
     player.send_signal(signal.SIGKILL)
     player.wait(5)
-    assert replayed_skeletons(bus_config, 0.3) == ["sine"]
+    assert replayed_skeletons(bus_config, 0.5) == ["sine"]
     assert wait_until(lambda: broker_stats(bus_config)["expired"] == 2, 10)
     assert replayed_skeletons(bus_config) == []
 

@@ -107,7 +107,8 @@ def test_values_are_little_endian_float64():
     assert fields["values"] == np.float64(1.5).astype("<f8").tobytes()
 
 
-@pytest.mark.parametrize("name", ["a/b", "..", ".hidden", "../takes", "", "x" * 65, "tab\there", "ünï", "a b", "c:d"])
+@pytest.mark.parametrize("name", ["a/b", "..", ".hidden", "../takes", "", "x" * 65, "tab\there", "ünï", "a b", "c:d",
+                                  "-rf"])
 def test_names_outside_the_documented_set_are_refused_both_ways(name):
     assert not wire.valid_name(name)
     body = _body(**{**GOOD_FRAME, "figure": name})
@@ -121,7 +122,7 @@ def test_names_outside_the_documented_set_are_refused_both_ways(name):
 @given(st.text(max_size=100))
 def test_safe_name_always_makes_a_valid_name_and_keeps_valid_ones(text):
     made = wire.safe_name(text)
-    assert wire.valid_name(made) and "/" not in made and not made.startswith(".")
+    assert wire.valid_name(made) and "/" not in made and not made.startswith((".", "-"))
     if wire.valid_name(text):
         assert made == text
 

@@ -1,9 +1,11 @@
 """Player -> broker -> recorder with real processes: exact takes, new takes, lost frames, kill -9 and recover."""
 
+import contextlib
 import os
 import signal
 import time
 
+import msgpack
 import numpy as np
 import pytest
 import zmq
@@ -85,7 +87,7 @@ def test_a_new_skeleton_starts_a_new_take_and_wire_losses_are_counted(tmp_path, 
 
 
 class Raw:
-    """A bare PUB socket sending wire frames as ``src``, counting ``seq`` per topic (no trackcore Publisher)."""
+    """A bare PUB socket sending frames as ``src`` (any topic, checked or not), counting ``seq`` per topic."""
 
     def __init__(self, endpoint, src="raw"):
         self.socket = zmq.Context.instance().socket(zmq.PUB)
@@ -95,21 +97,14 @@ class Raw:
 
     def send(self, topic, fields):
         seq = self.seq[topic] = self.seq.get(topic, -1) + 1
-        self.socket.send(wire.encode(topic, {"v": 1, "src": self.src, "seq": seq, "stamp": 0, **fields})
-                         if wire.valid_name(topic.partition("/")[2]) else _raw(topic, {
-                             "v": 1, "src": self.src, "seq": seq, "stamp": 0, **fields}))
+        body = {"v": 1, "src": self.src, "seq": seq, "stamp": 0, **fields}
+        self.socket.send(topic.encode() + b"\0" + msgpack.packb(body, use_bin_type=True))
 
     def frame(self, skeleton, n, t, values):
         self.send(f"frame/{skeleton['figure']}", messages.frame(skeleton["figure"], skeleton["layout"], n, t, values))
 
     def close(self):
         self.socket.close()
-
-
-def _raw(topic, fields):
-    import msgpack
-
-    return topic.encode() + b"\0" + msgpack.packb(fields, use_bin_type=True)
 
 
 def recording(processes, tmp_path, *args):
@@ -137,20 +132,27 @@ def stopped_takes(processes, recorder):
     return [e for e in lines if e["event"] == "take"], [e for e in lines if e["event"] == "warning"], lines[-1]
 
 
+@contextlib.contextmanager
+def heard_by(recorder, bus_config, figure):
+    """A Raw publisher whose skeleton of ``figure`` the recorder holds; on leaving, its frames passed the broker."""
+    raw = Raw(bus_config.pub)
+    skeleton = synthetic_skeleton(figure, 2)
+    until_heard(bus_config, recorder, lambda: raw.send(f"skeleton/{figure}", skeleton))
+    with Subscriber([f"frame/{figure}"], bus_config) as witness:
+        assert wait_until(lambda: witness.recv(0.05) is not None or figure in witness.skeletons, 5)
+        yield raw, skeleton
+        assert wait_until(lambda: not any(m.kind == "frame" for m in witness.messages(0.2)), 5)
+    raw.close()
+
+
 def test_stray_frames_are_dropped_and_counted_and_never_stretch_a_take(tmp_path, broker, processes, bus_config):
     recorder = recording(processes, tmp_path)
-    raw = Raw(bus_config.pub)
-    skeleton = synthetic_skeleton("arm", 2)
-    until_heard(bus_config, recorder, lambda: raw.send("skeleton/arm", skeleton))
-    with Subscriber(["frame/arm"], bus_config) as witness:
-        assert wait_until(lambda: witness.recv(0.05) is not None or "arm" in witness.skeletons, 5)
+    with heard_by(recorder, bus_config, "arm") as (raw, skeleton):
         timeline = [0.0, 0.1, 0.2, ("nan", 0.3), 1e9, 0.4, 0.5, float("inf"), 0.6, 100.0, 100.1, 0.0, 0.1, -5.0]
         for n, t in enumerate(timeline):
             values = [np.nan, 1.0] if isinstance(t, tuple) else [n, n]
             raw.frame(skeleton, n, t[1] if isinstance(t, tuple) else t, values)
-        assert wait_until(lambda: witness.recv(0.05) is None, 5)
     takes, _, stopped = stopped_takes(processes, recorder)
-    raw.close()
     times = [formats.read(e["paths"][0]).sequence.times.tolist() for e in takes]
     assert times == [[0.0, 0.1, 0.2, 0.4, 0.5, 0.6], [100.0, 100.1], [0.0, 0.1]]
     assert [e["strays"] for e in takes] == [1, 0, 1]
@@ -198,22 +200,15 @@ def test_two_publishers_of_one_figure_make_a_take_each_and_two_recorders_never_c
 def test_bad_figure_names_are_dropped_counted_and_never_become_paths(tmp_path, broker, processes, bus_config):
     out = tmp_path / "takes"
     recorder = recording(processes, out)
-    raw = Raw(bus_config.pub)
-    good = synthetic_skeleton("good", 2)
-    until_heard(bus_config, recorder, lambda: raw.send("skeleton/good", good))
-    with Subscriber(["frame/good"], bus_config) as witness:
-        assert wait_until(lambda: witness.recv(0.05) is not None or "good" in witness.skeletons, 5)
+    with heard_by(recorder, bus_config, "good") as (raw, good):
         for name in ("a/b", "../escape", "..", ".hidden", "x" * 65):
-            bad = {**synthetic_skeleton("good", 2), "figure": name}
-            raw.send(f"skeleton/{name}", bad)
+            raw.send(f"skeleton/{name}", {**good, "figure": name})
             for n in range(3):
-                raw.send(f"frame/{name}", {**messages.frame(name, bad["layout"], n, n / 10, [n, n])})
+                raw.send(f"frame/{name}", messages.frame(name, good["layout"], n, n / 10, [n, n]))
         for n in range(3):
             raw.frame(good, n, n / 10, [n, n])
-        assert wait_until(lambda: sum(1 for m in witness.messages(0.2) if m.kind == "frame") == 0, 5)
     late = recording(processes, tmp_path / "late")
     takes, _, stopped = stopped_takes(processes, recorder)
-    raw.close()
     assert [e["figure"] for e in takes] == ["good"] and stopped["dropped"] == {"bad_name": 20}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["late", "takes"]
     assert [p.suffix for p in out.iterdir()] == [".trk"]

@@ -107,7 +107,7 @@ def test_a_full_disk_is_reported_the_journal_kept_and_recording_goes_on(tmp_path
             sent, error = publish_until(recorder, "error", publisher, skeleton, 0)
             assert error["errno"] == "ENOSPC" and error["figure"] == "wide" and error["source"] == "wide-source"
             kept = error["journal"]
-            assert error["recover"] == f"track recover {kept} {os.path.basename(kept)[:-len('.journal')]}.trk"
+            assert error["recover"] == f"track recover {kept} {kept[:-len('.journal')]}.trk"
             (line,) = stderr_lines(recorder)
             assert line.startswith("track: error: take of wide stopped: No space left on device (ENOSPC)")
             assert "its journal is kept" in line and error["recover"] in line
@@ -164,5 +164,6 @@ def test_read_only_and_forbidden_directories_are_reported_and_recording_resumes(
             assert processes.stop(recorder, signal.SIGTERM) == 2
         error, stopped = events_until(recorder, "stopped")[-2:]
         assert error["event"] == "error" and error["journal"] in stopped["kept"]
-        assert stderr_lines(recorder, 3)[-1].startswith("track: error: take of arm not written (")
+        assert stderr_lines(recorder, 3)[-1].startswith("track: error: take of arm not written: ")
+        assert error["errno"] in (None, "EACCES") and "Permission denied" in error["error"]
         out.chmod(0o755)

@@ -42,6 +42,18 @@ def _with_definitions(topics):
     return topics
 
 
+def _finite(data):
+    """True if the little-endian float64 bytes ``data`` hold no NaN and no infinity.
+
+    A scan of the high bytes first (a byte 0x7f or 0xff there means a magnitude of at least
+    2**1008, which NaN and infinities have): only then does numpy need to look.
+    """
+    high = data[7::8]
+    if b"\x7f" not in high and b"\xff" not in high:
+        return True
+    return bool(np.isfinite(np.frombuffer(data, "<f8")).all())
+
+
 def _replays(topics, token):
     """Replay subscriptions for the topics that cover definitions (the broker and publishers answer them)."""
     return [wire.replay_subscription(token, _subscription(t)) for t in topics
@@ -152,15 +164,16 @@ class Subscriber:
         return message
 
     def _usable_frame(self, message):
-        skeleton = self._layouts.get((message.name, message["layout"]))
+        fields = message.fields
+        skeleton = self._layouts.get((message.name, fields["layout"]))
         if skeleton is None:
             self.dropped["no_skeleton"] += 1
             return False
-        dofs = len(skeleton["dofs"])
-        if len(message["values"]) != 8 * dofs or len(message.get("keyed", b"\0" * dofs)) != dofs:
+        dofs, values, velocities = len(skeleton.fields["dofs"]), fields["values"], fields.get("velocities")
+        if len(values) != 8 * dofs or len(fields.get("keyed", b"\0" * dofs)) != dofs:
             self.dropped["bad_length"] += 1
             return False
-        if not np.isfinite(np.frombuffer(message["values"] + message.get("velocities", b""), "<f8")).all():
+        if not _finite(values) or (velocities is not None and not _finite(velocities)):
             self.dropped["non_finite"] += 1
             return False
         return True

@@ -22,8 +22,8 @@ MAX_MESSAGE = 16 * 1024 * 1024
 TRANSPORT_LIMIT = 4 * MAX_MESSAGE
 MAX_TOPIC = 255
 MAX_NAME = 64
-NAME_RULE = f"1 to {MAX_NAME} characters of A-Z a-z 0-9 _ - . not starting with ."
-_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+NAME_RULE = f"1 to {MAX_NAME} characters of A-Z a-z 0-9 _ - . starting with a letter, digit or _"
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 REPLAY = "replay"
 #: the kinds kept by the broker and re-sent to late subscribers: what frames and meshes need to be read
 DEFINITIONS = ("skeleton/", "meshdef/")
@@ -118,8 +118,8 @@ def checked_name(name, what):
 
 
 def safe_name(text, default="figure"):
-    """``text`` made a valid name: other characters become ``_``, leading dots go, cut to the length."""
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", text).lstrip(".")[:MAX_NAME]
+    """``text`` made a valid name: other characters become ``_``, leading dots and dashes go, cut to the length."""
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", text).lstrip(".-")[:MAX_NAME]
     return name or default
 
 

@@ -2,11 +2,10 @@
 
 Frames are told apart by figure and by source (``src``): each source's frames of a figure
 are a stream of their own, so two publishers of one figure make two takes (and a warning),
-never one take that jumps between them. A stream's takes end with its source's goodbye;
-one take ends and another starts when its
-skeleton's layout changes, or when its time starts again or jumps further than
-``max_jump`` seconds and the next frame confirms it; a lone frame that nothing follows is a
-stray, dropped and counted, so a stray time never makes a take of 1e9 s.
+never one take that jumps between them. A stream ends with its source's goodbye. One take
+ends and another starts when the skeleton's layout changes, or when the time starts again
+or jumps further than ``max_jump`` seconds and the next frame confirms it; a lone frame that
+nothing follows is a stray, dropped and counted, so a stray time never makes a take of 1e9 s.
 
 While recording each take is a journal (see :mod:`trackcore.nodes.journal`); when it ends it
 becomes ``<journal name>.trk`` (and ``.bvh`` if asked), written atomically, and the journal
@@ -16,7 +15,9 @@ cannot be written are counted, and a new take is tried every :data:`RETRY` secon
 lost on the wire are counted from the publishers' ``seq`` and stored as ``lost_frames``.
 """
 
+import contextlib
 import errno
+import shlex
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -60,8 +61,7 @@ class Recorder:
     source of a figure).
     """
 
-    def __init__(self, subscriber, out, *, bvh=False, compress=None, max_jump=MAX_JUMP, report=None,
-                 clock=time.monotonic):
+    def __init__(self, subscriber, out, *, bvh=False, compress=None, max_jump=MAX_JUMP, report=None):
         self.subscriber = subscriber
         self.out = Path(out)
         _check_writable(self.out)
@@ -73,7 +73,6 @@ class Recorder:
         self.dropped = Counter()
         self.count = 0
         self.kept = []
-        self._clock = clock
 
     @property
     def takes(self):
@@ -85,7 +84,7 @@ class Recorder:
         a source's goodbye ends its takes."""
         if message.kind == "heartbeat" and message["state"] == GOODBYE:
             for stream in [s for s in self.streams.values() if s.src == message["src"]]:
-                self._end(stream)
+                self._close(stream)
                 del self.streams[(stream.figure, stream.src)]
         if message.kind != "frame":
             return
@@ -115,15 +114,16 @@ class Recorder:
                 self._failed(stream, error)
 
     def finish_all(self):
-        """End every stream (a lone first frame becomes a take of one frame); return the paths written."""
-        paths = []
-        for stream in list(self.streams.values()):
-            if stream.pending is not None and stream.take is None:
-                first, stream.pending = stream.pending, None
-                if self._open(stream, first):
-                    self._append(stream, first)
-            paths += self._end(stream)
-        return paths
+        """End every stream; return the paths written."""
+        return [path for stream in list(self.streams.values()) for path in self._close(stream)]
+
+    def _close(self, stream):
+        """End ``stream``: a lone first frame becomes a take of one frame; return the paths written."""
+        if stream.pending is not None and stream.take is None:
+            first, stream.pending = stream.pending, None
+            if self._open(stream, first):
+                self._append(stream, first)
+        return self._end(stream)
 
     def _new_stream(self, message):
         stream = self.streams[(message.name, message["src"])] = Stream(message.name, message["src"])
@@ -145,7 +145,7 @@ class Recorder:
 
     def _open(self, stream, first):
         """Start a take for ``first`` (True), unless storage is failing (False, the frame counted)."""
-        now = self._clock()
+        now = time.monotonic()
         if stream.blocked_until is not None and now < stream.blocked_until:
             return self._unwritten(stream)
         skeleton = self.subscriber.skeleton(stream.figure, stream.layout)
@@ -185,27 +185,27 @@ class Recorder:
     def _failed(self, stream, error):
         """A storage error while writing a take: close it, keep its journal, say so, retry later."""
         take, stream.take = stream.take, None
-        try:
+        with contextlib.suppress(OSError):
             take.close()
-        except OSError:
-            pass
-        stream.blocked_until = self._clock() + RETRY
+        stream.blocked_until = time.monotonic() + RETRY
         stream.failures += 1
-        self.kept.append(take.path)
         self._storage_error(stream, error, take.path)
 
-    def _storage_error(self, stream, error, kept):
-        code = errno.errorcode.get(error.errno, "")
-        reason = f"{error.strerror or error}" + (f" ({code})" if code else "")
+    def _storage_error(self, stream, error, kept, what="stopped"):
+        """Report ``error``; with ``kept`` (a journal) the take ended and that journal stays for recovery."""
+        code = errno.errorcode.get(getattr(error, "errno", None), "")
+        reason = (f"{error.strerror or error}" if isinstance(error, OSError) else str(error)) + (
+            f" ({code})" if code else "")
         fields = {"event": "error", "figure": stream.figure, "source": stream.src, "errno": code or None,
                   "error": reason}
         if kept is None:
             fields["message"] = (f"cannot start a take of {stream.figure} in {self.out}: {reason}; its frames "
                                  f"are counted as unwritten until a take can start (tried every {RETRY:g} s)")
         else:
-            fields.update(journal=str(kept), recover=_recover_command(kept))
-            fields["message"] = (f"take of {stream.figure} stopped: {reason}; its journal is kept: "
-                                 f"`{fields['recover']}` salvages it")
+            self.kept.append(kept)
+            recover = f"track recover {shlex.quote(str(kept))} {shlex.quote(str(kept.with_suffix('.trk')))}"
+            fields.update(journal=str(kept), recover=recover, message=(
+                f"take of {stream.figure} {what}: {reason}; its journal is kept: `{recover}` salvages it"))
         self.report(fields)
 
     def _end(self, stream):
@@ -221,20 +221,11 @@ class Recorder:
             paths, _ = write_take(take.path, take.path.with_suffix(".trk"), also_bvh=self.bvh,
                                   compress=self.compress)
         except (TrackError, OSError) as error:
-            self.kept.append(take.path)
-            reason = str(error) if isinstance(error, TrackError) else f"{error.strerror or error}"
-            self.report({"event": "error", **meta, "error": reason, "journal": str(take.path),
-                         "recover": _recover_command(take.path),
-                         "message": f"take of {stream.figure} not written ({reason}); its journal is kept: "
-                                    f"`{_recover_command(take.path)}` salvages it"})
+            self._storage_error(stream, error, take.path, what="not written")
             return []
         take.path.unlink()
         self.report({"event": "take", "paths": [str(p) for p in paths], **meta})
         return paths
-
-
-def _recover_command(journal_path):
-    return f"track recover {journal_path} {Path(journal_path).with_suffix('.trk').name}"
 
 
 def _check_writable(out):
