@@ -35,13 +35,10 @@ def reoriented(motion, up="y", scale=1.0):
     meta = {**h.meta, "up": up} if up == "z" else dict(h.meta)
     hierarchy = Hierarchy(nodes, groups, dofs=[renamed.get(d, d) for d in h.dofs], name=h.name,
                           units=_units(h.units, scale), meta=meta)
-    hierarchy.pose = np.array([p * signs.get(d, 1.0) * (scale if h.translational[h.node_of_dof[k]] else 1.0)
-                               for k, (d, p) in enumerate(zip(h.dofs, h.pose))])
     tracks = {}
-    dofs = {d: k for k, d in enumerate(h.dofs)}
     for name, keys in all_keys(motion.sequence).items():
         factor = signs.get(name, 1.0)
-        if name in dofs and h.translational[h.node_of_dof[dofs[name]]]:
+        if name in h.dof_position and not h.is_rotational(name):
             factor *= scale
         keys.values, keys.slopes = keys.values * factor, keys.slopes * factor
         tracks[renamed.get(name, name)] = keys

@@ -59,8 +59,7 @@ def parse(text, path="<bvh>", scale=1.0):
         raise FormatError("no MOTION section", path, len(lines.starts))
     joints = _parse_hierarchy(text[:motion.start()], lines, path)
     hierarchy = _build_hierarchy(joints, path, scale)
-    times, values = _parse_motion(text, motion.end(), lines, path, hierarchy, scale)
-    frame_time = hierarchy.meta["frame_time"]
+    times, values, frame_time = _parse_motion(text, motion.end(), lines, path, hierarchy, scale)
     sequence = Sequence.from_frames(times, hierarchy.dofs, values, rate=1.0 / frame_time)
     return Motion(hierarchy, sequence, source=path, meta={"format": "bvh", "frame_time": frame_time})
 
@@ -238,7 +237,6 @@ def _parse_motion(text, start, lines, path, hierarchy, scale):
     if not frame_time >= MIN_FRAME_TIME or not math.isfinite(frame_time):
         raise FormatError(f"Frame Time {dt_text}: must be a finite number of seconds, at least 1 us",
                           path, lines.at(header.start(2)))
-    hierarchy.meta["frame_time"] = frame_time
     frames = int(frames_text)
     channels = len(hierarchy.dofs)
     body = text[header.end():]
@@ -260,7 +258,7 @@ def _parse_motion(text, start, lines, path, hierarchy, scale):
         if scale != 1.0:
             values[:, ~rotational] *= scale
     times = np.arange(frames) / (1.0 / frame_time)
-    return times, values
+    return times, values, frame_time
 
 
 def _check_rows(body, channels, first_line, path):
