@@ -138,7 +138,6 @@ def mirror(motion, axis="x", pairs=None):
         mirrored = Hierarchy(nodes, groups, dofs=h.dofs, name=h.name, units=h.units, meta=h.meta)
     except HierarchyError as error:
         raise EditError(f"mirror: {error}") from None
-    mirrored.pose = np.array([signs[d] * h.pose[h.dofs.index(nodes_of[d])] for d in h.dofs])
     return Motion(mirrored, _mirrored_sequence(motion.sequence, h, nodes_of, signs), motion.source, dict(motion.meta))
 
 

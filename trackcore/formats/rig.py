@@ -111,7 +111,7 @@ def translation_curve(motion, rig, joint):
     if any(np.any(t.modes[:-1] == SlopeMode.STEPPED) for t in tracks):
         return None
     times = np.unique(np.concatenate([t.times for t in tracks]))
-    pose = dict(zip(motion.hierarchy.dofs, motion.hierarchy.pose))
+    pose = dict(zip(motion.hierarchy.dofs, motion.hierarchy.rest_pose))
     values = np.tile(constant, (times.size, 1))
     tangents_in, tangents_out = np.zeros((times.size, 3)), np.zeros((times.size, 3))
     for name, axis in terms:
