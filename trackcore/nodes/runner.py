@@ -97,7 +97,7 @@ class Runner:
         hierarchy = generator.hierarchy
         self._dofs = list(generator.dofs)
         self.columns = hierarchy.dof_index(self._dofs)
-        self.pose = np.array(hierarchy.pose, dtype=float)
+        self.pose = np.array(hierarchy.rest_pose, dtype=float)
         self.skeleton = messages.skeleton(figure, hierarchy, rate)
 
     def run(self, stopped, duration=None):
