@@ -39,7 +39,7 @@ class PostureIK(Generator):
     )
 
     def start(self):
-        self._build(np.array(self.hierarchy.pose, dtype=float))
+        self._build(np.array(self.hierarchy.rest_pose, dtype=float))
 
     def set(self, **params):
         """Change parameters while running; a new ``root``, ``end`` or ``target`` makes a new chain from the

@@ -35,7 +35,7 @@ def test_device_moves_the_target_and_the_hand_follows_incrementally(humanoid):
     for frame in range(100):
         ik.step(0.5 + frame / 100, 0.01, {})
     assert ik.error() < 1e-6
-    pose = humanoid.pose.copy()
+    pose = humanoid.rest_pose.copy()
     pose[humanoid.dof_index(ik.dofs)] = ik.theta
     assert np.allclose(positions(humanoid, pose[None], ["r_hand"])[0, 0], ik.target[:3, 3], atol=1e-6)
     limits = humanoid.limits[humanoid.dof_index(ik.dofs)]

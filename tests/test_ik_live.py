@@ -25,7 +25,7 @@ def test_device_events_on_the_bus_move_the_hand_of_track_run_ik(broker, processe
         for message in subscriber.messages(5):
             if message.kind == "frame":
                 dofs = subscriber.skeletons["ik"]["dofs"]
-                pose = figure.pose.copy()
+                pose = figure.rest_pose.copy()
                 pose[figure.dof_index(dofs)] = messages.values_of(message)
                 return positions(figure, pose[None], ["r_hand"])[0, 0]
         raise AssertionError("no frame from track run ik")
