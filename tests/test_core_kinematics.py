@@ -176,20 +176,34 @@ def test_walking_with_the_root_switched_at_every_support_change_has_no_jump():
     assert positions[-1, figure.index("pelvis"), 2] > 1.0
 
 
-def test_node_matrices_of_the_object_view():
+def test_node_matrices_are_functions_of_the_skeleton_and_values():
     figure = biped()
-    figure.pose = np.array([0.3, -0.4, 0.2, 0.1, 0.5, -0.2])
+    pose = np.array([[0.3, -0.4, 0.2, 0.1, 0.5, -0.2]])
     knee = figure.index("l_knee.flexion")
-    parent = figure.parent[knee]
-    assert np.allclose(figure.local(knee) @ figure.local_inverse(knee), np.eye(4))
-    assert np.allclose(figure.world(parent) @ figure.local(knee), figure.world(knee))
-    assert np.allclose(figure.world(knee) @ figure.world_inverse(knee), np.eye(4))
-    before = figure.world("pelvis")
-    figure.set_motion_root("r_foot")
-    figure.pose = np.array([0.3, -0.4, 0.2, 0.6, 0.5, -0.2])  # the right hip moves
-    held = kinematics.forward(biped(), [[0.3, -0.4, 0.2, 0.1, 0.5, -0.2]])[0, figure.index("r_foot")]
-    assert np.allclose(figure.world("r_foot"), held)
-    assert not np.allclose(figure.world("pelvis"), before)
+    parent, foot, pelvis = figure.parent[knee], figure.index("r_foot"), figure.index("pelvis")
+    local, world = kinematics.local_matrices(figure, pose)[0], kinematics.forward(figure, pose)[0]
+    assert np.allclose(local[knee] @ kinematics.rigid_inverse(local[knee]), np.eye(4))
+    assert np.allclose(world[parent] @ local[knee], world[knee])
+    assert np.allclose(world[knee] @ kinematics.rigid_inverse(world[knee]), np.eye(4))
+    moved = np.array([[0.3, -0.4, 0.2, 0.6, 0.5, -0.2]])  # the right hip moves
+    rooted = kinematics.forward(figure, moved, root=kinematics.MotionRoot(foot, world[foot]))[0]
+    assert np.allclose(rooted[foot], world[foot]) and not np.allclose(rooted[pelvis], world[pelvis])
+
+
+def test_the_skeleton_is_a_plain_compiled_structure():
+    figure = biped()
+    assert not hasattr(figure, "pose") and not hasattr(figure, "motion_root")
+    for array in (figure.parent, figure.axis, figure.offset, figure.rest, figure.translational,
+                  figure.dof_of_node, figure.node_of_dof, figure.rotational, figure.rest_pose, figure.limits):
+        with pytest.raises(ValueError):
+            array[0] = 0
+    for listed in (figure.dofs, figure.nodes, figure.groups):
+        with pytest.raises(TypeError):
+            listed.append("one more")
+    with pytest.raises(TypeError):
+        figure.meta["height"] = 2.0
+    with pytest.raises(HierarchyError, match="hierarchy meta\\['live'\\]: a Hierarchy is not plain data"):
+        Hierarchy(figure.nodes, meta={"live": figure})
 
 
 def test_positions_of_chosen_nodes_are_their_world_translations():

@@ -10,6 +10,8 @@ a NEUTRAL carrying the offset followed by its chain of JOINTs. Its ``frame`` nod
 chain's last node) gives the joint's position and orientation to its children.
 """
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from enum import IntEnum
 from types import MappingProxyType
@@ -17,6 +19,7 @@ from types import MappingProxyType
 import numpy as np
 
 from trackcore.errors import HierarchyError
+from trackcore.metadata import FrozenList, frozen_map
 from trackcore.rotations import cardinal_axes
 
 
@@ -80,8 +83,8 @@ class Hierarchy:
     def __init__(self, nodes, groups=(), dofs=None, name="figure", units="", meta=None):
         self.name = name
         self.units = units
-        self.meta = dict(meta or {})
-        self.nodes = list(nodes)
+        self.meta = frozen_map(meta, "hierarchy meta", HierarchyError)
+        self.nodes = FrozenList(nodes)
         self._index = {}
         for i, node in enumerate(self.nodes):
             if node.name in self._index:
@@ -91,14 +94,16 @@ class Hierarchy:
                     f"node {node.name!r}: parent {node.parent!r} is not an earlier node")
             self._index[node.name] = i
         joints = [n.name for n in self.nodes if n.type == NodeType.JOINT]
-        self.dofs = list(dofs) if dofs is not None else joints
+        self.dofs = FrozenList(joints if dofs is None else dofs)
         if sorted(self.dofs) != sorted(joints):
             raise HierarchyError("dofs must name every JOINT node exactly once")
-        self.groups = list(groups)
+        self.groups = FrozenList(groups)
         self._group_index = {g.name: g for g in self.groups}
         self._compile()
-        self.motion_root = None
-        self.pose = np.zeros(len(self.dofs))
+        for array in (self.parent, self.type, self.offset, self.axis, self.translational, self.dof_of_node,
+                      self.rest, self.limits, self.node_of_dof, self.rotational, self.rest_pose, self.cardinal,
+                      self.axis_index, self.axis_sign, self.depth):
+            array.flags.writeable = False
 
     def _compile(self):
         n = len(self.nodes)
@@ -141,10 +146,11 @@ class Hierarchy:
         for i in range(n):
             if self.parent[i] >= 0:
                 self.depth[i] = self.depth[self.parent[i]] + 1
-        self.children = [[] for _ in range(n)]
+        children = [[] for _ in range(n)]
         for i, p in enumerate(self.parent):
             if p >= 0:
-                self.children[p].append(i)
+                children[p].append(i)
+        self.children = FrozenList(tuple(c) for c in children)
 
     # -- lookup -------------------------------------------------------------------
     def __len__(self):
@@ -208,31 +214,6 @@ class Hierarchy:
         return np.array([self.dof_of_node[i] for i in self.chain(root, end) if self.dof_of_node[i] >= 0],
                         dtype=np.int64)
 
-    # -- the node_3D object view -----------------------------------------------------
-    def local(self, name, values=None):
-        """Local direct matrix (to the parent) of a node at a pose (default: ``self.pose``)."""
-        from_pose = self.pose if values is None else values
-        from trackcore.kinematics import local_matrices
-        return local_matrices(self, np.asarray(from_pose)[None])[0, self.index(name)]
-
-    def local_inverse(self, name, values=None):
-        return rigid_inverse(self.local(name, values))
-
-    def world(self, name, values=None):
-        """Global direct matrix (to the world) of a node, honouring the motion root."""
-        from trackcore.kinematics import forward
-        pose = self.pose if values is None else values
-        return forward(self, np.asarray(pose)[None], root=self.motion_root)[0, self.index(name)]
-
-    def world_inverse(self, name, values=None):
-        return rigid_inverse(self.world(name, values))
-
-    def set_motion_root(self, name, values=None):
-        """Hold ``name``'s current world transform fixed and propagate the figure from it (None: from the world)."""
-        from trackcore.kinematics import MotionRoot
-        self.motion_root = None if name is None else MotionRoot(self.index(name), self.world(name, values))
-        return self.motion_root
-
     # -- serialization ----------------------------------------------------------------
     def to_dict(self):
         """Plain data (lists, floats, strings) for files and bus messages."""
@@ -282,8 +263,6 @@ class Hierarchy:
 
     def layout(self):
         """A short stable hash of the DOFs and the hierarchy (the bus's ``layout`` field)."""
-        import hashlib
-        import json
         text = json.dumps({"dofs": self.dofs, "nodes": self.to_dict()["nodes"]}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
