@@ -664,11 +664,11 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         keyed = page.evaluate("window.trackStudio.tracks()")
         chain = [n for n in humanoid.dofs if n.startswith(("r_shoulder", "r_elbow", "r_wrist"))]
         assert set(chain) <= set(keyed) and not any(n.startswith("l_") for n in keyed)
-        pose = np.array(humanoid.pose, dtype=float)
+        pose = np.array(humanoid.rest_pose, dtype=float)
         for name, track in keyed.items():
             pose[humanoid.dofs.index(name)] = track["v"][0]
         placed = kinematics.positions(humanoid, pose[None], ["r_hand"])[0, 0]
-        still = kinematics.positions(humanoid, np.array(humanoid.pose, float)[None], ["r_hand"])[0, 0]
+        still = kinematics.positions(humanoid, humanoid.rest_pose[None], ["r_hand"])[0, 0]
         assert placed[0] - still[0] > 0.08  # keyed where the Spaceball took the right hand
 
         page.locator("#ik-place").click()  # a target placed in the view: on the studio figure's right hip

@@ -152,7 +152,7 @@ def insert(session, sequence, message):
     present = [n for n in names if n in sequence.channels]
     if present:
         sequence = scoped.on_tracks(sequence, present, edit.insert_key, at)
-    pose = dict(zip(session.hierarchy.dofs, session.hierarchy.pose))
+    pose = dict(zip(session.hierarchy.dofs, session.hierarchy.rest_pose))
     sequence = add_tracks(sequence, at, {n: float(pose.get(n, 0.0)) for n in names if n not in sequence.channels})
     return Edit(_count(len(names), "insert key", "insert keys"), sequence)
 

@@ -73,7 +73,7 @@ class Studio:
         sequence = session.sequence
         return {**self.state(), "figure": self.figure,
                 "skeleton": messages.skeleton(self.figure, session.hierarchy, sequence.rate or 0.0),
-                "pose": [float(x) for x in session.hierarchy.pose], "modes": list(operations.MODES),
+                "pose": [float(x) for x in session.hierarchy.rest_pose], "modes": list(operations.MODES),
                 "tracks": protocol.tracks(sequence, sequence.names, session.history.current.originals),
                 "order": sequence.names, "live": None if self.live is None else self.live.describe()}
 
