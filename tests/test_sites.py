@@ -19,9 +19,9 @@ def test_info_lists_end_sites_with_their_joint_offset_and_first_position(bvh_dir
     assert [s["joint"] for s in sites] == ["RightFoot", "LeftFoot", "Head", "RightHand", "LeftHand"]
     motion = formats.read(source)
     h = motion.hierarchy
-    first = dof_values(h, motion.sequence, motion.sequence.times[:1])
+    world = kinematics.forward(h, dof_values(h, motion.sequence, motion.sequence.times[:1]))[0]
     for site in sites:
-        assert np.allclose(site["position"], h.world(site["name"], first[0])[:3, 3])
+        assert np.allclose(site["position"], world[h.index(site["name"]), :3, 3])
         assert np.allclose(site["offset"], h.node(site["name"]).offset)
     assert main(["info", str(source)]) == 0
     assert "LeftHand.end on LeftHand:" in capsys.readouterr().out
