@@ -63,7 +63,7 @@ class Studio:
     def open_copy(self, source):
         """Open a fresh copy of ``source`` (a name in ``sources``) through the Open field; return its path."""
         self.copies += 1
-        path = self.folder / f"{source}-{self.copies}.trk"
+        path = self.folder / f"{source}-{self.copies}{self.sources[source].suffix}"
         shutil.copy(self.sources[source], path)
         self.page.keyboard.press("Escape")
         self.page.locator("body").press("Control+o")
@@ -142,7 +142,8 @@ def start_studio(browser, folder, sources, *args, env=None):
 def studio(browser, bvh_dir, tmp_path_factory):
     folder = tmp_path_factory.mktemp("studio-page")
     sources = {"sparse": write(folder / "sparse.trk", sparse_motion(bvh_dir)),
-               "short": write(folder / "short.trk", short_motion(bvh_dir, 120))}
+               "short": write(folder / "short.trk", short_motion(bvh_dir, 120)),
+               "clip": write(folder / "clip.bvh", short_motion(bvh_dir, 600))}
     process, running = start_studio(browser, folder, sources, "sparse.trk")
     try:
         yield running
@@ -191,6 +192,10 @@ def test_dragging_a_key_value_then_saving_changes_that_key_only(studio):
     studio.page.get_by_test_id("save").click()
     studio.wait("!window.trackStudio.state().dirty")
     before, after = studio.sequence(studio.sources["sparse"]), studio.sequence(path)
+    pair = [studio.key_at(KNEE, i) for i in (4, 5)]  # a box around two keys selects them both
+    top, bottom = min(k["y"] for k in pair) - 12, max(k["y"] for k in pair) + 12
+    studio.drag((pair[0]["x"] - 6, top), (pair[1]["x"] + 6, bottom))
+    assert studio.state()["selectedKeys"] == [{"dof": KNEE, "index": 4}, {"dof": KNEE, "index": 5}]
     assert after.names == before.names and np.array_equal(after.times, before.times)
     for name in before.names:
         old, new = keys(before, name), keys(after, name)
@@ -391,7 +396,12 @@ def test_compress_and_correct_from_the_panel_equal_the_verbs(studio, tmp_path):
     path = studio.open_copy("short")
     page.locator("#add-floor").click()
     page.locator('.constraint[data-kind="floor"] input[data-field="height"]').fill("1.5")
-    page.locator("#effectors").fill("LeftFoot, LeftToeBase.end")
+    page.locator("#pick-effectors").click()  # the effectors picked in the 3D view
+    for node in ("LeftFoot.Xrotation", "LeftToeBase.end"):
+        where = page.evaluate(f"window.trackStudio.jointAt({node!r})")
+        page.mouse.click(where["x"], where["y"])
+    page.locator("#pick-effectors").click()
+    assert page.input_value("#effectors") == "LeftFoot, LeftToeBase.end"
     page.locator("#thickness").fill("0.5")
     page.get_by_test_id("correct").click()
     studio.wait("!document.getElementById('apply').disabled")
@@ -468,6 +478,35 @@ def test_twenty_random_edits_then_twenty_undos_give_back_the_original_and_redo_r
     saved = studio.sequence(path)
     for name, track in edited.items():
         assert keys(saved, name)[0].tolist() == track["t"] and keys(saved, name)[1].tolist() == track["v"]
+
+
+def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes_format(studio):
+    path = studio.open_copy("clip")  # a BVH file, 5 s
+    page = studio.page
+    assert studio.state()["file"] == path.name
+    assert scrub_dope(studio, 0.0) == 0.0
+    page.get_by_test_id("curves").press(" ")
+    studio.wait("window.trackStudio.state().playing")
+    began, wall = studio.state()["time"], time.monotonic()
+    page.wait_for_timeout(1000)
+    moved, elapsed = studio.state()["time"] - began, time.monotonic() - wall
+    assert 0.7 * elapsed < moved < 1.3 * elapsed  # real time, from the clock
+    page.select_option("#speed", "2")
+    began, wall = studio.state()["time"], time.monotonic()
+    page.wait_for_timeout(700)
+    moved, elapsed = studio.state()["time"] - began, time.monotonic() - wall
+    assert 1.4 * elapsed < moved < 2.6 * elapsed
+    studio.wait("window.trackStudio.state().time < 1.0", 15)  # past the end, back to the start: it loops
+    page.get_by_test_id("curves").press(" ")
+    studio.wait("!window.trackStudio.state().playing")
+    held = studio.state()["time"]
+    page.wait_for_timeout(300)
+    assert studio.state()["time"] == held
+    page.locator("body").press("Control+Shift+s")
+    page.locator("#file-path").fill("clip-copy.trk")
+    page.locator("#file-path").press("Enter")
+    studio.wait("window.trackStudio.state().file === 'clip-copy.trk'")
+    assert_same_keys(studio.sequence(studio.folder / "clip-copy.trk"), studio.sequence(path))
 
 
 def test_the_page_draws_what_the_core_computes(studio):

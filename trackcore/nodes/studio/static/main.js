@@ -316,6 +316,7 @@ $("save-as").addEventListener("click", () => askFile("save as", saveAs));
 $("undo").addEventListener("click", () => app.request({ op: "undo" }));
 $("redo").addEventListener("click", () => app.request({ op: "redo" }));
 $("play").addEventListener("click", togglePlay);
+$("speed").addEventListener("change", () => setTime(model.time));  // go on from here at the new speed
 $("frame").addEventListener("click", () => curves.frame());
 $("follow").addEventListener("change", (event) => { view.following = event.target.checked; view.changed = true; });
 $("fit").addEventListener("click", () => { view.fit(); view.changed = true; });

@@ -77,9 +77,15 @@ export class View3D {
     this.changed = true;
   }
 
+  /** Look at the middle of the figure's box, far enough to see all of it. */
   fit() {
     if (!this.figure) return;
-    this.camera.reset(this.figure.position(this.figure.root), this.figure.size);
+    const low = [Infinity, Infinity, Infinity], high = [-Infinity, -Infinity, -Infinity];
+    for (let i = 0; i < this.figure.model.count; i++) {
+      this.figure.position(i).forEach((v, k) => { low[k] = Math.min(low[k], v); high[k] = Math.max(high[k], v); });
+    }
+    const size = Math.max(high[0] - low[0], high[1] - low[1], high[2] - low[2]) || this.figure.size;
+    this.camera.reset(low.map((v, k) => (v + high[k]) / 2), size);
     this.fitted = true;
   }
 
@@ -110,25 +116,29 @@ export class View3D {
     return { x: ((x / w + 1) / 2) * this.canvas.clientWidth, y: ((1 - y / w) / 2) * this.canvas.clientHeight };
   }
 
-  /** Page pixels of a node of the edited figure (null if unknown). */
+  /** Page pixels of a node of the edited figure (null if unknown or outside the view). */
   jointAt(name) {
     const i = this.figure ? this.figure.node(name) : -1;
     if (i < 0) return null;
     const p = this.project(this.figure.position(i)), box = this.canvas.getBoundingClientRect();
-    return p && { x: box.left + p.x, y: box.top + p.y };
+    if (!p || p.x < 0 || p.y < 0 || p.x > box.width || p.y > box.height) return null;
+    return { x: box.left + p.x, y: box.top + p.y };
   }
 
-  /** The joint or effector of the edited figure nearest a click, within PICK_RADIUS (its node name). */
+  /** The joint or effector of the edited figure nearest a click, within PICK_RADIUS: its name (a joint's
+   * is its group's, as a person names it: "LeftFoot", drawn at its last node "LeftFoot.Xrotation"). */
   pick(clientX, clientY) {
     if (!this.figure) return null;
     const box = this.canvas.getBoundingClientRect(), x = clientX - box.left, y = clientY - box.top;
+    const names = this.figure.model.names, heads = new Map();
+    for (const group of this.figure.hierarchy.groups || []) heads.set(group.frame, names[group.nodes[0]]);
     let best = null, distance = PICK_RADIUS;
     for (const i of [...this.figure.joints, ...this.figure.effectors]) {
       const p = this.project(this.figure.position(i));
       const d = p ? Math.hypot(p.x - x, p.y - y) : Infinity;
       if (d < distance) {
         distance = d;
-        best = this.figure.model.names[i];
+        best = heads.get(i) || names[i];
       }
     }
     return best;
