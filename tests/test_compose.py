@@ -178,7 +178,7 @@ def test_cli_concat_and_blend(walk, bvh_dir, tmp_path, capsys):
     out = tmp_path / "four.trk"
     assert main(["concat", source, source, str(out), "--mode", "relative", "--repeat", "1", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["duration"] == pytest.approx(4 * walk.sequence.duration)
+    assert report["duration_s"] == pytest.approx(4 * walk.sequence.duration)
     four = formats.read(out).sequence
     assert four.duration == pytest.approx(4 * walk.sequence.duration)
     floor = ["Hips.Xposition", "Hips.Zposition"]
@@ -190,7 +190,7 @@ def test_cli_concat_and_blend(walk, bvh_dir, tmp_path, capsys):
     blended = tmp_path / "blend.trk"
     assert main(["blend", source, source, str(blended), "--overlap", "3:4", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["end"] == pytest.approx(3.0 + walk.sequence.duration)
+    assert report["end_s"] == pytest.approx(3.0 + walk.sequence.duration)
     motion = formats.read(blended)
     name = "LeftLeg.Xrotation"
     early = walk.sequence.times[walk.sequence.times < 2.9]

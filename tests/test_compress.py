@@ -135,12 +135,15 @@ def test_cli_compress_json(bvh_dir, tmp_path, capsys):
     assert again.sequence.key_count() == report["keys_after"]
 
 
-def test_cli_compress_to_bvh_with_the_papers_method(bvh_dir, tmp_path, capsys):
-    out = tmp_path / "walk.bvh"
+def test_cli_compress_with_the_papers_method_and_a_refusal_to_write_keys_as_bvh(bvh_dir, tmp_path, capsys):
+    out = tmp_path / "walk.trk"
     assert main(["compress", str(bvh_dir / "walk01_zxy.bvh"), str(out), "--method", "track1994",
                  "--metric", "area", "--tolerance", "0.2"]) == 0
     assert "keys" in capsys.readouterr().out
-    assert formats.read(out).sequence.times.size == formats.read(bvh_dir / "walk01_zxy.bvh").sequence.times.size
+    assert formats.read(out).sequence.key_count() < formats.read(bvh_dir / "walk01_zxy.bvh").sequence.key_count()
+    assert main(["compress", str(bvh_dir / "walk01_zxy.bvh"), str(tmp_path / "walk.bvh")]) == 2
+    err = capsys.readouterr().err
+    assert "not keys" in err and "write .trk" in err and not (tmp_path / "walk.bvh").exists()
 
 
 def test_cli_compress_errors_are_one_line(bvh_dir, tmp_path, capsys):

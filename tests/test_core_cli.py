@@ -1,6 +1,7 @@
 """The foundation verbs of `track`: info, positions, convert; help and errors; the humanoid."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -26,11 +27,14 @@ def track_json(capsys, *args):
 def test_info_json_fields(capsys, bvh_dir):
     info = track_json(capsys, "info", bvh_dir / "walk01_zxy.bvh", "--json")
     motion = bvh.read(bvh_dir / "walk01_zxy.bvh")
-    assert set(info) == {"figure", "joints", "dofs", "frames", "rate", "duration", "units", "tracks", "sites"}
+    assert set(info) == {"input", "figure", "joints", "dofs", "frames", "rate_hz", "frame_time_s", "start_s",
+                         "end_s", "duration_s", "units", "tracks", "sites"}
     assert info["joints"] == motion.hierarchy.joint_names and info["joints"][0] == "Hips"
     assert info["dofs"] == motion.hierarchy.dofs
-    assert info["frames"] == 101 and info["rate"] == pytest.approx(1 / 0.0416667)
-    assert info["duration"] == pytest.approx(100 * 0.0416667)
+    assert info["frames"] == 101 and info["rate_hz"] == pytest.approx(1 / 0.0416667)
+    assert info["frame_time_s"] == 0.0416667 and info["start_s"] == 0
+    assert info["end_s"] == info["duration_s"] == pytest.approx(100 * 0.0416667)
+    assert info["units"] == {"length": None}
     assert info["tracks"]["Hips.Zrotation"] == {"keys": 101}
 
 
@@ -50,7 +54,8 @@ def test_positions_of_a_bvh_and_its_trk_are_the_same_frames(capsys, bvh_dir, tmp
     capsys.readouterr()
     a = track_json(capsys, "positions", source, "--json", "--frames", "10:20")
     b = track_json(capsys, "positions", converted, "--json", "--frames", "10:20")
-    assert a["joints"] == b["joints"] and a["frames"] == b["frames"] == list(range(10, 20))
+    assert a["joints"] == b["joints"] and a["frame_numbers"] == b["frame_numbers"] == list(range(10, 20))
+    assert a["frames"] == 10 and a["times_s"] == b["times_s"]
     assert np.array_equal(np.array(a["positions"]), np.array(b["positions"]))
     motion = bvh.read(source)
     direct = kinematics.positions(motion.hierarchy, motion.sequence.frames()[1])[10:20]
@@ -59,7 +64,7 @@ def test_positions_of_a_bvh_and_its_trk_are_the_same_frames(capsys, bvh_dir, tmp
 
 def test_positions_csv_and_resampling(capsys, bvh_dir):
     assert main(["positions", str(bvh_dir / "simple_2joint.bvh"), "--csv", "--rate", "60"]) == 0
-    rows = capsys.readouterr().out.strip().splitlines()
+    rows = capsys.readouterr().out.strip().split("\r\n")
     assert rows[0] == "frame,time,Base.x,Base.y,Base.z,End.x,End.y,End.z"
     assert len(rows) == 1 + 3  # 0, 1/60, 2/60 s inside 0.0333 s
     first = [float(x) for x in rows[1].split(",")]
@@ -89,6 +94,10 @@ def test_every_verb_help_shows_an_example(verb):
     (["positions", "{bvh}", "--frames", "a:b"], "--frames"),
     (["convert", "{bvh}", "/nonexistent/dir/out.trk"], "cannot write"),
     (["positions", "{bvh}", "--rate", "-3"], "invalid positive value"),
+    (["positions", "{bvh}", "--rate", "inf"], "invalid positive value"),
+    (["positions", "{bvh}", "--rate", "1e9"], "GiB of memory"),
+    (["info", "{bvh}", "--scale", "nan"], "invalid positive value"),
+    (["convert", "{bvh}", "/"], "is a folder"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_user_errors_print_one_line_and_exit_2(bvh_dir, args, message):
@@ -158,3 +167,164 @@ def test_humanoid_exports_one_bvh_joint_per_anatomical_joint(humanoid, tmp_path)
     times, values = again.sequence.frames(again.hierarchy.dofs)
     b = kinematics.positions(again.hierarchy, values)
     assert np.abs(a - b).max() < 1e-6 * 1.75
+
+
+# -- nothing is lost ------------------------------------------------------------------------------
+
+def _writing_verbs(source, other, output):
+    """argv of every verb that writes a motion from ``source`` (and ``other``) to ``output``."""
+    return {
+        "convert": ["convert", source, output],
+        "compress": ["compress", source, output],
+        "edit": ["edit", source, output, "--at", "0", "--value", "1"],
+        "retime": ["retime", source, output, "--mode", "single", "--at", "0.0333333", "--to", "0.02"],
+        "concat": ["concat", other, source, output],
+        "blend": ["blend", other, source, output, "--overlap", "0:0.02"],
+    }
+
+
+@pytest.mark.parametrize("spelling", ["relative", "symlink", "hardlink"])
+@pytest.mark.parametrize("verb", sorted(_writing_verbs("", "", "")))
+def test_no_writing_verb_replaces_its_input(bvh_dir, tmp_path, monkeypatch, capsys, verb, spelling):
+    monkeypatch.chdir(tmp_path)
+    native.write(tmp_path / "a.trk", bvh.read(bvh_dir / "simple_2joint.bvh"))
+    (tmp_path / "other.trk").write_bytes((tmp_path / "a.trk").read_bytes())
+    output = {"relative": "./sub/../a.trk", "symlink": "link.trk", "hardlink": "hard.trk"}[spelling]
+    (tmp_path / "sub").mkdir()
+    if spelling == "symlink":
+        (tmp_path / "link.trk").symlink_to(tmp_path / "a.trk")
+    elif spelling == "hardlink":
+        os.link(tmp_path / "a.trk", tmp_path / "hard.trk")
+    before = (tmp_path / "a.trk").read_bytes()
+    assert main(_writing_verbs(str(tmp_path / "a.trk"), "other.trk", output)[verb]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("track: error: ") and "--in-place" in err[0]
+    assert (tmp_path / "a.trk").read_bytes() == before
+
+
+def test_in_place_replaces_the_input_atomically_keeping_its_permissions(bvh_dir, tmp_path, capsys):
+    source = tmp_path / "a.trk"
+    native.write(source, bvh.read(bvh_dir / "walk01_zxy.bvh"))
+    source.chmod(0o640)
+    keys = native.read(source).sequence.key_count()
+    assert main(["compress", str(source), str(source), "--in-place", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["input"] == report["output"] == str(source)
+    assert native.read(source).sequence.key_count() == report["keys_after"] < keys
+    assert source.stat().st_mode & 0o777 == 0o640
+    assert [p.name for p in tmp_path.iterdir()] == ["a.trk"]  # no temporary file left
+
+
+def test_what_bvh_cannot_hold_is_refused_naming_the_limit(bvh_dir, tmp_path, capsys):
+    source = str(bvh_dir / "simple_2joint.bvh")
+    assert main(["retime", source, str(tmp_path / "late.bvh"), "--mode", "shift", "--at", "0", "--to", "1",
+                 "--side", "after"]) == 2
+    err = capsys.readouterr().err
+    assert "start at 0 s" in err and "starts at 1 s" in err and ".trk" in err
+    assert not (tmp_path / "late.bvh").exists()
+    assert main(["retime", source, str(tmp_path / "late.trk"), "--mode", "shift", "--at", "0", "--to", "1",
+                 "--side", "after"]) == 0
+    assert native.read(tmp_path / "late.trk").sequence.start == pytest.approx(1.0)
+
+
+def test_convert_rate_resamples_a_trk_too(bvh_dir, tmp_path, capsys):
+    source = bvh_dir / "walk01_zxy.bvh"
+    report = track_json(capsys, "convert", source, tmp_path / "w.trk", "--rate", "12", "--json")
+    motion = native.read(tmp_path / "w.trk")
+    assert report["frames"] == motion.sequence.times.size == 51 and motion.sequence.rate == 12
+    assert np.allclose(np.diff(motion.sequence.times), 1 / 12)
+    original = bvh.read(source).sequence
+    assert np.allclose(motion.sequence.sample(motion.sequence.times), original.sample(motion.sequence.times))
+
+
+def test_bvh_written_by_convert_is_exact_or_has_the_precision_asked(bvh_dir, tmp_path, capsys):
+    source = bvh_dir / "walk01_zxy.bvh"
+    assert main(["convert", str(source), str(tmp_path / "exact.bvh")]) == 0
+    assert main(["convert", str(source), str(tmp_path / "small.bvh"), "--precision", "2"]) == 0
+    assert main(["convert", str(source), str(tmp_path / "x.trk"), "--precision", "2"]) == 2
+    assert "--precision applies to text formats" in capsys.readouterr().err
+    exact, small = (bvh.read(tmp_path / n).sequence for n in ("exact.bvh", "small.bvh"))
+    original = bvh.read(source).sequence
+    for name, channel in original.channels.items():
+        assert np.array_equal(exact.channels[name].values, channel.values)
+    assert (tmp_path / "small.bvh").stat().st_size < (tmp_path / "exact.bvh").stat().st_size
+
+
+@pytest.mark.parametrize("verb", ["concat", "blend", "plot"])
+def test_motions_of_different_figures_are_refused_unless_a_map_renames_them(bvh_dir, tmp_path, capsys, verb):
+    source = bvh_dir / "walk01_zxy.bvh"
+    renamed = tmp_path / "renamed.bvh"
+    renamed.write_text(source.read_text().replace("LeftUpLeg", "l_thigh"))
+    mapping = tmp_path / "map.toml"
+    mapping.write_text('[joints]\nl_thigh = "LeftUpLeg"\n')
+    def argv(second):
+        return [str(a) for a in {
+            "concat": ["concat", source, second, tmp_path / "out.trk"],
+            "blend": ["blend", source, second, tmp_path / "out.trk", "--overlap", "1:2"],
+            "plot": ["plot", source, "--compare", second, "--out", tmp_path / "out.png"]}[verb]]
+
+    assert main(argv(renamed)) == 2
+    err = capsys.readouterr().err
+    assert "not the same figure" in err and "'LeftUpLeg'" in err and "'l_thigh'" in err
+    assert not list(tmp_path.glob("out.*"))
+    assert main(argv(renamed) + ["--map", str(mapping)]) == 0
+    assert main(argv(bvh_dir / "cmu_01_01.bvh")) == 2  # CMU after walk01: other joints, other orders
+    assert "not the same figure" in capsys.readouterr().err
+
+
+def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bvh_dir, tmp_path, monkeypatch,
+                                                                            capsys):
+    import errno
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    source = str(bvh_dir / "simple_2joint.bvh")
+    for name in ("o.bvh", "o.trk", "o.csv"):
+        (tmp_path / name).write_text("old")
+        monkeypatch.setattr(os, "fsync", full)
+        code = main(["convert", source, str(tmp_path / name)])
+        monkeypatch.undo()
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and "No space left on device" in err[0] and name in err[0]
+        assert (tmp_path / name).read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.bvh", "o.csv", "o.trk"]
+
+
+# -- one interface --------------------------------------------------------------------------------
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == "track (trackcore) 0.1.0"
+
+
+def _options(verb):
+    parser = build_parser()
+    sub = parser._subparsers._group_actions[0].choices[verb]
+    return {o for action in sub._actions for o in action.option_strings}
+
+
+def test_one_spelling_per_option():
+    verbs = sorted(build_parser()._subparsers._group_actions[0].choices)
+    for verb in verbs:
+        options = _options(verb)
+        assert "--json" in options, verb
+        assert not options & {"--dof", "--tracks", "--output", "--file"}, verb
+
+
+def test_json_never_holds_nan_or_infinity_and_csv_quotes_as_rfc_4180(tmp_path, capsys):
+    from trackcore.commands._common import print_json
+    from trackcore.formats import csv
+    from trackcore.sequence import Motion, Sequence
+
+    print_json({"a": float("nan"), "b": [np.inf, 1.5], "c": np.array([1.0, -np.inf]), "d": np.float64(2)})
+    assert json.loads(capsys.readouterr().out) == {"a": None, "b": [None, 1.5], "c": [1.0, None], "d": 2.0}
+    names = ['plain', 'with,comma', 'with "quote"', "line\nbreak"]
+    motion = Motion(None, Sequence.from_frames([0.0, 0.5], names, np.arange(8.0).reshape(2, 4), rate=2))
+    csv.write(tmp_path / "t.csv", motion)
+    import csv as stdlib_csv
+    with open(tmp_path / "t.csv", newline="") as handle:
+        rows = list(stdlib_csv.reader(handle))
+    assert rows[0] == ["time", *names] and rows[2] == ["0.5", "4", "5", "6", "7"]
+    assert (tmp_path / "t.csv").read_bytes().startswith(b'time,plain,"with,comma","with ""quote""","line\nbreak"\r\n')

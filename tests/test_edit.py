@@ -143,7 +143,7 @@ def test_a_mocap_edit_changes_one_key_only(walk):
 def test_cli_edit_sets_degrees_and_writes_the_file(walk, bvh_dir, tmp_path, capsys):
     out = tmp_path / "edited.trk"
     at = float(walk.sequence.times[60])
-    code = main(["edit", str(bvh_dir / "walk01_zxy.bvh"), str(out), "--dof", "LeftLeg.Xrotation",
+    code = main(["edit", str(bvh_dir / "walk01_zxy.bvh"), str(out), "--dofs", "LeftLeg.Xrotation",
                  "--at", repr(at), "--value", "30", "--json"])
     assert code == 0
     report = json.loads(capsys.readouterr().out)
@@ -155,14 +155,14 @@ def test_cli_edit_sets_degrees_and_writes_the_file(walk, bvh_dir, tmp_path, caps
 def test_cli_insert_and_remove(bvh_dir, tmp_path, capsys):
     source = str(bvh_dir / "walk01_zxy.bvh")
     removed = tmp_path / "removed.trk"
-    assert main(["edit", source, str(removed), "--dof", "LeftLeg.Xrotation", "--at", "0.52", "--remove"]) == 2
+    assert main(["edit", source, str(removed), "--dofs", "LeftLeg.Xrotation", "--at", "0.52", "--remove"]) == 2
     motion = formats.read(source)
     at = float(motion.sequence.times[30])
-    assert main(["edit", source, str(removed), "--dof", "LeftLeg.Xrotation", "--at", repr(at), "--remove",
+    assert main(["edit", source, str(removed), "--dofs", "LeftLeg.Xrotation", "--at", repr(at), "--remove",
                  "--json"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["keys_after"] == motion.sequence.key_count() - 1
     inserted = tmp_path / "inserted.trk"
-    assert main(["edit", str(removed), str(inserted), "--dof", "LeftLeg.Xrotation", "--at", repr(at),
+    assert main(["edit", str(removed), str(inserted), "--dofs", "LeftLeg.Xrotation", "--at", repr(at),
                  "--insert", "--insert-value", "10"]) == 0
     assert formats.read(inserted).sequence.track("LeftLeg.Xrotation")(at) == pytest.approx(np.radians(10.0))
 
@@ -170,7 +170,7 @@ def test_cli_insert_and_remove(bvh_dir, tmp_path, capsys):
 def test_cli_user_errors_are_one_line_exit_2(bvh_dir, tmp_path, capsys):
     source = str(bvh_dir / "walk01_zxy.bvh")
     out = tmp_path / "never.trk"
-    code = main(["edit", source, str(out), "--dof", "NoSuch.Xrotation", "--at", "0", "--value", "1"])
+    code = main(["edit", source, str(out), "--dofs", "NoSuch.Xrotation", "--at", "0", "--value", "1"])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("track: error:") and len(err.strip().splitlines()) == 1
     assert not out.exists()

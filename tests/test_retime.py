@@ -161,7 +161,7 @@ def test_cli_retime(bvh_dir, tmp_path, capsys):
     assert main(["retime", source, str(out), "--mode", "shift", "--at", repr(at), "--to", repr(at + 0.25),
                  "--side", "after", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["duration_after"] == pytest.approx(motion.sequence.duration + 0.25)
+    assert report["duration_after_s"] == pytest.approx(motion.sequence.duration + 0.25)
     assert formats.read(out).sequence.end == pytest.approx(motion.sequence.end + 0.25)
     code = main(["retime", source, str(out), "--mode", "shift", "--at", repr(at), "--to", repr(at - 0.25),
                  "--side", "after"])

@@ -297,7 +297,7 @@ def test_track_walk_takes_parameters_from_a_file_and_names_it_in_errors(tmp_path
     params = tmp_path / "walk.toml"
     params.write_text("step_length = 1.1\nknee_gain = 1.2\n")
     assert cli.main(["walk", str(tmp_path / "w.trk"), "--params", str(params), "--duration", "0.5", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["cycle"] == pytest.approx(1.1 * 1.346, rel=1e-3)
+    assert json.loads(capsys.readouterr().out)["cycle_s"] == pytest.approx(1.1 * 1.346, rel=1e-3)
     params.write_text("knee_gain = 9\n")
     assert cli.main(["walk", str(tmp_path / "w.trk"), "--params", str(params)]) == 2
     err = capsys.readouterr().err.strip()

@@ -2,7 +2,9 @@
 
 Each verb is a module in `trackcore.commands` defining `VERB`, `HELP`, `EXAMPLE`,
 `add_arguments(parser)` and `run(args) -> int`; modules are discovered, so a verb is
-added by adding its module. User errors print `track: error: ...` and exit 2.
+added by adding its module. User errors print `track: error: ...` and exit 2; so do the
+failures of the system a user causes (a path that cannot be written, a full disk, too
+little memory), which are no program error.
 """
 
 import argparse
@@ -11,7 +13,7 @@ import pkgutil
 import re
 import sys
 
-from trackcore import commands
+from trackcore import __version__, commands
 from trackcore.errors import TrackError
 
 
@@ -34,6 +36,7 @@ def build_parser():
         description="Design and correct the motion of articulated figures.",
         epilog="example: track demo --out ./track-demo",
     )
+    parser.add_argument("--version", action="version", version=f"track (trackcore) {__version__}")
     verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
     for module in _verb_modules():
         sub = verbs.add_parser(
@@ -57,12 +60,21 @@ def main(argv=None):
     try:
         return args.run(args) or 0
     except TrackError as error:
-        print(f"track: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
+        return _error(error)
     except BrokenPipeError:
         return 0
+    except OSError as error:
+        where = f"{error.filename}: " if error.filename else ""
+        return _error(f"{where}{error.strerror or error}")
+    except MemoryError:
+        return _error("not enough memory for this (try a lower --rate or a shorter span)")
+    except KeyboardInterrupt:
+        return 130
+
+
+def _error(message):
+    print(f"track: error: {message}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

@@ -1,7 +1,10 @@
-"""Helpers shared by the verbs: reading a motion with options, printing JSON, frame ranges."""
+"""Helpers shared by the verbs: options spelled once, reading and writing motions safely, JSON, frame ranges."""
 
 import json
+import math
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -9,10 +12,72 @@ from trackcore import formats
 from trackcore.errors import ParameterError
 
 
-def add_scale(parser):
-    parser.add_argument("--scale", type=float, default=1.0,
-                        help="multiply BVH lengths by this factor on reading (BVH declares no unit)")
+# -- argparse types -------------------------------------------------------------------------------
 
+def positive(value):
+    """argparse type: a positive finite number."""
+    number = float(value)
+    if not (number > 0 and math.isfinite(number)):
+        raise ValueError(value)
+    return number
+
+
+def finite(value):
+    """argparse type: a finite number."""
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(value)
+    return number
+
+
+def digits(value):
+    """argparse type: a number of digits after the point, 0 to 17."""
+    number = int(value)
+    if not 0 <= number <= 17:
+        raise ValueError(value)
+    return number
+
+
+def names(value):
+    """argparse type: comma-separated names (spaces around them ignored)."""
+    found = [name.strip() for name in value.split(",") if name.strip()]
+    if not found:
+        raise ValueError(value)
+    return found
+
+
+# -- options spelled the same way in every verb ---------------------------------------------------
+
+def add_scale(parser):
+    parser.add_argument("--scale", type=positive, default=1.0,
+                        help="multiply BVH lengths by this positive factor on reading (BVH declares no unit)")
+
+
+def add_dofs(parser, help):
+    parser.add_argument("--dofs", type=names, action="extend", metavar="A,B", help=help)
+
+
+def add_output(parser, name="output", help="where to write the result (.bvh, .trk or .csv, by extension)"):
+    """The output path, and the options every writing verb shares."""
+    parser.add_argument(name, help=f"{help}; written atomically, never over an input unless --in-place")
+    parser.add_argument("--in-place", action="store_true",
+                        help="allow the output to be one of the inputs (replaced atomically)")
+    parser.add_argument("--precision", type=digits, metavar="N",
+                        help=".bvh and .csv: N digits after the point (default: exact, the shortest text "
+                             "that reads back as the same number)")
+
+
+def add_map(parser):
+    parser.add_argument("--map", metavar="FILE",
+                        help='a TOML or JSON file whose [joints] table renames the second motion\'s joints to '
+                             'the first\'s: name_in_second = "name_in_first"')
+
+
+def add_json(parser, help="print the result as JSON"):
+    parser.add_argument("--json", action="store_true", help=help)
+
+
+# -- reading and writing --------------------------------------------------------------------------
 
 def read_motion(path, scale=1.0):
     """Read any motion file; the BVH scale applies to .bvh files only."""
@@ -21,11 +86,89 @@ def read_motion(path, scale=1.0):
     return formats.read(path)
 
 
+def read_pair(args):
+    """The verb's ``first`` and ``second`` motions, the second renamed by ``--map``; refused unless they
+    are of one figure (the first difference is named)."""
+    from trackcore.same_figure import read_joint_map, require_same_figure
+
+    mapping = read_joint_map(args.map) if getattr(args, "map", None) else None
+    first, second = read_motion(args.first), read_motion(args.second)
+    return first, require_same_figure(first, second, (args.first, args.second), mapping)
+
+
+def check_output(output, inputs, in_place=False, keys=False):
+    """Refuse an output that is a folder, or the same file as an input however it is spelled
+    (relative path, symbolic or hard link), unless ``in_place``; with ``keys``, one whose format
+    cannot hold keys. Call it before the work."""
+    output = Path(output)
+    if output.is_dir():
+        raise ParameterError(f"{output}: is a folder; give a file name to write")
+    lost = formats.cannot_hold(formats.format_for(output), keys=keys) if keys else None
+    if lost:
+        raise ParameterError(f"{output}: {lost}")
+    if not output.exists() or in_place:
+        return
+    for given in inputs:
+        try:
+            same = os.path.samefile(output, given)
+        except OSError:
+            continue
+        if same:
+            raise ParameterError(f"{output}: is the input {given}; give another output, or --in-place "
+                                 "to replace the input")
+
+
+def write_motion(args, motion, output=None, keys=False, timing=True, **options):
+    """Write ``motion`` to the verb's output with its --precision, refusing what the format cannot hold.
+
+    ``keys``: the result's keys are the point (compression), so a format that samples frames is refused;
+    ``timing``: a start time the format cannot hold is refused (False: the verb documents that it starts
+    such a file at 0 s).
+    """
+    output = args.output if output is None else output
+    fmt = formats.format_for(output)
+    lost = formats.cannot_hold(fmt, motion.sequence if timing else None, keys)
+    if lost:
+        raise ParameterError(f"{output}: {lost}")
+    precision = getattr(args, "precision", None)
+    if precision is not None:
+        if not getattr(fmt, "text", False):
+            raise ParameterError(f"{output}: --precision applies to text formats (.bvh, .csv); "
+                                 f"{fmt.name} keeps every number exactly")
+        options["precision"] = precision
+    formats.write(output, motion, **options)
+
+
+# -- printing -------------------------------------------------------------------------------------
+
+def json_safe(value):
+    """``value`` with numpy data made plain and every NaN or infinity made None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
+            value = np.where(np.isfinite(value), value.astype(object), None)
+        return value.tolist()
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def print_json(data):
-    json.dump(data, sys.stdout, separators=(",", ":"), default=formats.plain)
+    json.dump(json_safe(data), sys.stdout, separators=(",", ":"), allow_nan=False)
     sys.stdout.write("\n")
 
 
+def length_units(hierarchy):
+    """The ``units`` map of a verb's JSON: the figure's length unit (None when the file declares none)."""
+    return {"length": hierarchy.units or None}
+
+
+# -- frames ---------------------------------------------------------------------------------------
 
 def frame_range(text, count):
     """Frame numbers selected by ``A:B`` (B excluded, either omitted) or a single ``A``."""
@@ -41,11 +184,3 @@ def frame_range(text, count):
     if not -count <= frame < count:
         raise ParameterError(f"--frames {frame}: the motion has {count} frames")
     return np.arange(count)[[frame]]
-
-
-def positive(value):
-    """argparse type: a positive float."""
-    number = float(value)
-    if not number > 0:
-        raise ValueError(value)
-    return number

@@ -1,29 +1,34 @@
 """`track blend`: go smoothly from one motion to another over an overlap."""
 
+from trackcore.commands._common import (add_json, add_map, add_output, check_output, positive, print_json,
+                                        read_pair, write_motion)
+
 VERB = "blend"
 HELP = ("blend A into B: B starts at T0 and over T0..T1 the result goes from A to B with the weight "
         "3u^2 - 2u^3 (rotations by the shorter arc); before T0 it is A, after T1 it is B. Both motions "
-        "go through the Euler filter first")
+        "go through the Euler filter first. A and B must be of one figure (or --map renames B's joints)")
 EXAMPLE = "track blend walk.bvh run.bvh walk-run.trk --overlap 3.5:4.0"
+DEFAULT_TOLERANCE_DEG = 0.01  # the zone's keys within a hundredth of a degree of the blended curve
 
 
 def add_arguments(parser):
     parser.add_argument("first", help="motion A")
     parser.add_argument("second", help="motion B")
-    parser.add_argument("output", help="where to write the result")
+    add_output(parser)
     parser.add_argument("--overlap", required=True, metavar="T0:T1", help="the blend zone, in A's seconds")
     parser.add_argument("--mode", choices=("absolute", "relative"), default="absolute",
                         help="relative: B's root floor-plane translation and yaw start from A's at T0")
-    parser.add_argument("--tolerance", type=float, default=1e-4,
-                        help="largest error of the zone's keys (radians or file units, default 1e-4)")
+    parser.add_argument("--tolerance", type=positive, default=DEFAULT_TOLERANCE_DEG,
+                        help="largest error of the zone's keys: degrees for rotations, file units for the "
+                             f"other tracks (default {DEFAULT_TOLERANCE_DEG})")
     parser.add_argument("--no-euler-filter", action="store_true", help="blend the rotation tracks as they are")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_map(parser)
+    add_json(parser)
 
 
 def run(args):
-    import json
+    import math
 
-    from trackcore import formats
     from trackcore.compose import blend, root_heading, rotational_tracks
     from trackcore.errors import ParameterError
     from trackcore.euler import euler_filter
@@ -32,20 +37,25 @@ def run(args):
         start, end = (float(x) for x in args.overlap.split(":"))
     except ValueError:
         raise ParameterError(f"--overlap takes T0:T1 in seconds, not {args.overlap!r}") from None
-    if not args.tolerance > 0:
-        raise ParameterError("--tolerance must be positive")
-    first, second = formats.read(args.first), formats.read(args.second)
+    if not (math.isfinite(start) and math.isfinite(end)):
+        raise ParameterError(f"--overlap {args.overlap}: both ends must be finite numbers of seconds")
+    check_output(args.output, [args.first, args.second], args.in_place)
+    first, second = read_pair(args)
     a, b = first.sequence, second.sequence
     if not args.no_euler_filter:
         a, b = euler_filter(a, first.hierarchy), euler_filter(b, second.hierarchy)
+    rotational = rotational_tracks(first.hierarchy, a.names)
+    tolerance = {n: math.radians(args.tolerance) if n in rotational else args.tolerance
+                 for n in set(a.names) | set(b.names)}
     heading = root_heading(first.hierarchy)
-    result = blend(a, b, start, end, rotational=rotational_tracks(first.hierarchy, a.names),
-                   tolerance=args.tolerance, mode=args.mode, tracks=[n for n in heading if n], heading=heading)
-    formats.write(args.output, first.replace(sequence=result))
-    figures = {"output": args.output, "mode": args.mode, "overlap": [start, end], "start": result.start, "end": result.end,
-               "duration": result.duration, "keys": result.key_count()}
+    result = blend(a, b, start, end, rotational=rotational, tolerance=tolerance, mode=args.mode,
+                   tracks=[n for n in heading if n], heading=heading)
+    write_motion(args, first.replace(sequence=result))
+    figures = {"input": [args.first, args.second], "output": args.output, "mode": args.mode,
+               "overlap_s": [start, end], "tolerance_deg": args.tolerance, "start_s": result.start,
+               "end_s": result.end, "duration_s": result.duration, "keys": result.key_count()}
     if args.json:
-        print(json.dumps(figures))
+        print_json(figures)
     else:
         print(f"blend over {start:g}..{end:g} s: {result.duration:g} s, {figures['keys']} keys; wrote {args.output}")
     return 0

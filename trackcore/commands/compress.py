@@ -1,5 +1,7 @@
 """`track compress`: fewer keys within a bound, for one file or a whole library."""
 
+from trackcore.commands._common import add_json, add_output, check_output, print_json, write_motion
+
 VERB = "compress"
 HELP = ("compress the tracks of a motion file (or of every .bvh/.trk below a directory) to few keys "
         "within a tolerance; prints keys before/after and the errors")
@@ -8,7 +10,7 @@ EXAMPLE = "track compress walk.bvh walk.trk --tolerance 1% --metric position --j
 
 def add_arguments(parser):
     parser.add_argument("input", help="a .bvh or .trk file, or a directory of them")
-    parser.add_argument("output", help="the file to write (any motion format), or a directory")
+    add_output(parser, help="the .trk file to write (a format holding keys), or a directory")
     parser.add_argument("--tolerance", default="1%",
                         help="position metric: a length in file units or a percentage of the body height "
                              "(default 1%%); max/area metrics: degrees for rotations, file units for lengths")
@@ -19,11 +21,10 @@ def add_arguments(parser):
                         help="refit: split at the worst sample, least-squares slopes (default); "
                              "track1994: the paper's linear subsets and middle splits")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes for a directory (default: all cores)")
-    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    add_json(parser, "print the figures as JSON")
 
 
 def run(args):
-    import json
     import sys
     import time
     from pathlib import Path
@@ -35,14 +36,17 @@ def run(args):
 
         if args.jobs is not None and args.jobs < 1:
             raise ParameterError("--jobs must be at least 1")
+        if args.in_place or args.precision is not None:
+            raise ParameterError("--in-place and --precision apply to one file, not a folder (which is written "
+                                 "as .trk files beside each other)")
         results = compress_library(args.input, args.output, args.tolerance, args.method, args.metric,
                                    args.jobs, None if args.json else ProgressBar(sys.stderr))
         failed = [r for r in results if r.status != "ok"]
         for r in failed:
             print(f"track: skipped {r.input}: {r.error}", file=sys.stderr)
         if args.json:
-            print(json.dumps({"files": [r.as_dict() for r in results], "count": len(results),
-                              "failed": len(failed)}))
+            print_json({"input": args.input, "output": args.output, "files": [r.as_dict() for r in results],
+                        "count": len(results), "failed": len(failed)})
         else:
             print(summary_table(results))
         return 1 if failed else 0
@@ -50,16 +54,17 @@ def run(args):
     from trackcore import formats
     from trackcore.compress import compress_motion, resolve_tolerance
 
+    check_output(args.output, [args.input], args.in_place, keys=True)
     started = time.perf_counter()
     motion = formats.read(args.input)
     bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, args.tolerance, args.metric)
     compressed, report = compress_motion(motion, bound, args.method, args.metric)
-    formats.write(args.output, compressed)
+    write_motion(args, compressed, keys=True)
     figures = {"input": args.input, "output": args.output, "method": args.method, "metric": args.metric,
                "tolerance": args.tolerance, **report.summary(motion.hierarchy),
-               "seconds": round(time.perf_counter() - started, 4)}
+               "elapsed_s": round(time.perf_counter() - started, 4)}
     if args.json:
-        print(json.dumps(figures))
+        print_json(figures)
     else:
         print(f"{args.input} -> {args.output}: {figures['keys_before']} keys -> {figures['keys_after']} "
               f"(kept {figures['kept_ratio']:.1%})")
@@ -70,6 +75,7 @@ def run(args):
             print(f"  other tracks: max {figures['max_value_error_units']:.4g}, "
                   f"mean {figures['mean_value_error_units']:.4g} (file units)")
         if figures["max_position_error"] is not None:
-            print(f"  joint position error: max {figures['max_position_error']:.4g} "
-                  f"({figures['max_position_error'] / figures['body_height']:.2%} of the body height)")
+            share = (f" ({figures['max_position_error'] / figures['body_height']:.2%} of the body height)"
+                     if figures["body_height"] else "")
+            print(f"  joint position error: max {figures['max_position_error']:.4g}{share}")
     return 0

@@ -1,33 +1,28 @@
 """`track edit`: insert, remove or change a key of one track or of every track at an instant."""
 
+from trackcore.commands._common import (add_dofs, add_json, add_output, check_output, finite, print_json,
+                                        read_motion, write_motion)
+
 VERB = "edit"
 HELP = ("edit the key at an instant: set its value, slope or slope mode, insert a key (value taken from "
-        "the curve unless given) or remove it; on the tracks named by --dof, else on every track keyed "
+        "the curve unless given) or remove it; on the tracks named by --dofs, else on every track keyed "
         "there. Values in degrees for rotations, slopes in degrees (or units) per second")
-EXAMPLE = "track edit walk.bvh walk-edited.trk --dof LeftKnee.Xrotation --at 1.25 --value 40"
+EXAMPLE = "track edit walk.bvh walk-edited.trk --dofs LeftKnee.Xrotation --at 1.25 --value 40"
 
 
 def add_arguments(parser):
-    parser.add_argument("file", help="the motion file to edit")
-    parser.add_argument("output", help="where to write the edited motion")
-    parser.add_argument("--dof", action="append", help="a track to edit (repeat, or separate by commas); "
-                                                        "default: every track keyed at --at")
-    parser.add_argument("--at", type=float, required=True, help="the key's time in seconds")
+    parser.add_argument("input", help="the motion file to edit")
+    add_output(parser, help="where to write the edited motion")
+    add_dofs(parser, "tracks to edit, separated by commas (default: every track keyed at --at)")
+    parser.add_argument("--at", type=finite, required=True, help="the key's time in seconds")
     what = parser.add_mutually_exclusive_group(required=True)
-    what.add_argument("--value", type=float, help="set the key's value")
-    what.add_argument("--slope", type=float, help="set the key's slope (the key becomes FREE)")
+    what.add_argument("--value", type=finite, help="set the key's value")
+    what.add_argument("--slope", type=finite, help="set the key's slope (the key becomes FREE)")
     what.add_argument("--mode", help="set the slope mode: cardinal, clamped, flat, linear, free, stepped")
     what.add_argument("--insert", action="store_true", help="insert a key (with --insert-value to give its value)")
     what.add_argument("--remove", action="store_true", help="remove the key")
-    parser.add_argument("--insert-value", type=float, help="the value of an inserted key (default: the curve's)")
-    parser.add_argument("--json", action="store_true", help="print what was edited as JSON")
-
-
-def dof_list(options):
-    """Track names from repeated and comma-separated options (None when none given)."""
-    if not options:
-        return None
-    return [name.strip() for option in options for name in option.split(",") if name.strip()]
+    parser.add_argument("--insert-value", type=finite, help="the value of an inserted key (default: the curve's)")
+    add_json(parser, "print what was edited as JSON")
 
 
 def display_scale(hierarchy, name):
@@ -40,14 +35,13 @@ def display_scale(hierarchy, name):
 
 
 def run(args):
-    import json
-
-    from trackcore import edit, formats
+    from trackcore import edit
     from trackcore.errors import EditError
 
-    motion = formats.read(args.file)
+    check_output(args.output, [args.input], args.in_place)
+    motion = read_motion(args.input)
     sequence, hierarchy = motion.sequence, motion.hierarchy
-    dofs = dof_list(args.dof)
+    dofs = args.dofs
     if args.insert_value is not None and not args.insert:
         raise EditError("--insert-value goes with --insert")
     if args.insert:
@@ -68,12 +62,12 @@ def run(args):
             edited, action = edit.set_value(sequence, args.at, scaled, names or None), "value"
         else:
             edited, action = edit.set_slope(sequence, args.at, scaled, names or None), "slope"
-    formats.write(args.output, motion.replace(sequence=edited))
+    write_motion(args, motion.replace(sequence=edited))
     changed = [n for n in edited.names if n in sequence.channels and _differs(sequence, edited, n)]
-    result = {"output": args.output, "action": action, "at": args.at, "tracks": changed,
+    result = {"input": args.input, "output": args.output, "action": action, "at_s": args.at, "tracks": changed,
               "keys_before": sequence.key_count(), "keys_after": edited.key_count()}
     if args.json:
-        print(json.dumps(result))
+        print_json(result)
     else:
         print(f"{action} at {args.at:g} s on {len(changed)} track(s); {result['keys_before']} -> "
               f"{result['keys_after']} keys; wrote {args.output}")

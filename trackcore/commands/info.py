@@ -2,21 +2,28 @@
 
 import numpy as np
 
-from trackcore.commands._common import add_scale, print_json, read_motion
+from trackcore.commands._common import add_json, add_scale, length_units, print_json, read_motion
 
 VERB = "info"
-HELP = "show the figure, joints, DOFs, frames, rate and keys of a motion file"
+HELP = "show the figure, joints, sites, DOFs, frames, start, end, frame time, rate and keys of a motion file"
 EXAMPLE = "track info walk.bvh --json --keys"
 
 
 def add_arguments(parser):
-    parser.add_argument("file", help="a .bvh or .trk file")
-    parser.add_argument("--json", action="store_true", help="machine-readable output")
+    parser.add_argument("input", help="a .bvh or .trk file")
+    add_json(parser, "machine-readable output")
     parser.add_argument("--keys", action="store_true", help="with --json: every track's key times, values, slopes")
     add_scale(parser)
 
 
-def describe(motion, keys=False):
+def frame_time(motion):
+    """Seconds per frame: the file's own (BVH), else one over the nominal rate (None without a rate)."""
+    if motion.meta.get("frame_time"):
+        return float(motion.meta["frame_time"])
+    return 1.0 / motion.sequence.rate if motion.sequence.rate else None
+
+
+def describe(motion, path, keys=False):
     """The info record of a motion (the JSON contract of `track info --json`)."""
     h, seq = motion.hierarchy, motion.sequence
     tracks = {}
@@ -25,9 +32,10 @@ def describe(motion, keys=False):
         if keys:
             item.update(t=seq.times[ch.index], v=ch.values, s=ch.slopes)
         tracks[name] = item
-    return {"figure": h.name, "joints": h.joint_names, "dofs": list(h.dofs),
-            "frames": int(seq.frame_times().size), "rate": seq.rate, "duration": seq.duration,
-            "units": h.units, "tracks": tracks, "sites": sites(motion)}
+    return {"input": str(path), "figure": h.name, "joints": h.joint_names, "dofs": list(h.dofs),
+            "frames": int(seq.frame_times().size), "rate_hz": seq.rate, "frame_time_s": frame_time(motion),
+            "start_s": seq.start, "end_s": seq.end, "duration_s": seq.duration, "units": length_units(h),
+            "tracks": tracks, "sites": sites(motion)}
 
 
 def sites(motion):
@@ -50,16 +58,19 @@ def sites(motion):
 
 
 def run(args):
-    motion = read_motion(args.file, args.scale)
-    info = describe(motion, args.keys)
+    motion = read_motion(args.input, args.scale)
+    info = describe(motion, args.input, args.keys)
     if args.json:
         print_json(info)
         return 0
-    rate = f"{info['rate']:.6g} Hz" if info["rate"] else "no nominal rate"
     keys = sum(t["keys"] for t in info["tracks"].values())
-    print(f"{args.file}: figure {info['figure']!r}")
-    print(f"  {len(info['joints'])} joints, {len(info['dofs'])} DOFs, units: {info['units'] or 'not declared'}")
-    print(f"  {info['frames']} frames at {rate}, {info['duration']:.3f} s")
+    timing = f"frame time {info['frame_time_s']:.9g} s ({info['rate_hz']:.6g} Hz)" if info["rate_hz"] \
+        else "no nominal rate"
+    print(f"{args.input}: figure {info['figure']!r}")
+    print(f"  {len(info['joints'])} joints, {len(info['dofs'])} DOFs, "
+          f"units: {info['units']['length'] or 'not declared'}")
+    print(f"  {info['frames']} frames from {info['start_s']:.6g} s to {info['end_s']:.6g} s "
+          f"({info['duration_s']:.6g} s), {timing}")
     print(f"  {len(info['tracks'])} tracks, {keys} keys (mean {keys / max(len(info['tracks']), 1):.1f} per track)")
     extra = [n for n in info["tracks"] if n not in set(info["dofs"])]
     if extra:

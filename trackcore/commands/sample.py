@@ -2,7 +2,7 @@
 
 import sys
 
-from trackcore.commands._common import positive
+from trackcore.commands._common import add_json, add_output, check_output, positive, print_json, write_motion
 
 VERB = "sample"
 HELP = ("run a registered generator for a duration on the built-in humanoid and write what it "
@@ -12,14 +12,14 @@ EXAMPLE = "track sample walking walk.trk --duration 5 --param rv=1.5 --param pat
 
 def add_arguments(parser):
     parser.add_argument("generator", help="a generator name, as `track plugins` lists them")
-    parser.add_argument("out", help="output file (.bvh, .trk or .csv)")
+    add_output(parser, help="output file (.bvh, .trk or .csv)")
     parser.add_argument("--duration", type=positive, default=5.0, help="seconds to record (default: 5)")
     parser.add_argument("--rate", type=positive, default=100.0, help="samples per second (default: 100)")
     parser.add_argument("--height", type=positive, default=1.75, help="humanoid height in metres (default: 1.75)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a generator parameter (repeatable); see `track plugins`")
     parser.add_argument("--params", metavar="FILE", help="parameters from a TOML or JSON file (--param wins)")
-    parser.add_argument("--json", action="store_true", help="print what was written as JSON")
+    add_json(parser, "print what was written as JSON")
 
 
 class _Progress:
@@ -39,8 +39,10 @@ class _Progress:
 
 def record_with_progress(generator, duration, rate, label):
     """``record`` a generator, with a progress line when stderr is a terminal (quiet when piped)."""
+    from trackcore.formats.budget import TRACK_BYTES, check_fits, frame_count
     from trackcore.sequence import record
 
+    check_fits(frame_count(duration, rate), TRACK_BYTES * len(generator.dofs), f"{duration:g} s at {rate:g} Hz")
     if not sys.stderr.isatty():
         return record(generator, duration, rate)
     sequence = record(_Progress(generator, duration, label), duration, rate)
@@ -49,13 +51,13 @@ def record_with_progress(generator, duration, rate, label):
 
 
 def run(args):
-    from trackcore import formats, plugins
-    from trackcore.commands._common import print_json
+    from trackcore import plugins
     from trackcore.errors import ParameterError
     from trackcore.figure import humanoid
     from trackcore.generator import create
     from trackcore.sequence import Motion
 
+    check_output(args.output, [args.params] if args.params else [], args.in_place)
     found = plugins.generators()
     if args.generator not in found:
         raise ParameterError(f"no generator named {args.generator!r} (registered: {', '.join(sorted(found))})")
@@ -65,12 +67,12 @@ def run(args):
     figure = humanoid(args.height)
     generator = create(args.generator, figure, values)
     sequence = record_with_progress(generator, args.duration, args.rate, f"sample {args.generator}")
-    formats.write(args.out, Motion(figure, sequence, source=args.generator,
-                                   meta={"generator": args.generator, "frame_time": 1.0 / args.rate}))
-    summary = {"out": args.out, "generator": args.generator, "frames": int(sequence.times.size),
-               "duration": sequence.duration, "rate": args.rate}
+    write_motion(args, Motion(figure, sequence, source=args.generator,
+                              meta={"generator": args.generator, "frame_time": 1.0 / args.rate}))
+    summary = {"output": args.output, "generator": args.generator, "frames": int(sequence.times.size),
+               "duration_s": sequence.duration, "rate_hz": args.rate}
     if args.json:
         print_json(summary)
     else:
-        print(f"wrote {args.out} ({summary['frames']} frames of {args.generator} at {args.rate:g} Hz)")
+        print(f"wrote {args.output} ({summary['frames']} frames of {args.generator} at {args.rate:g} Hz)")
     return 0

@@ -11,6 +11,8 @@ from trackcore.errors import FormatError
 if TYPE_CHECKING:
     from trackcore.sequence import Motion
 
+START_TOLERANCE = 1e-9  # seconds: a start closer to 0 than this is 0
+
 
 def read_bytes(path):
     """The bytes of a file, or a FormatError naming it and why it cannot be read."""
@@ -30,7 +32,8 @@ def plain(value):
     raise TypeError(f"{type(value).__name__} is not plain data (numbers, strings, lists, maps)")
 
 
-def _format_for(path):
+def format_for(path):
+    """The registered format of a path, by its extension."""
     from trackcore import plugins
     suffix = Path(path).suffix.lower()
     for fmt in plugins.formats().values():
@@ -44,7 +47,7 @@ def read(path: str | os.PathLike, **options: object) -> "Motion":
     """Read a motion file of any registered format, by extension."""
     if not Path(path).is_file():
         raise FormatError("No such file" if not Path(path).exists() else "not a file", path)
-    fmt = _format_for(path)
+    fmt = format_for(path)
     if not hasattr(fmt, "read"):
         raise FormatError(f"{fmt.name} files can be written, not read", path)
     return fmt.read(path, **options)
@@ -52,7 +55,25 @@ def read(path: str | os.PathLike, **options: object) -> "Motion":
 
 def write(path: str | os.PathLike, motion: "Motion", **options: object) -> None:
     """Write a motion file of any registered format, by extension."""
-    fmt = _format_for(path)
+    fmt = format_for(path)
     if not hasattr(fmt, "write"):
         raise FormatError(f"{fmt.name} files can be read, not written", path)
     return fmt.write(path, motion, **options)
+
+
+def cannot_hold(fmt, sequence=None, keys=False):
+    """What the format ``fmt`` would lose, said as a sentence (None when nothing).
+
+    A format class may declare ``holds``, a set among ``"keys"`` (key times and slopes, not
+    just frames at a rate) and ``"start"`` (a start time other than 0); one that does not
+    declare it is taken to hold both. ``keys``: the keys themselves are the result.
+    """
+    holds = getattr(fmt, "holds", {"keys", "start"})
+    if keys and "keys" not in holds:
+        return (f"{fmt.name} files hold frames at a fixed rate, not keys, so the keys would be sampled back "
+                "to every frame; write .trk to keep them")
+    if sequence is not None and "start" not in holds and abs(sequence.start) > START_TOLERANCE:
+        return (f"{fmt.name} files start at 0 s and this motion starts at {sequence.start:g} s; write .trk to "
+                f"keep its timing (or shift it to 0 first: track retime --mode shift --at {sequence.start:g} "
+                "--to 0 --side after)")
+    return None

@@ -1,4 +1,9 @@
-"""Write a file so that a crash never leaves it half written: a temporary file, then a rename."""
+"""Write a file so that a crash never leaves it half written: a temporary file, then a rename.
+
+A path that is a symbolic link is written through to its target, as open() would; a
+folder is refused; a failure of the system (disk full, read-only file system, no
+permission) is a FormatError naming the path, and the previous file is left as it was.
+"""
 
 import contextlib
 import os
@@ -20,12 +25,15 @@ def atomic_writer(path, mode="wb"):
 def atomic_path(path, suffix=None):
     """A temporary path beside ``path`` (ending in ``suffix``, default the file's own, for a library that
     picks the format by name); on success the file is synced and renamed over ``path``."""
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
+    shown = path
+    path = Path(os.path.realpath(path))
+    if path.is_dir():
+        raise FormatError("is a folder; give a file name to write", shown)
     try:
-        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix or ".tmp", dir=directory)
+        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix or ".tmp",
+                                         dir=path.parent)
     except OSError as error:
-        raise FormatError(f"cannot write here: {error.strerror or error}", path) from None
+        raise FormatError(f"cannot write here: {error.strerror or error}", shown) from None
     os.close(fd)
     try:
         yield temporary
@@ -33,6 +41,10 @@ def atomic_path(path, suffix=None):
         with open(temporary, "rb") as handle:
             os.fsync(handle.fileno())
         os.replace(temporary, path)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise FormatError(f"cannot write: {error.strerror or error} (nothing was changed)", shown) from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(temporary)

@@ -6,6 +6,8 @@ import os
 from trackcore.errors import ParameterError
 
 _FALLBACK = 8 << 30  # when the system does not say how much memory it has
+TRACK_BYTES = 64  # per track and frame: samples, slopes and the copies made on the way to a file
+NODE_BYTES = 384  # per node and frame: forward kinematics' 4x4 matrices and their temporaries
 
 
 def available_bytes():

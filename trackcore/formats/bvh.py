@@ -18,7 +18,7 @@ import numpy as np
 from trackcore.errors import FormatError, HierarchyError
 from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
-from trackcore.formats.budget import check_fits
+from trackcore.formats.budget import TRACK_BYTES, check_fits
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence, dof_values, frame_times
 
@@ -363,7 +363,7 @@ def write(path, motion, rate=None, precision=None):
         raise FormatError("BVH holds frames at a fixed rate, and this motion has none: give a rate", path)
     frame_time = motion.meta.get("frame_time") if rate == sequence.rate else None
     frame_time = frame_time or 1.0 / rate
-    number = _number_format(precision)
+    number = number_format(precision)
     group_of_first = {g.nodes[0]: g for g in hierarchy.groups}
     sites = _sites_by_frame(hierarchy, path)
     columns, signs, bases = [], [], []
@@ -393,7 +393,7 @@ def write(path, motion, rate=None, precision=None):
 
     emit(_root_group(hierarchy, path), 0)
     times = frame_times(sequence.start, sequence.duration, rate, "--rate") if sequence.times.size else np.zeros(0)
-    check_fits(times.size, 8 * len(columns), f"{path}: {rate:g} Hz")
+    check_fits(times.size, TRACK_BYTES * len(columns), f"{path}: {rate:g} Hz")
     written = hierarchy.dof_index(columns)
     values = dof_values(hierarchy, sequence, times)[:, written] * np.array(signs) + np.array(bases)
     rot = hierarchy.rotational[written]
@@ -455,11 +455,11 @@ def _shortest(value):
     return text[:-2] if text.endswith(".0") else text
 
 
-def _number_format(precision):
-    """Numbers to text: shortest exact, or ``precision`` digits after the point."""
+def number_format(precision, separator=" "):
+    """A function writing a row of numbers as text: shortest exact, or ``precision`` digits after the point."""
     if precision is None:
-        return lambda numbers: " ".join(map(_shortest, numbers))
+        return lambda numbers: separator.join(map(_shortest, numbers))
     if not isinstance(precision, int) or not 0 <= precision <= 17:
         raise FormatError(f"precision {precision!r}: expected a whole number of digits from 0 to 17")
     text = f"%.{precision}f"
-    return lambda numbers: " ".join(text % x for x in numbers)
+    return lambda numbers: separator.join(text % x for x in numbers)

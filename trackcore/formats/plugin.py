@@ -7,6 +7,8 @@ from trackcore.plugins import hookimpl
 class BVHFormat:
     name = "bvh"
     extensions = (".bvh",)
+    holds = frozenset()  # frames at a fixed rate from 0 s
+    text = True
     read = staticmethod(bvh.read)
     write = staticmethod(bvh.write)
 
@@ -14,6 +16,7 @@ class BVHFormat:
 class NativeFormat:
     name = "trk"
     extensions = (".trk",)
+    holds = frozenset({"keys", "start"})
     read = staticmethod(native.read)
     write = staticmethod(native.write)
 
@@ -21,6 +24,8 @@ class NativeFormat:
 class CSVFormat:
     name = "csv"
     extensions = (".csv",)
+    holds = frozenset({"start"})  # a time column, frames at a fixed rate
+    text = True
     write = staticmethod(csv.write)
 
 
