@@ -167,8 +167,8 @@ def test_cli_compress_a_library_skips_a_bad_file(bvh_dir, tmp_path, capsys):
     status = {r["input"].split("/")[-1]: r for r in report["files"]}
     assert status["broken.bvh"]["status"] == "error" and "broken.bvh" in status["broken.bvh"]["error"]
     assert status["walk.bvh"]["status"] == "ok" and status["walk.bvh"]["keys_after"] > 0
-    assert (out / "walks" / "walk.bvh").is_file() and (out / "simple.bvh").is_file()
-    assert not (out / "broken.bvh").exists()
+    assert (out / "walks" / "walk.trk").is_file() and (out / "simple.trk").is_file()  # .trk holds the keys
+    assert not (out / "broken.trk").exists()
 
 
 def test_library_summary_table_when_piped(bvh_dir, tmp_path, capsys):

@@ -60,7 +60,8 @@ def compress_file(source, target, tolerance, method="refit", metric="position"):
 
 
 def compress_library(source, target, tolerance, method="refit", metric="position", jobs=None, progress=None):
-    """Compress every motion file below ``source`` into ``target``; a list of FileResult.
+    """Compress every motion file below ``source`` into ``target`` as .trk files (a format that holds
+    keys), keeping the folders; a list of FileResult.
 
     ``jobs`` worker processes (default: every core); ``progress(done, total, result)``
     is called as each file finishes.
@@ -71,7 +72,7 @@ def compress_library(source, target, tolerance, method="refit", metric="position
     if target.resolve() == source.resolve():
         raise ParameterError("the output directory must differ from the input directory")
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(files) or 1))
-    tasks = [(f, target / f.relative_to(source)) for f in files]
+    tasks = [(f, (target / f.relative_to(source)).with_suffix(".trk")) for f in files]  # .trk holds keys
     results = []
     if jobs == 1:
         for k, (src, dst) in enumerate(tasks, 1):
