@@ -1,5 +1,7 @@
 """`track mirror`: a motion reflected left to right, joints paired by name."""
 
+from trackcore.commands._common import add_output, check_output, write_motion
+
 VERB = "mirror"
 HELP = ("mirror a motion through the plane normal to --axis (x: the figure's left-right), swapping left and "
         "right joints; pairs come from the names (Left/Right, L/R, l_/r_, .L/.R; docs/cli.md) or a --map file")
@@ -8,7 +10,7 @@ EXAMPLE = "track mirror walk.bvh walk-mirrored.bvh --map pairs.toml"
 
 def add_arguments(parser):
     parser.add_argument("input", help="a motion file")
-    parser.add_argument("output", help="where to write the mirrored motion (written atomically)")
+    add_output(parser, help="where to write the mirrored motion")
     parser.add_argument("--axis", choices=("x", "y", "z"), default="x",
                         help="the world axis the reflection flips (default x)")
     parser.add_argument("--map", metavar="FILE",
@@ -17,14 +19,14 @@ def add_arguments(parser):
 
 
 def run(args):
-    from trackcore import formats
     from trackcore.commands._common import print_json, read_motion
     from trackcore.mirror import joint_pairs, mirror, read_map
 
+    check_output(args.output, [args.input] + ([args.map] if args.map else []), args.in_place)
     motion = read_motion(args.input)
     pairs = read_map(args.map) if args.map else None
     mirrored = mirror(motion, args.axis, pairs)
-    formats.write(args.output, mirrored)
+    write_motion(args, mirrored)
     used = {a: b for a, b in joint_pairs(motion.hierarchy, pairs).items() if a != b}
     if args.json:
         print_json({"output": args.output, "axis": args.axis, "pairs": used,

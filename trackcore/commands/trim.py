@@ -1,5 +1,7 @@
 """`track trim`: keep a span of a motion, the curves unchanged on it."""
 
+from trackcore.commands._common import add_output, check_output, write_motion
+
 VERB = "trim"
 HELP = ("keep the span --from T --to T (seconds) or --frames A:B of a motion; keys are inserted at the cuts "
         "from the curves, so the trimmed motion equals the original on the span")
@@ -8,7 +10,7 @@ EXAMPLE = "track trim walk.bvh step.bvh --from 1.2 --to 2.4"
 
 def add_arguments(parser):
     parser.add_argument("input", help="a motion file")
-    parser.add_argument("output", help="where to write the trimmed motion (any motion format, written atomically)")
+    add_output(parser, help="where to write the trimmed motion (any motion format)")
     parser.add_argument("--from", dest="start", type=float, metavar="T", help="first instant kept (seconds)")
     parser.add_argument("--to", dest="end", type=float, metavar="T", help="last instant kept (seconds)")
     parser.add_argument("--frames", metavar="A:B",
@@ -18,11 +20,11 @@ def add_arguments(parser):
 
 
 def run(args):
-    from trackcore import formats
     from trackcore.commands._common import frame_range, print_json, read_motion
     from trackcore.errors import ParameterError
     from trackcore.trim import trim
 
+    check_output(args.output, [args.input], args.in_place)
     motion = read_motion(args.input)
     sequence = motion.sequence
     if args.frames is not None:
@@ -37,7 +39,7 @@ def run(args):
         start = sequence.start if args.start is None else args.start
         end = sequence.end if args.end is None else args.end
     trimmed = trim(sequence, start, end, rebase=args.rebase)
-    formats.write(args.output, motion.replace(sequence=trimmed))
+    write_motion(args, motion.replace(sequence=trimmed), timing=False)
     result = {"output": args.output, "from": start, "to": end, "start": trimmed.start, "end": trimmed.end,
               "frames": int(trimmed.frame_times().size), "keys_before": sequence.key_count(),
               "keys_after": trimmed.key_count()}
