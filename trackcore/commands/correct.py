@@ -1,5 +1,7 @@
 """`track correct`: Coach-Trainee correction of a motion against half-space constraints."""
 
+from trackcore.commands._common import add_output, check_output, write_motion
+
 VERB = "correct"
 HELP = ("correct a motion so chosen end effectors respect half-space constraints (a floor, planes, "
         "spheres, cylinders), the trainee following the input (the coach) everywhere else; prints, "
@@ -10,7 +12,7 @@ EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 3 "
 
 def add_arguments(parser):
     parser.add_argument("input", help="the motion to correct (.bvh, .trk)")
-    parser.add_argument("output", help="where to write the corrected motion (any motion format)")
+    add_output(parser, help="where to write the corrected motion (any motion format)")
     parser.add_argument("--floor", type=float, action="append", default=[], metavar="Y",
                         help="keep the effectors above the floor y = Y (file units)")
     parser.add_argument("--plane", action="append", default=[], metavar="PX,PY,PZ,NX,NY,NZ",
@@ -82,6 +84,7 @@ def run(args):
     from trackcore.correct import coach_trainee
     from trackcore.errors import ParameterError
 
+    check_output(args.output, [args.input], args.in_place)
     constraints = constraints_from(args)
     if args.rate is not None and not args.rate > 0:
         raise ParameterError(f"--rate must be positive, not {args.rate:g}")
@@ -91,7 +94,7 @@ def run(args):
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
                                None if args.chains is None else _names(args.chains), rate=args.rate,
                                max_step=args.max_step)
-    formats.write(args.output, motion.replace(sequence=correction.sequence))
+    write_motion(args, motion.replace(sequence=correction.sequence))
     figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
                "units": motion.hierarchy.units, "effectors": correction.effectors, "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
