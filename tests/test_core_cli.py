@@ -180,6 +180,9 @@ def _writing_verbs(source, other, output):
         "retime": ["retime", source, output, "--mode", "single", "--at", "0.0333333", "--to", "0.02"],
         "concat": ["concat", other, source, output],
         "blend": ["blend", other, source, output, "--overlap", "0:0.02"],
+        "trim": ["trim", source, output, "--from", "0"],
+        "mirror": ["mirror", source, output],
+        "correct": ["correct", source, output, "--floor", "-100", "--effectors", "End"],
     }
 
 
