@@ -12,6 +12,7 @@ chain's last node) gives the joint's position and orientation to its children.
 
 import hashlib
 import json
+import operator
 from dataclasses import dataclass, field
 from enum import IntEnum
 from types import MappingProxyType
@@ -252,19 +253,27 @@ class Hierarchy:
                     transform=None if item.get("transform") is None else np.array(item["transform"], float),
                     mesh=None if mesh is None else {k: np.asarray(v) for k, v in mesh.items()},
                     camera=item.get("camera")))
-            groups = [Group(str(g["name"]), list(g["nodes"]), int(g["frame"]), dict(g.get("meta") or {}))
-                      for g in data.get("groups", ())]
+            groups = [_group_from_dict(g, len(nodes)) for g in data.get("groups", ())]
             return cls(nodes, groups, dofs=data.get("dofs"), name=data.get("name", "figure"),
                        units=data.get("units", ""), meta=data.get("meta"))
         except HierarchyError:
             raise
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as error:
             raise HierarchyError(f"ill-formed hierarchy data: {type(error).__name__}: {error}") from None
 
     def layout(self):
         """A short stable hash of the DOFs and the hierarchy (the bus's ``layout`` field)."""
         text = json.dumps({"dofs": self.dofs, "nodes": self.to_dict()["nodes"]}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _group_from_dict(data, count):
+    """A Group from plain data, its node indices whole numbers inside a hierarchy of ``count`` nodes."""
+    members = [operator.index(i) for i in data["nodes"]]
+    frame = operator.index(data["frame"])
+    if not members or frame not in members or not all(0 <= i < count for i in members):
+        raise HierarchyError(f"group {data['name']!r}: node indices outside the hierarchy")
+    return Group(str(data["name"]), members, frame, dict(data.get("meta") or {}))
 
 
 def _rigid(transform, name):
