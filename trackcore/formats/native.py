@@ -41,6 +41,8 @@ def sequence_to_dict(sequence):
 
 def sequence_from_dict(data, path):
     times = _unpack_array(data["times"], "f8", "times", path)
+    if not np.all(np.isfinite(times)):
+        raise FormatError("times: an instant that is not a finite number", path)
     channels = {}
     for name, item in data["tracks"].items():
         where = f"track {name!r}"
@@ -50,6 +52,8 @@ def sequence_from_dict(data, path):
         modes = _unpack_array(item["modes"], "i1", where, path)
         if not index.size == values.size == slopes.size == modes.size:
             raise FormatError(f"{where}: key arrays of different lengths", path)
+        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(slopes))):
+            raise FormatError(f"{where}: a value or slope that is not a finite number", path)
         channels[name] = Channel(index, values, slopes, modes, float(item.get("tension", 0.0)))
     return Sequence(times, channels, rate=data.get("rate"), meta=data.get("meta"))
 
@@ -71,7 +75,7 @@ def read(path):
                                   max_str_len=_LIMIT, max_array_len=_LIMIT, max_map_len=_LIMIT)
     except msgpack.ExtraData:
         raise FormatError("trailing bytes after the data (not a .trk file?)", path) from None
-    except (ValueError, msgpack.UnpackException) as error:
+    except (ValueError, TypeError, msgpack.UnpackException) as error:  # TypeError: a map key msgpack cannot hash
         reason = "truncated file" if "insufficient" in str(error).lower() or not data else f"not a .trk file ({error})"
         raise FormatError(reason, path) from None
     if not isinstance(payload, dict) or payload.get("format") != MAGIC:
@@ -89,5 +93,5 @@ def read(path):
                       extra_sequences=sequences[1:])
     except FormatError:
         raise
-    except (KeyError, TypeError, AttributeError, TrackError) as error:
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError, TrackError) as error:
         raise FormatError(f"ill-formed .trk content: {error}", path) from None
