@@ -29,7 +29,7 @@ class FileResult:
 
     def as_dict(self):
         return {"input": self.input, "output": self.output, "status": self.status, "error": self.error,
-                "seconds": round(self.seconds, 4), **self.figures}
+                "elapsed_s": round(self.seconds, 4), **self.figures}
 
 
 def motion_files(directory):
@@ -71,6 +71,10 @@ def compress_library(source, target, tolerance, method="refit", metric="position
     source, target = Path(source), Path(target)
     if target.resolve() == source.resolve():
         raise ParameterError("the output directory must differ from the input directory")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError(f"{target}: cannot make the output folder: {error.strerror or error}") from None
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(files) or 1))
     tasks = [(f, (target / f.relative_to(source)).with_suffix(".trk")) for f in files]  # .trk holds keys
     results = []
