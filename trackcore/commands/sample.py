@@ -39,10 +39,11 @@ class _Progress:
 
 def record_with_progress(generator, duration, rate, label):
     """``record`` a generator, with a progress line when stderr is a terminal (quiet when piped)."""
-    from trackcore.formats.budget import TRACK_BYTES, check_fits, frame_count
-    from trackcore.sequence import record
+    from trackcore.formats.budget import TRACK_BYTES, check_fits
+    from trackcore.sequence import frame_count, record
 
-    check_fits(frame_count(duration, rate), TRACK_BYTES * len(generator.dofs), f"{duration:g} s at {rate:g} Hz")
+    check_fits(frame_count(duration, rate, "--rate"), TRACK_BYTES * len(generator.dofs),
+               f"{duration:g} s at {rate:g} Hz")
     if not sys.stderr.isatty():
         return record(generator, duration, rate)
     sequence = record(_Progress(generator, duration, label), duration, rate)
