@@ -163,9 +163,10 @@ def print_json(data):
     sys.stdout.write("\n")
 
 
-def length_units(hierarchy):
-    """The ``units`` map of a verb's JSON: the figure's length unit (None when the file declares none)."""
-    return {"length": hierarchy.units or None}
+def length_units(hierarchy, angle=None):
+    """The ``units`` map of a verb's JSON: the figure's length unit (None when the file declares none),
+    and the unit of its angles when it holds any that carry no unit in their names."""
+    return {"length": hierarchy.units or None, **({"angle": angle} if angle else {})}
 
 
 # -- frames ---------------------------------------------------------------------------------------

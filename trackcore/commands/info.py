@@ -34,7 +34,7 @@ def describe(motion, path, keys=False):
         tracks[name] = item
     return {"input": str(path), "figure": h.name, "joints": h.joint_names, "dofs": list(h.dofs),
             "frames": int(seq.frame_times().size), "rate_hz": seq.rate, "frame_time_s": frame_time(motion),
-            "start_s": seq.start, "end_s": seq.end, "duration_s": seq.duration, "units": length_units(h),
+            "start_s": seq.start, "end_s": seq.end, "duration_s": seq.duration, "units": length_units(h, "rad" if keys else None),
             "tracks": tracks, "sites": sites(motion)}
 
 

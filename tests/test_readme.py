@@ -1,0 +1,73 @@
+"""The README runs as written: every line of its tour in an empty folder, in order, and `.ci/run` runs
+its test command verbatim in a fresh virtual environment."""
+
+import ast
+import importlib.metadata
+import re
+import shlex
+import sys
+import tomllib
+from pathlib import Path
+
+from harness import run
+
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text()
+CI = (ROOT / ".ci" / "run").read_text()
+
+
+def blocks(after):
+    """The code blocks of the README section starting with the heading ``after``."""
+    section = README.split(after, 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```\n(.*?)```", section, re.S)
+
+
+def test_every_line_of_the_tour_runs_as_it_stands_in_an_empty_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    lines = [line for line in blocks("## A tour")[0].splitlines() if line.strip()]
+    assert len(lines) >= 15
+    for line in lines:
+        argv = shlex.split(line, comments=True)
+        assert argv[0] == "track", line
+        outcome = run(argv[1:])
+        assert outcome.code == 0, outcome
+    for made in ("walk.bvh", "walk.trk", "fixed.trk", "small.trk", "slow.trk", "ab.trk", "knee.png", "step.bvh",
+                 "mirrored.bvh", "walk.glb", "walk.usda", "walk.gif"):
+        assert (tmp_path / made).stat().st_size > 0, made
+
+
+def test_ci_runs_the_readmes_test_command_verbatim_in_a_fresh_venv():
+    install, test = blocks("# trackcore")[:2]
+    assert test.strip() == "pip install -e '.[test]' && pytest"
+    lines = CI.splitlines()
+    venv = next(k for k, line in enumerate(lines) if re.match(r"python3? -m venv ", line))
+    assert "activate" in " ".join(lines[venv:venv + 3])
+    assert lines[-1] == test.strip()
+    assert install.strip() == "pip install -e . && track demo"
+
+
+def test_the_benchmark_command_installs_every_library_a_benchmark_imports():
+    """`pip install -e '.[bench]' && python benchmarks/run.py` from a fresh venv: each module a benchmark
+    imports comes from the standard library, trackcore, the base dependencies or the bench extra."""
+    (command,) = blocks("## Benchmarks")
+    assert command.strip() == "pip install -e '.[bench]' && python benchmarks/run.py"
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    wanted = {_name(d) for d in project["dependencies"] + project["optional-dependencies"]["bench"]}
+    wanted.add(project["name"])  # trackcore installs trackcore_generators and trackcore_devices too
+    local = {p.stem for p in (ROOT / "benchmarks").glob("*.py")} | {"trackcore"}
+    distributions = importlib.metadata.packages_distributions()
+    for script in (ROOT / "benchmarks").glob("*.py"):
+        for module in _imported(script) - local - set(sys.stdlib_module_names):
+            provided = {_name(d) for d in distributions.get(module, [module])}
+            assert provided & wanted, f"{script.name} imports {module}, which the bench extra does not install"
+
+
+def _name(requirement):
+    return re.split(r"[<>=!~\[; ]", requirement, 1)[0].lower().replace("_", "-")
+
+
+def _imported(script):
+    tree = ast.parse(script.read_text())
+    names = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
+    names |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module and not node.level}
+    return {name.split(".")[0] for name in names}
