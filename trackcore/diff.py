@@ -31,7 +31,7 @@ class Difference:
     only_in_second: list = field(default_factory=list)
 
     def as_dict(self):
-        return {"frames": self.frames, "start": self.start, "end": self.end,
+        return {"frames": self.frames, "start_s": self.start, "end_s": self.end,
                 "max_distance": self.max_distance, "mean_distance": self.mean_distance,
                 "joints": self.joints, "dofs": self.dofs,
                 "only_in_first": self.only_in_first, "only_in_second": self.only_in_second}

@@ -22,7 +22,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from trackcore.commands._common import print_json, read_motion
+    from trackcore.commands._common import length_units, print_json, read_motion
     from trackcore.compress import resolve_tolerance
     from trackcore.diff import diff
     from trackcore.errors import ParameterError
@@ -34,7 +34,8 @@ def run(args):
     result = diff(first, second, args.rate)
     same = result.max_distance <= tolerance
     if args.json:
-        print_json({**result.as_dict(), "tolerance": tolerance, "same": same})
+        print_json({"input": [args.first, args.second], **result.as_dict(), "tolerance": tolerance, "same": same,
+                    "units": length_units(first.hierarchy, "rad")})
         return 0 if same else 1
     print(f"{result.frames} frames, {result.start:g}..{result.end:g} s: joint distance max "
           f"{result.max_distance:.6g}, mean {result.mean_distance:.6g} (tolerance {tolerance:.6g}): "

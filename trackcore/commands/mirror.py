@@ -29,7 +29,7 @@ def run(args):
     write_motion(args, mirrored)
     used = {a: b for a, b in joint_pairs(motion.hierarchy, pairs).items() if a != b}
     if args.json:
-        print_json({"output": args.output, "axis": args.axis, "pairs": used,
+        print_json({"input": args.input, "output": args.output, "axis": args.axis, "pairs": used,
                     "unpaired": [j for j in motion.hierarchy.joint_names if j not in used]})
     else:
         print(f"mirrored through {args.axis} = 0, {len(used) // 2} left/right pairs; wrote {args.output}")

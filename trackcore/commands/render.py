@@ -54,8 +54,9 @@ def run(args):
 
     count = render(motion, args.out, times, args.size, args.camera, skin, args.fps, None if args.json else progress)
     if args.json:
-        print_json({"out": args.out, "frames": count, "size": list(args.size), "camera": args.camera,
-                    "fps": args.fps, "start": float(times[0]), "end": float(times[count - 1])})
+        print_json({"input": args.file, "output": args.out, "frames": count, "size": list(args.size),
+                    "camera": args.camera, "fps": args.fps, "start_s": float(times[0]),
+                    "end_s": float(times[count - 1])})
     else:
         print(f"wrote {args.out}: {count} frame{'s' if count != 1 else ''}, {args.size[0]}x{args.size[1]}")
     return 0

@@ -40,7 +40,8 @@ def run(args):
         end = sequence.end if args.end is None else args.end
     trimmed = trim(sequence, start, end, rebase=args.rebase)
     write_motion(args, motion.replace(sequence=trimmed), timing=False)
-    result = {"output": args.output, "from": start, "to": end, "start": trimmed.start, "end": trimmed.end,
+    result = {"input": args.input, "output": args.output, "from_s": start, "to_s": end, "start_s": trimmed.start,
+              "end_s": trimmed.end,
               "frames": int(trimmed.frame_times().size), "keys_before": sequence.key_count(),
               "keys_after": trimmed.key_count()}
     if args.json:
