@@ -331,3 +331,51 @@ def test_json_never_holds_nan_or_infinity_and_csv_quotes_as_rfc_4180(tmp_path, c
         rows = list(stdlib_csv.reader(handle))
     assert rows[0] == ["time", *names] and rows[2] == ["0.5", "4", "5", "6", "7"]
     assert (tmp_path / "t.csv").read_bytes().startswith(b'time,plain,"with,comma","with ""quote""","line\nbreak"\r\n')
+
+
+# Names a verb's JSON must not use: a path is `input` or `output`; a time, a rate or an angle carries its
+# unit in its name (`start_s`, `rate_hz`, `at_s`, `_deg`/`_rad`).
+UNSUFFIXED = {"out", "file", "paths", "seconds", "duration", "start", "end", "rate", "time", "times", "at",
+              "to", "from", "delay", "overlap", "cycle", "support", "stride", "speed", "tolerance_rad"}
+
+
+def _keys(value):
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield key, item
+            yield from _keys(item)
+    elif isinstance(value, list):
+        for item in value:
+            yield from _keys(item)
+
+
+def test_every_verbs_json_names_paths_counts_and_units_alike(bvh_dir, tmp_path, monkeypatch, capsys):
+    from harness import run
+
+    monkeypatch.chdir(tmp_path)
+    simple, walk = bvh_dir / "simple_2joint.bvh", bvh_dir / "walk01_zxy.bvh"
+    runs = {
+        "info": ["info", walk], "positions": ["positions", walk, "--frames", "0:3"],
+        "convert": ["convert", walk, "w.trk"], "compress": ["compress", walk, "c.trk"],
+        "edit": ["edit", simple, "e.trk", "--at", "0", "--value", "1"],
+        "retime": ["retime", simple, "r.trk", "--mode", "single", "--at", "0.0333333", "--to", "0.02"],
+        "concat": ["concat", simple, simple, "cc.trk"], "blend": ["blend", simple, simple, "b.trk", "--overlap", "0:0.02"],
+        "plot": ["plot", simple, "--out", "p.png"], "walk": ["walk", "walk.trk", "--duration", "0.2"],
+        "sample": ["sample", "walking", "s.trk", "--duration", "0.2"], "keys": ["keys", "keys"],
+        "trim": ["trim", walk, "t.trk", "--from", "1"], "diff": ["diff", walk, "w.trk"],
+        "mirror": ["mirror", walk, "m.trk"], "plugins": ["plugins"],
+        "correct": ["correct", simple, "f.trk", "--floor", "-100", "--effectors", "End"],
+        "render": ["render", simple, "--out", "r.png"],
+    }
+    for verb, argv in runs.items():
+        outcome = run([*argv, "--json"])
+        assert outcome.code == 0, outcome
+        report = json.loads(outcome.out)
+        for key, value in _keys(report):
+            assert key not in UNSUFFIXED, f"{verb}: {key!r} in {outcome.out[:300]}"
+            if key == "frames":
+                assert isinstance(value, int), f"{verb}: frames = {value!r}"
+        if len(argv) > 1 and verb not in ("walk", "sample", "keys", "plugins"):
+            assert "input" in report, verb
+        if verb not in ("info", "positions", "diff", "plugins"):
+            assert "output" in report, verb
