@@ -21,8 +21,19 @@ def add_arguments(parser):
 def run(args):
     import sys
 
+    from pathlib import Path
+
     from trackcore import demo
     from trackcore.commands._common import print_json
+    from trackcore.errors import ParameterError
+    from trackcore.figure import humanoid
+    from trackcore.formats.budget import TRACK_BYTES, check_fits
+    from trackcore.sequence import frame_count
+
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ParameterError(f"--out {args.out}: exists and is not a folder")
+    check_fits(frame_count(args.duration, args.rate, "--rate"), TRACK_BYTES * len(humanoid().dofs),
+               f"--duration {args.duration:g} at --rate {args.rate:g}")
 
     def progress(text):
         if sys.stderr.isatty() and not args.json:
