@@ -107,7 +107,6 @@ def renamed(motion, mapping):
                               meta=h.meta)
     except HierarchyError as error:
         raise ParameterError(f"joint map: {error}") from None
-    hierarchy.pose = np.array(h.pose, dtype=float)
     seq = motion.sequence
     sequence = Sequence(seq.times, {new_name(n): ch for n, ch in seq.channels.items()}, seq.rate, seq.meta)
     return Motion(hierarchy, sequence, motion.source, dict(motion.meta))
