@@ -487,15 +487,17 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
     assert scrub_dope(studio, 0.0) == 0.0
     page.get_by_test_id("curves").press(" ")
     studio.wait("window.trackStudio.state().playing")
-    began, wall = studio.state()["time"], time.monotonic()
-    page.wait_for_timeout(1000)
-    moved, elapsed = studio.state()["time"] - began, time.monotonic() - wall
-    assert 0.7 * elapsed < moved < 1.3 * elapsed  # real time, from the clock
-    page.select_option("#speed", "2")
-    began, wall = studio.state()["time"], time.monotonic()
-    page.wait_for_timeout(700)
-    moved, elapsed = studio.state()["time"] - began, time.monotonic() - wall
-    assert 1.4 * elapsed < moved < 2.6 * elapsed
+
+    def sample():  # the play head and the clock of one drawing (the rAF timestamp it was computed at)
+        return page.evaluate("new Promise((done) => requestAnimationFrame((now) => "
+                             "done([window.trackStudio.state().time, now / 1000])))")
+
+    (t0, c0), _ = sample(), page.wait_for_timeout(1000)
+    (t1, c1), _ = sample(), page.select_option("#speed", "2")
+    (t2, c2), _ = sample(), page.wait_for_timeout(700)
+    t3, c3 = sample()
+    assert c1 - c0 > 0.9 and t1 - t0 == pytest.approx(c1 - c0, rel=1e-6)  # real time, from the clock
+    assert t3 - t2 == pytest.approx(2 * (c3 - c2), rel=1e-6)  # twice as fast
     studio.wait("window.trackStudio.state().time < 1.0", 15)  # past the end, back to the start: it loops
     page.get_by_test_id("curves").press(" ")
     studio.wait("!window.trackStudio.state().playing")
@@ -615,7 +617,8 @@ def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live
     label = studio.state()["undo"][0]
     assert label.startswith("record walking ") and label.endswith(" s")
     assert processes.stop(runner, 2) == 0  # SIGINT: the runner writes what it published
-    assert json_line(runner, 20)["event"] == "done"
+    while json_line(runner, 20)["event"] != "done":  # (a loaded machine may have had it say it was behind)
+        pass
     published = formats.read(folder / "published.trk").sequence
     taken = studio.page.evaluate("window.trackStudio.tracks()")
     assert sorted(taken) == sorted(humanoid.dofs)
