@@ -324,9 +324,17 @@ def main():
     report["late_join_ms_max"] = float(max(joins))
     report["latency_p99_ratio"] = report["trackcore_p99_ms_120hz"] / report["bare_p99_ms_120hz"]
     report["throughput_ratio"] = report["trackcore_frames_per_s"] / report["bare_frames_per_s"]
+    met = {
+        "latency": report["latency_p99_ratio"] <= 1.5,
+        "throughput": report["throughput_ratio"] >= 0.5,
+        "1khz": report["trackcore_1khz_missing"] == 0 and report["trackcore_1khz_broker_cpu"] <= 0.35,
+        "late_join": report["late_join_ms_median"] <= 2.0,
+        "deformer": meshes >= 0.9 * sent,
+    }
+    report["bars_met"] = met
     if args.json:
         print(json.dumps(report))
-        return
+        return all(met.values())
     print(f"medians of {args.rounds} interleaved rounds ({args.seconds:g} s runs); losses are the worst round")
     print(f"latency p99 at 120 Hz, 3 subscribers: {report['trackcore_p99_ms_120hz']:.3f} ms vs bare "
           f"{report['bare_p99_ms_120hz']:.3f} ms -> ratio {report['latency_p99_ratio']:.2f} (target <= 1.5)")
@@ -341,8 +349,11 @@ def main():
           f"p90 {report['late_join_ms_p90']:.2f} ms, max {report['late_join_ms_max']:.2f} ms "
           f"over 20 joins (target <= 2 ms)")
     print(f"deformer, {vertices} vertices at 100 Hz:   {meshes} meshes for {sent} frames, "
-          f"{deform_cpu:.0%} of a core (target: keeps up)")
+          f"{deform_cpu:.0%} of a core (target: keeps up, at least 90 % of the frames meshed)")
 
+    missed = [name for name, ok in met.items() if not ok]
+    print("all bars met" if not missed else f"bars missed: {', '.join(missed)}")
+    return not missed
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(0 if main() else 1)
