@@ -350,10 +350,10 @@ def main():
           f"over 20 joins (target <= 2 ms)")
     print(f"deformer, {vertices} vertices at 100 Hz:   {meshes} meshes for {sent} frames, "
           f"{deform_cpu:.0%} of a core (target: keeps up, at least 90 % of the frames meshed)")
-
     missed = [name for name, ok in met.items() if not ok]
     print("all bars met" if not missed else f"bars missed: {', '.join(missed)}")
     return not missed
+
 
 if __name__ == "__main__":
     raise SystemExit(0 if main() else 1)
