@@ -161,6 +161,16 @@ class Chain:
         return linear, angular
 
 
+    def frame_jacobians(self, world_rotations, world_translations):
+        """d(effector position)/d(theta) (F, E, 3, D) at every frame of a figure's world transforms
+        (F, N, 3, 3), (F, N, 3), as :meth:`jacobian` gives it for one pose."""
+        joints = self.nodes[self.joint_nodes]
+        axes = np.einsum("fdij,dj->fdi", world_rotations[:, joints], self.axis[self.joint_nodes])
+        lever = world_translations[:, self.effectors][:, :, None] - world_translations[:, joints][:, None]
+        linear = np.where(self.rotational[:, None], np.cross(axes[:, None], lever), axes[:, None])
+        return np.swapaxes(linear * self.moves[None, :, :, None], 2, 3)
+
+
 def _elementary_entries(nodes, axes):
     """Flat indices into (n, 4, 4) of the cos, sin and -sin entries of rotations about cardinal axes
     (with each axis' sign), or None when an axis is not cardinal."""
