@@ -140,6 +140,57 @@ def test_on_the_humanoid_the_zone_makes_the_velocity_jump_10x_smaller(humanoid, 
     assert hard["correction"] >= 10 * zone["correction"]
 
 
+LOOKAHEAD = 0.2  # s
+BVH_ZONE = 2.0  # cm: the issue's "at most 2 cm"
+
+
+@pytest.fixture(scope="module")
+def anticipated(humanoid_walk, bvh_walk):
+    """At 100 Hz, each input corrected with a 2 cm zone and a 0.2 s lookahead, and by hard switching."""
+    h1, walk = humanoid_walk
+    h2, mocap = bvh_walk
+    return {
+        "humanoid": (h1, coach_trainee(walk, h1, [floor(HUMANOID_FLOOR, HUMANOID_ZONE)], HUMANOID_FEET,
+                                       lookahead=LOOKAHEAD),
+                     coach_trainee(walk, h1, [floor(HUMANOID_FLOOR)], HUMANOID_FEET), 0.001),
+        "bvh": (h2, coach_trainee(mocap, h2, [floor(9.0, BVH_ZONE)], BVH_FEET, rate=100.0, lookahead=LOOKAHEAD),
+                coach_trainee(mocap, h2, [floor(9.0)], BVH_FEET, rate=100.0), 0.1),
+    }
+
+
+@pytest.mark.parametrize("name", ["humanoid", "bvh"])
+def test_anticipating_makes_the_velocity_jump_10x_smaller_at_100_hz(anticipated, name):
+    """The correction's joint velocities (trainee - coach) change 10x less than hard switching's where
+    constraints come or go, at 100 Hz with a 2 cm zone; the trainee's own change there is the coach's
+    (which at 100 Hz is already near half of hard switching's jump, so the trainee's cannot be 10x
+    below it); no effector goes below the floor."""
+    h, eased, hard, millimetre = anticipated[name]
+    smooth, abrupt = boundary_jumps(eased), boundary_jumps(hard)
+    assert abrupt["correction"] >= 10 * smooth["correction"]
+    assert smooth["trainee"] <= 1.05 * smooth["coach"]
+    assert eased.trainee_distance.min() > -0.1 * millimetre
+    assert eased.summary()["after"]["violating_frames"] == 0
+    assert eased.coach_distance.min() < -5 * millimetre
+
+
+def test_anticipating_leaves_the_trainee_on_the_coach_outside_the_eased_spans(anticipated, humanoid_walk):
+    """Wherever no effector of a chain is lifted, that chain's joints are the coach's exactly: on the
+    file, and on the humanoid walk above a floor 5 cm lower (above the 1 cm one its toes are always
+    near the floor or under it, so every frame of the walk is in an eased span)."""
+    h1, walk = humanoid_walk
+    lower = coach_trainee(walk, h1, [floor(-0.05, HUMANOID_ZONE)], HUMANOID_FEET, lookahead=LOOKAHEAD)
+    for result, zone in ((anticipated["bvh"][1], BVH_ZONE), (lower, HUMANOID_ZONE)):
+        for root, members in result.chains.items():
+            feet = [result.effectors.index(m) for m in members]
+            columns = result.columns[root]
+            free = (result.lift[:, feet] == 0).all(axis=1)
+            assert free.sum() >= 20, root
+            assert np.array_equal(result.trainee[free][:, columns], result.coach[free][:, columns])
+            assert np.abs(result.trainee[~free][:, columns] - result.coach[~free][:, columns]).max() > 0.01
+            early = (result.lift[:, feet] > 0) & (result.coach_distance[:, feet] > zone)
+            assert early.any(), root  # eased before the effector reaches the zone
+
+
 def test_a_correction_that_starts_inside_a_zone_starts_smoothly(bvh_walk):
     """walk01's toes are in the zone at its first frame: the trainee starts on the step's fixed
     point, so its first frames change velocity no more than its later ones."""

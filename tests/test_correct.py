@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from trackcore.constraints import Sphere, floor, in_transition
 from trackcore.correct import coach_trainee, correct, deviations
-from trackcore.errors import EditError, HierarchyError
+from trackcore.errors import EditError, HierarchyError, ParameterError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.jumps import boundary_frames, boundary_jumps, crossing_speed, velocity_jumps
 from trackcore.kinematics import positions
@@ -88,6 +88,28 @@ def test_at_100_hz_a_smooth_coach_keeps_its_smoothness_through_the_zone():
     coach_jump = velocity_jumps(seq.times, seq.sample(seq.times, ["hip.flexion", "knee.flexion"])).max()
     assert boundary_jump(0.0) > 20 * coach_jump
     assert boundary_jump(0.0) >= 10 * boundary_jump(0.04)
+
+
+def test_anticipating_the_tip_makes_its_velocity_jump_10x_smaller_than_hard_switching_at_100_hz():
+    """With a 2 cm zone and a 0.2 s lookahead the tip is eased up before it reaches the zone; the
+    trainee is the coach exactly wherever the tip is not lifted, and never below the floor."""
+    h, seq = leg(), bobbing()
+    hard = coach_trainee(seq, h, [floor(0.05)], ["tip"])
+    eased = coach_trainee(seq, h, [floor(0.05, 0.02)], ["tip"], lookahead=0.2)
+    assert boundary_jumps(hard)["correction"] >= 10 * boundary_jumps(eased)["correction"]
+    assert eased.trainee_distance.min() > -1e-4
+    free = eased.lift[:, 0] == 0
+    assert free.sum() > 30 and np.array_equal(eased.trainee[free], eased.coach[free])
+    assert (eased.lift[:, 0] > 0)[eased.coach_distance[:, 0] > 0.02].any()  # lifted before the zone
+    assert eased.sequence.meta["correction"]["lookahead_s"] == 0.2
+
+
+def test_a_lookahead_shorter_than_a_frame_is_refused():
+    h, seq = leg(), bobbing()
+    with pytest.raises(ParameterError, match="shorter than a frame"):
+        coach_trainee(seq, h, [floor(0.05)], ["tip"], lookahead=0.004)
+    with pytest.raises(ParameterError, match="lookahead"):
+        coach_trainee(seq, h, [floor(0.05)], ["tip"], lookahead=-1)
 
 
 def test_crossing_speed_is_the_coach_speed_through_the_boundary():
@@ -237,13 +259,15 @@ def write_leg_file(tmp_path):
     return path
 
 
-def test_cli_prints_before_and_after_as_json(tmp_path, capsys):
+@pytest.mark.parametrize("lookahead", ["0", "0.2"])
+def test_cli_prints_before_and_after_as_json(tmp_path, capsys, lookahead):
     source = write_leg_file(tmp_path)
     out = tmp_path / "fixed.trk"
     code = main(["correct", str(source), str(out), "--floor", "0.05", "--thickness", "0.02",
-                 "--effectors", "tip", "--json"])
+                 "--lookahead", lookahead, "--effectors", "tip", "--json"])
     assert code == 0
     figures = json.loads(capsys.readouterr().out)
+    assert figures["lookahead_s"] == float(lookahead)
     assert figures["before"]["violating_frames"] > 0
     assert figures["after"]["violating_frames"] == 0
     assert figures["after"]["deepest_penetration_units"] < 1e-4 < figures["before"]["deepest_penetration_units"]
@@ -259,6 +283,8 @@ def test_cli_prints_before_and_after_as_json(tmp_path, capsys):
     (["--effectors", "tip"], "at least one constraint"),
     (["--sphere", "1,2", "--effectors", "tip"], "expected 4 numbers"),
     (["--floor", "0", "--thickness", "-1", "--effectors", "tip"], "thickness"),
+    (["--floor", "0", "--lookahead", "-0.1", "--effectors", "tip"], "--lookahead"),
+    (["--floor", "0", "--lookahead", "0.001", "--effectors", "tip"], "shorter than a frame"),
 ])
 def test_cli_user_errors_are_one_line_and_exit_2(tmp_path, capsys, options, message):
     source = write_leg_file(tmp_path)

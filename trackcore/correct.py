@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from trackcore.anticipation import eased_lift, smoothest, switching_speed
 from trackcore.constraints import transition
 from trackcore.errors import EditError, HierarchyError, ParameterError
 from trackcore.ik import Damping, clip_norm, limited_step
@@ -62,6 +63,7 @@ class Correction:
     transition: np.ndarray = None
     coach_points: np.ndarray = None
     trainee_points: np.ndarray = None
+    lookahead: float = 0.0
 
     def summary(self, length_unit="units"):
         """Before (the coach) and after (the trainee): violating frames, deepest penetration, and
@@ -95,15 +97,18 @@ def correct(sequence, hierarchy, constraints, effectors, chains=None, **options)
     return coach_trainee(sequence, hierarchy, constraints, effectors, chains, **options).sequence
 
 
-def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, rate=None, max_step=0.25,
-                  tolerance=None, damping=Damping()):
+def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, rate=None, lookahead=0.0,
+                  max_step=0.25, tolerance=None, damping=Damping()):
     """Correct ``sequence`` (the coach) on ``hierarchy`` so ``effectors`` respect ``constraints``.
 
     ``chains`` names the root node of each IK chain (default: for each effector, the
     joint just below the figure's root joint, e.g. the hip); every effector is moved by
     the chain whose root is its nearest listed ancestor. ``rate`` resamples the coach
-    (default: its own frames). ``max_step`` bounds the joint-space norm of each frame's
-    change of the deviation from the coach; ``tolerance`` is the penetration left
+    (default: its own frames). ``lookahead`` (seconds; default 0, online: each frame from
+    itself alone) makes the correction anticipate, knowing the coach's future: lifts start up to
+    that long before an effector reaches a zone and the joints' change is smoothed over that time
+    scale (:mod:`trackcore.anticipation`). ``max_step`` bounds the joint-space norm of each
+    frame's change of the deviation from the coach (online); ``tolerance`` is the penetration left
     after a frame's correction (default: 1e-5 of the chain's length). Joints stay within their
     limits, widened at each frame to include the coach's own value.
     """
@@ -116,9 +121,15 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         raise ParameterError(f"max_step must be positive, not {max_step}")
     if rate is not None and not (rate > 0 and np.isfinite(rate)):
         raise ParameterError(f"rate must be a positive number of Hz, not {rate}")
+    if not (lookahead >= 0 and np.isfinite(lookahead)):
+        raise ParameterError(f"lookahead must be a number of seconds >= 0, not {lookahead}")
     times = sequence.frame_times(rate)
     if times.size == 0:
         raise EditError("the sequence has no frames to correct")
+    frame = float(np.diff(times).max()) if times.size > 1 else 0.0
+    if 0 < lookahead < frame:
+        raise ParameterError(f"lookahead {lookahead:g} s is shorter than a frame: give 0 (online) or at least "
+                             f"{frame:g} s")
     driven = [name for name in h.dofs if name in sequence.channels]
     coach = dof_values(h, sequence, times)
     built = _chains(h, effectors, chains, set(driven))
@@ -129,10 +140,10 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
     for chain in built:
         columns = [effectors.index(h.nodes[e].name) for e in chain.effectors]
         trainee[:, chain.dofs], lift[:, columns], passing[:, columns] = _track(
-            chain, coach[:, chain.dofs], chain.base_transforms(world_r, world_t), world_t[:, chain.effectors],
-            constraints, max_step, tolerance, damping)
+            chain, times, coach, chain.base_transforms(world_r, world_t), world_t[:, chain.effectors], constraints,
+            lookahead, max_step, tolerance, damping)
     corrected = sorted(int(d) for chain in built for d in chain.dofs)
-    described = {"constraints": [c.describe() for c in constraints], "effectors": effectors,
+    described = {"constraints": [c.describe() for c in constraints], "effectors": effectors, "lookahead_s": lookahead,
                  "chains": {h.nodes[c.root].name: [h.nodes[e].name for e in c.effectors] for c in built}}
     sequence_out = _record(sequence, times, trainee, [h.dofs[d] for d in corrected], corrected, rate,
                            {**sequence.meta, "correction": described})
@@ -143,7 +154,7 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         h.rotational[corrected], sequence_out.meta["correction"]["chains"],
         tolerance if tolerance is not None else _tolerance(built[0]),
         {h.nodes[c.root].name: [corrected.index(int(d)) for d in c.dofs] for c in built}, passing,
-        coach_points, trainee_points)
+        coach_points, trainee_points, lookahead)
 
 
 def _record(sequence, times, trainee, names, columns, rate, meta):
@@ -218,21 +229,41 @@ def _tolerance(chain):
     return 1e-5 * float(np.linalg.norm(chain.offset, axis=1).sum())
 
 
-def lifts(coach_distance, constraints):
+def lifts(coach_distance, constraints, times=None, lookahead=0.0):
     """How much farther from each boundary than its coach each effector must be (F, E, K), from
-    the coach's distances (F, E, K): f (W - x), which puts it at (1 - f) x + f W."""
-    return np.stack([transition(coach_distance[..., k], c.thickness) * (c.thickness - coach_distance[..., k])
+    the coach's distances (F, E, K) of one chain: f (W - x), which puts it at (1 - f) x + f W;
+    with a ``lookahead`` (seconds), each eased in time over ``times`` within the acceleration
+    v / (2 ``lookahead``), v the fastest switching of any of them (:mod:`trackcore.anticipation`)."""
+    lift = np.stack([transition(coach_distance[..., k], c.thickness) * (c.thickness - coach_distance[..., k])
                      for k, c in enumerate(constraints)], axis=-1)
+    if lookahead > 0:
+        pairs = list(np.ndindex(*lift.shape[1:]))
+        speed = max(switching_speed(lift[:, e, k], times, lookahead) for e, k in pairs)
+        for e, k in pairs:
+            lift[:, e, k] = eased_lift(lift[:, e, k], times, speed / (2 * lookahead))
+    return lift
 
 
-def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, damping):
-    """The trainee's chain values (F, D), each effector's lift (F, E), and where it is in transition (F, E)."""
-    base_r, base_t = base
+def _track(chain, times, figure, base, coach_points, constraints, lookahead, max_step, tolerance, damping):
+    """The trainee's chain values (F, D), each effector's lift (F, E), and where it is in transition (F, E),
+    from the coach's values of every DOF (F, V)."""
     tolerance = _tolerance(chain) if tolerance is None else tolerance
     coach_distance = np.stack([c.distance(coach_points) for c in constraints], axis=-1)  # (F, E, K)
-    lift = lifts(coach_distance, constraints)
-    lifted = (lift > 0).any(axis=(1, 2))
+    lift = lifts(coach_distance, constraints, times, lookahead)
     passing = ((lift > 0) & (coach_distance + lift > tolerance)).any(axis=-1)
+    if lookahead > 0:
+        trainee = _anticipating(chain, times, figure, base, constraints, lift, coach_distance, lookahead, tolerance,
+                                damping)
+    else:
+        trainee = _online(chain, figure[:, chain.dofs], base, constraints, lift, coach_distance, max_step,
+                          tolerance, damping)
+    return trainee, lift.max(axis=-1), passing
+
+
+def _online(chain, coach, base, constraints, lift, coach_distance, max_step, tolerance, damping):
+    """The trainee's chain values (F, D), frame after frame, each from the last and the current coach."""
+    base_r, base_t = base
+    lifted = (lift > 0).any(axis=(1, 2))
     trainee = np.empty_like(coach)
     deviation = np.zeros(coach.shape[1])
     last = None
@@ -254,7 +285,56 @@ def _track(chain, coach, base, coach_points, constraints, max_step, tolerance, d
         trainee[k] = theta
         deviation = theta - target
         last = deviation if lifted[k] else None
-    return trainee, lift.max(axis=-1), passing
+    return trainee
+
+
+def _anticipating(chain, times, figure, base, constraints, lift, coach_distance, lookahead, tolerance, damping):
+    """The trainee's chain values (F, D): over each span of lifted frames the smoothest joint change
+    that gives the lifts (:func:`trackcore.anticipation.smoothest`), from the frame-by-frame one; the
+    coach elsewhere."""
+    base_r, base_t = base
+    coach = figure[:, chain.dofs]
+    trainee = _online(chain, coach, base, constraints, lift, coach_distance, np.inf, tolerance, damping)
+    rows = _lift_rows(chain, figure, constraints, lift, coach_distance)
+    low, high = np.minimum(chain.limits[:, 0], coach), np.maximum(chain.limits[:, 1], coach)
+    edges = np.flatnonzero(np.diff(np.r_[0, (lift > 0).any(axis=(1, 2)).astype(np.int8), 0]))
+    for first, end in zip(edges[::2], edges[1::2]):
+        span = slice(first, end)
+        trainee[span] = coach[span] + smoothest(rows, times, first, end, trainee[span] - coach[span],
+                                                (low[span] - coach[span], high[span] - coach[span]), lookahead,
+                                                tolerance)
+    values = figure.copy()
+    values[:, chain.dofs] = trainee
+    below = nearest_distance(positions(chain.hierarchy, values, chain.effectors), constraints) < -tolerance
+    outside = (trainee < low) | (trainee > high)
+    for k in np.flatnonzero(below.any(axis=1) | outside.any(axis=1)):  # what the search left over
+        limits = np.column_stack([low[k], high[k]])
+        trainee[k] = _resolve_penetration(chain, np.clip(trainee[k], low[k], high[k]), base_r[k], base_t[k],
+                                          constraints, limits, tolerance, damping)
+    return trainee
+
+
+def _lift_rows(chain, figure, constraints, lift, coach_distance):
+    """The rows of the anticipating correction, for :func:`trackcore.anticipation.smoothest`: every
+    effector at least as far from each boundary as its coach plus its lift where it is lifted
+    (these start held), and elsewhere not into the zone. ``figure`` (F, V) are the coach's values
+    of every DOF of the hierarchy."""
+    lifted = lift > 0
+    goal = np.where(lifted, coach_distance + lift, np.array([c.thickness for c in constraints]))
+
+    def rows(first, end, change):
+        values = figure[first:end].copy()
+        values[:, chain.dofs] += change
+        world_r, world_t = forward_transforms(chain.hierarchy, values)
+        points = world_t[:, chain.effectors]
+        distance = np.stack([c.distance(points) for c in constraints], axis=-1)
+        normal = np.stack([c.normal_at(points) for c in constraints], axis=-2)
+        gradient = np.einsum("fekc,fecd->fekd", normal, chain.frame_jacobians(world_r, world_t))
+        frame = np.broadcast_to(np.arange(end - first)[:, None, None], distance.shape).ravel()
+        return (frame, gradient.reshape(-1, chain.size), (goal[first:end] - distance).ravel(),
+                lifted[first:end].ravel())
+
+    return rows
 
 
 def _envelope(limits, values):

@@ -6,7 +6,7 @@ VERB = "correct"
 HELP = ("correct a motion so chosen end effectors respect half-space constraints (a floor, planes, "
         "spheres, cylinders), the trainee following the input (the coach) everywhere else; prints, "
         "before and after, the violating frames, the deepest penetration and the largest joint deviation")
-EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 3 "
+EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 2 --lookahead 0.2 "
            "--effectors LeftFoot,LeftFoot.end,RightFoot,RightFoot.end --plots ./pictures")
 
 
@@ -28,6 +28,10 @@ def add_arguments(parser):
     parser.add_argument("--thickness", type=float, default=0.0,
                         help="transition zone thickness in file units (default 0: hard switching)")
     parser.add_argument("--rate", type=float, default=None, help="resample at this rate in Hz (default: the file's)")
+    parser.add_argument("--lookahead", type=float, default=0.0, metavar="SECONDS",
+                        help="anticipate, knowing the whole motion: start easing an effector up to SECONDS "
+                             "before it reaches a zone and smooth the joints' correction over that time "
+                             "(default 0: online, each frame from itself alone, as live on the bus)")
     parser.add_argument("--max-step", type=float, default=0.25,
                         help="largest change per frame of the trainee's deviation from the coach, radians "
                              "(default 0.25; the coach's own motion is never limited)")
@@ -79,6 +83,7 @@ def _names(text):
 
 def run(args):
     import json
+    import math
 
     from trackcore import formats
     from trackcore.correct import coach_trainee
@@ -90,20 +95,24 @@ def run(args):
         raise ParameterError(f"--rate must be positive, not {args.rate:g}")
     if not args.max_step > 0:
         raise ParameterError(f"--max-step must be positive, not {args.max_step:g}")
+    if not (args.lookahead >= 0 and math.isfinite(args.lookahead)):
+        raise ParameterError(f"--lookahead must be a number of seconds >= 0, not {args.lookahead:g}")
     motion = formats.read(args.input)
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
                                None if args.chains is None else _names(args.chains), rate=args.rate,
-                               max_step=args.max_step)
+                               lookahead=args.lookahead, max_step=args.max_step)
     write_motion(args, motion.replace(sequence=correction.sequence))
     figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
-               "units": motion.hierarchy.units, "effectors": correction.effectors, "chains": correction.chains,
+               "units": motion.hierarchy.units, "lookahead_s": args.lookahead, "effectors": correction.effectors,
+               "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
     if args.plots:
         figures["plots"] = _plots(correction, motion.hierarchy, args.plots)
     if args.json:
         print(json.dumps(figures))
         return 0
-    print(f"corrected {args.input} -> {args.output}: {figures['frames']} frames, "
+    mode = f"anticipating {args.lookahead:g} s" if args.lookahead else "online"
+    print(f"corrected {args.input} -> {args.output} ({mode}): {figures['frames']} frames, "
           f"effectors {', '.join(correction.effectors)}")
     print(f"{'':8}{'violating frames':>18}{'deepest penetration':>21}{'largest deviation':>19}")
     for label in ("before", "after"):
