@@ -47,6 +47,16 @@ def test_the_coach_sinks_into_the_floor_and_the_trainee_does_not(demo):
     assert trainee.sequence.frame_times().size == report["walk"]["frames"]
 
 
+def test_the_correction_anticipates_and_switches_10x_more_smoothly_than_hard_switching(demo):
+    out, done, _ = demo
+    correction = json.loads((out / "report.json").read_text())["correction"]
+    assert correction["lookahead_s"] > 0
+    jumps = correction["velocity_jump_per_frame"]
+    assert jumps["hard_switching_rad_s"] >= 10 * jumps["correction_rad_s"]
+    assert jumps["times_smaller"] == jumps["hard_switching_rad_s"] / jumps["correction_rad_s"]
+    assert f"{jumps['times_smaller']:.0f}x less than hard switching" in done.stdout
+
+
 def test_the_compression_keeps_few_keys_within_its_bound(demo):
     out, _, _ = demo
     report = json.loads((out / "report.json").read_text())
@@ -62,6 +72,8 @@ def test_the_planted_walk_beside_it_keeps_its_feet(demo):
     planted = json.loads((out / "report.json").read_text())["planted_walk"]
     assert planted["deepest_penetration_m"] <= 0.005
     assert planted["largest_slide_on_floor_m"] <= 0.01
+    assert planted["largest_velocity_jump_rad_s"] > 0
+    assert formats.read(out / "walk_planted.bvh").sequence.frame_times().size == 401
 
 
 def test_the_plots_are_pictures(demo):

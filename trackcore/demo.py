@@ -1,11 +1,11 @@
 """The case study of the TRACK paper, end to end on the built-in humanoid, headless.
 
 walking (the model's curves as they are: its feet slide and sink into the floor; the
-coach) -> Coach-Trainee correction of heels and toes against the floor (the trainee) ->
-the compression filter -> files: coach and trainee as BVH and .trk, the compressed
-trainee as .trk, PNG plots, a GIF of coach and trainee side by side, and ``report.json``
-with the figures. The walking generator's
-own planted walk is measured beside it, and a key-framed reach and wave is made with the
+coach) -> Coach-Trainee correction of heels and toes against the floor, anticipating (the
+trainee) -> the compression filter -> files: coach and trainee as BVH and .trk, the
+compressed trainee as .trk, PNG plots, a GIF of coach and trainee side by side, and
+``report.json`` with the figures. The walking generator's own walk (its default, planted
+feet) is made and measured beside it, and a key-framed reach and wave is made with the
 keyframe generator. Generators are reached through the plugin manager, like any plugin.
 """
 
@@ -24,6 +24,7 @@ LEG_TRACKS = ("r_hip.flexion", "r_knee.flexion", "r_ankle.flexion", "r_toe.flexi
 COMPRESSION_TOLERANCE = "0.5%"  # of the body height, on every joint's position
 CORRECTION_ZONE = 0.01  # m: the transition zone above the floor, so the correction is C1 (docs/ik.md)
 GIF_FPS = 20
+LOOKAHEAD = 0.2  # s: the correction anticipates (docs/ik.md: 10x smaller velocity jumps than hard switching)
 
 # key poses of the reach and wave: DOF -> [(time s, degrees), ...]
 REACH_AND_WAVE = {
@@ -87,6 +88,15 @@ def support_slip(motion, threshold=1e-3):
     return worst
 
 
+def largest_jump(motion):
+    """The largest change of a joint angle's velocity from one frame to the next (rad/s, per frame)."""
+    from trackcore.jumps import velocity_jumps
+
+    h = motion.hierarchy
+    times, values = _frames(motion)
+    return float(velocity_jumps(times, values[:, h.rotational]).max())
+
+
 def _walk(figure, speed, duration, rate, feet):
     from trackcore.generator import create
     from trackcore.sequence import Motion, record
@@ -98,15 +108,25 @@ def _walk(figure, speed, duration, rate, feet):
 
 
 def _correct(coach):
-    """The trainee (a Motion) and the correction's before/after summary, with its floor and zone."""
+    """The trainee (a Motion) and the correction's figures: its floor, zone and lookahead, before and
+    after, and the largest velocity jump of its correction where constraints come or go, beside that
+    of hard switching (the same floor, no zone, online)."""
     from trackcore.constraints import floor
     from trackcore.correct import coach_trainee
+    from trackcore.jumps import boundary_jumps
     from trackcore.sequence import Motion
 
-    correction = coach_trainee(coach.sequence, coach.hierarchy, [floor(0.0, CORRECTION_ZONE)], list(FEET))
+    correction = coach_trainee(coach.sequence, coach.hierarchy, [floor(0.0, CORRECTION_ZONE)], list(FEET),
+                               lookahead=LOOKAHEAD)
+    hard = coach_trainee(coach.sequence, coach.hierarchy, [floor(0.0)], list(FEET))
     trainee = Motion(coach.hierarchy, correction.sequence, source="coach_trainee",
                      meta={**coach.meta, "corrected": "floor, heels and toe tips"})
-    return trainee, {"floor_m": 0.0, "zone_m": CORRECTION_ZONE, **correction.summary("m")}
+    smooth, abrupt = boundary_jumps(correction), boundary_jumps(hard)
+    jumps = {"correction_rad_s": smooth["correction"], "hard_switching_rad_s": abrupt["correction"],
+             "times_smaller": abrupt["correction"] / smooth["correction"] if smooth["correction"] else None,
+             "trainee_rad_s": smooth["trainee"], "coach_rad_s": smooth["coach"]}
+    return trainee, {"floor_m": 0.0, "zone_m": CORRECTION_ZONE, "lookahead_s": LOOKAHEAD,
+                     **correction.summary("m"), "velocity_jump_per_frame": jumps}
 
 
 def _compress(motion):
@@ -126,8 +146,9 @@ def _plots(out, coach, trainee, compressed, planted):
     files = {}
     pairs = {"coach": coach, "trainee": trainee}
     files["tracks: coach vs trainee"] = plot.plot_tracks(
-        pairs, dofs=list(LEG_TRACKS), out=out / "tracks_coach_vs_trainee.png", keys=False,
-        title="hip, knee, ankle and toe flexion: coach (the model) and trainee (corrected)")["out"]
+        {**pairs, "planted walk": planted}, dofs=list(LEG_TRACKS), out=out / "tracks_coach_vs_trainee.png",
+        keys=False, title="hip, knee, ankle and toe flexion: coach (the model), trainee (corrected) "
+                          "and the generator's planted walk")["out"]
     files["tracks: compressed keys"] = plot.plot_tracks(
         {"trainee": trainee, "compressed": compressed}, dofs=list(LEG_TRACKS),
         out=out / "tracks_compressed.png", title="the trainee and its compressed keys")["out"]
@@ -191,7 +212,7 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
     generator, coach = _walk(figure, speed, duration, rate, "model")
     _, planted = _walk(figure, speed, duration, rate, "planted")
     stage("walking", began)
-    say("Coach-Trainee correction of heels and toes against the floor")
+    say(f"Coach-Trainee correction of heels and toes against the floor, anticipating {LOOKAHEAD:g} s")
     began = time.perf_counter()
     trainee, correction = _correct(coach)
     stage("correction", began)
@@ -228,8 +249,8 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
         "correction": correction,
         "trainee": foot_figures(trainee),
         "compression": compression,
-        "planted_walk": {**foot_figures(planted),
-                         "note": "the walking generator's own planted feet (closed-form leg IK), for comparison"},
+        "planted_walk": {**foot_figures(planted), "largest_velocity_jump_rad_s": largest_jump(planted),
+                         "note": "the walking generator's own walk (feet = planted, its default), for comparison"},
         "seconds": {**seconds, "total": round(time.perf_counter() - started, 3)},
     }
     report = out / "report.json"

@@ -4,8 +4,9 @@ from trackcore.commands._common import positive
 
 VERB = "demo"
 HELP = ("the TRACK case study end to end: a walk (the model's curves, the coach), its Coach-Trainee "
-        "correction of heels and toes against the floor (the trainee), the compression filter; writes "
-        "BVH and .trk files, PNG plots, a GIF of coach and trainee and report.json into ./track-demo/ (or --out), plus a "
+        "correction of heels and toes against the floor, anticipating (the trainee), the compression filter, "
+        "the generator's planted walk beside them; writes BVH and .trk files, PNG plots, a GIF of coach and "
+        "trainee and report.json into ./track-demo/ (or --out), plus a "
         "key-framed reach and wave")
 EXAMPLE = "track demo --out ./track-demo --speed 1.3"
 
@@ -49,6 +50,10 @@ def run(args):
     report = result.report
     print(f"floor penetration of heels and toes: {report['coach']['deepest_penetration_m'] * 1000:.1f} mm "
           f"before, {report['trainee']['deepest_penetration_m'] * 1000:.1f} mm after the correction")
+    jumps = report["correction"]["velocity_jump_per_frame"]
+    print(f"correction anticipating {report['correction']['lookahead_s']:g} s: joint velocities jump by at most "
+          f"{jumps['correction_rad_s']:.2f} rad/s per frame where contacts come or go, "
+          f"{jumps['times_smaller']:.0f}x less than hard switching")
     compression = report["compression"]
     print(f"keys: {compression['keys_before']} before, {compression['keys_after']} after the compression")
     print(f"done in {report['seconds']['total']:.1f} s")
