@@ -29,6 +29,8 @@ from trackcore.plot import plot_correction
 HUMANOID_FEET = ["l_heel", "l_toe_tip", "r_heel", "r_toe_tip"]
 BVH_FEET = ["LeftFoot", "LeftFoot.end", "RightFoot", "RightFoot.end"]
 HUMANOID_FLOOR, HUMANOID_ZONE = -0.01, 0.02
+LOOKAHEAD = 0.2  # s
+BVH_ZONE = 2.0  # cm: the "at most 2 cm"
 
 
 def model_walk(humanoid, rate):
@@ -86,6 +88,14 @@ def test_trainee_is_the_coach_wherever_no_constraint_or_zone_is_active(cases, na
         assert np.array_equal(result.trainee[released][:, joints], result.coach[released][:, joints])
 
 
+def test_with_no_floor_near_the_humanoid_trainee_is_its_coach_from_the_first_frame(humanoid_walk):
+    h, walk = humanoid_walk
+    for lookahead in (0.0, LOOKAHEAD):
+        result = coach_trainee(walk, h, [floor(-1.0, HUMANOID_ZONE)], HUMANOID_FEET, lookahead=lookahead)
+        assert not result.lift.any()
+        assert np.array_equal(result.trainee, result.coach)
+
+
 def test_the_trainee_path_is_the_coach_path_outside_the_zone(cases):
     h, result, _, level = cases["bvh"]
     far = result.coach_distance > 3.0 + 1e-9
@@ -138,10 +148,6 @@ def test_on_the_humanoid_the_zone_makes_the_velocity_jump_10x_smaller(humanoid, 
     zone, hard = measured[800.0]
     assert hard["trainee"] >= 10 * zone["trainee"]
     assert hard["correction"] >= 10 * zone["correction"]
-
-
-LOOKAHEAD = 0.2  # s
-BVH_ZONE = 2.0  # cm: the "at most 2 cm"
 
 
 @pytest.fixture(scope="module")

@@ -212,7 +212,8 @@ def test_the_trainee_starts_in_the_coach_pose_and_follows_its_jumps_where_nothin
                  "--json"]) == 0
     figures = json.loads(capsys.readouterr().out)
     assert figures["before"]["violating_frames"] == 0
-    assert figures["after"]["largest_angle_deviation_rad"] == 0 and figures["after"]["largest_angle_deviation_dof"] is None
+    assert figures["after"]["largest_angle_deviation_rad"] == 0
+    assert figures["after"]["largest_angle_deviation_dof"] is None
     coach, trainee = formats.read(source), formats.read(out)
     times = coach.sequence.frame_times()
     names = coach.sequence.names

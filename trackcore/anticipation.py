@@ -153,8 +153,9 @@ class _Program:
     def _equalities(self, frame, gradient, wanted, held, change, pull):
         """The change of least Q, plus ``pull`` times its squared distance to ``change`` and a stiff pull
         of the pinned joints to where ``change`` has them within their limits, that keeps the held rows
-        with equality; and which of those push (their multiplier holds the effector down). The unknowns are ordered frame by frame
-        (its joints, then its held rows' multipliers), which makes the system banded."""
+        with equality; and which of those push (their multiplier holds the effector down). The
+        unknowns are ordered frame by frame (its joints, then its held rows' multipliers), which
+        makes the system banded."""
         frames, dofs = change.shape
         index = np.flatnonzero(held)
         at = frame[index]
@@ -173,7 +174,8 @@ class _Program:
         banded = np.zeros((2 * width + 1, joint.size + row.size))
         np.add.at(banded, (width + lines - columns, columns), values)
         right = np.zeros(joint.size + row.size)
-        right[joint] = pull * change.ravel() + _PINNED * self.scale * pinned * np.clip(change, self.low, self.high).ravel()
+        limited = np.clip(change, self.low, self.high).ravel()
+        right[joint] = pull * change.ravel() + _PINNED * self.scale * pinned * limited
         right[row] = wanted[index]
         pushing = np.zeros(held.size, dtype=bool)
         try:

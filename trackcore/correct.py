@@ -20,6 +20,10 @@ Where no effector of a chain is lifted, its deviation from the coach is 0: the t
 the coach. ``max_step`` bounds how much the deviation changes in a frame: when a constraint
 vanishes far from the coach, the trainee tracks back to it at that rate, and any penetration
 left is pushed back onto the boundary.
+
+With a ``lookahead`` the correction anticipates (offline, the coach's future known): each lift
+is eased in time, and over each span of lifted frames the joints take the smoothest change that
+keeps every effector at least at its lift (:mod:`trackcore.anticipation`).
 """
 
 from dataclasses import dataclass, field
