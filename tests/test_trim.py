@@ -49,8 +49,8 @@ def test_the_trimmed_curves_equal_the_original_on_the_span(sequence, u, w):
     scale = 1 + np.abs(sequence.sample(probe)).max() if probe.size else 1
     assert np.abs(trimmed.sample(probe) - sequence.sample(probe)).max(initial=0) <= 1e-9 * scale
     shifted = trim(sequence, start, end, rebase=True)
-    assert shifted.start == pytest.approx(trimmed.start - start, abs=1e-12)
-    assert np.allclose(shifted.sample(probe - start), trimmed.sample(probe), atol=1e-9 * scale)
+    assert shifted.start == 0.0
+    assert np.allclose(shifted.sample(probe - trimmed.start), trimmed.sample(probe), atol=1e-9 * scale)
 
 
 def test_a_real_file_trimmed_matches_the_original_and_the_input_is_untouched(bvh_dir, tmp_path):
@@ -100,3 +100,15 @@ def test_a_track_keyed_once_or_before_the_span_holds_its_value():
     assert np.allclose(trimmed.sample([1.0, 1.5, 2.0], ["long"]).ravel(), sequence.sample([1, 1.5, 2], ["long"]).ravel())
     with pytest.raises(EditError):
         trim(Sequence(np.zeros(0), {}), 0, 1)
+
+
+def test_a_cut_just_before_a_steep_key_moves_onto_it_for_every_track():
+    """Found by the property test: a key 0.47 ms after the cut was taken as the cut's key by one track only,
+    which then started later than the others and lost the curve before it."""
+    steep = Track([0.0, 0.01, 0.02, 0.03, 0.04, 0.05], [0, 0, 0, 1, 0, 0], [0, 0, 50, 0, -50, 0],
+                  np.full(6, SlopeMode.CARDINAL, np.int8))
+    sequence = Sequence.from_tracks({"steep": steep, "held": Track([0.0], [0.0])}, rate=25)
+    trimmed = trim(sequence, 0.01953125, 0.05)
+    assert trimmed.start == 0.02 and trimmed.track("held").start == 0.02
+    probe = np.linspace(0.02, 0.05, 301)
+    assert np.abs(trimmed.sample(probe) - sequence.sample(probe)).max() <= 1e-12

@@ -1,8 +1,9 @@
 """Trimming a sequence to a span of its time base, the kept curves unchanged.
 
-Every track keeps its keys inside the span and gets a key at each cut that falls inside
-its keyed range (unless it has one there, within ``edit.TIME_TOLERANCE``) holding the
-curve's value and slope; a track constant on the span (keyed only outside it) gets two
+A cut within ``edit.TIME_TOLERANCE`` of a key of the common time base moves onto that key,
+so every track is cut at the same two instants. Every track keeps its keys inside the span
+and gets a key at each cut that falls inside its keyed range (unless it has one there)
+holding the curve's value and slope; a track constant on the span (keyed only outside it) gets two
 flat keys at the cuts, so the time base always runs from cut to cut. A key
 whose slope was computed from a neighbour that the cut removes (cardinal, clamped) keeps
 the slope it had, as a FREE key, so the trimmed curve equals the original on the span.
@@ -16,6 +17,8 @@ from trackcore.edit import TIME_TOLERANCE, Keys, assemble
 from trackcore.errors import EditError
 from trackcore.track import SlopeMode, resolve_slopes
 
+SAME_INSTANT = 1e-9  # seconds: a track's key this near a cut (already on the time base) is the cut's key
+
 
 def trim(sequence, start, end, rebase=False):
     """A new Sequence holding ``sequence`` from ``start`` to ``end`` seconds (``rebase``: from 0 s)."""
@@ -27,7 +30,8 @@ def trim(sequence, start, end, rebase=False):
     if end < sequence.start - TIME_TOLERANCE or start > sequence.end + TIME_TOLERANCE:
         raise EditError(f"trim: {start:g}..{end:g} s lies outside the sequence "
                         f"({sequence.start:g}..{sequence.end:g} s)")
-    start, end = max(start, sequence.start), min(end, sequence.end)
+    start, end = _on_time_base(sequence.times, max(start, sequence.start)), \
+        _on_time_base(sequence.times, min(end, sequence.end))
     if not end - start > TIME_TOLERANCE:
         raise EditError(f"trim: {start:g}..{end:g} s is shorter than {TIME_TOLERANCE:g} s inside the sequence")
     tracks = {name: _trim_track(sequence, name, start, end) for name in sequence.channels}
@@ -37,14 +41,20 @@ def trim(sequence, start, end, rebase=False):
     return assemble(sequence, tracks)
 
 
+def _on_time_base(times, at):
+    """``at``, or the key time of the time base within the tolerance of it."""
+    k = _key_near(times, at, TIME_TOLERANCE)
+    return at if k is None else float(times[k])
+
+
 def _trim_track(sequence, name, start, end):
     track = sequence.track(name)
-    if track.end <= start + TIME_TOLERANCE or track.start >= end - TIME_TOLERANCE:
+    if track.end <= start + SAME_INSTANT or track.start >= end - SAME_INSTANT:
         return Keys(np.array([start, end]), np.full(2, float(track(start))), np.zeros(2),  # constant there
                     np.full(2, SlopeMode.FREE, np.int8), track.tension)
-    inside = (track.times > start + TIME_TOLERANCE) & (track.times < end - TIME_TOLERANCE)
-    at_start = _key_near(track.times, start)
-    at_end = _key_near(track.times, end)
+    inside = (track.times > start + SAME_INSTANT) & (track.times < end - SAME_INSTANT)
+    at_start = _key_near(track.times, start, SAME_INSTANT)
+    at_end = _key_near(track.times, end, SAME_INSTANT)
     kept = np.flatnonzero(inside | _mask(track.times.size, at_start) | _mask(track.times.size, at_end))
     times, values = track.times[kept], track.values[kept]
     slopes, modes = track.slopes[kept], track.modes[kept].copy()
@@ -58,9 +68,9 @@ def _trim_track(sequence, name, start, end):
     return Keys(times, values, slopes, modes, track.tension)
 
 
-def _key_near(times, at):
+def _key_near(times, at, tolerance):
     k = int(np.argmin(np.abs(times - at)))
-    return k if abs(times[k] - at) <= TIME_TOLERANCE else None
+    return k if abs(times[k] - at) <= tolerance else None
 
 
 def _mask(size, k):
