@@ -35,6 +35,7 @@ def test_track_plugins_lists_the_built_ins_with_modules_and_parameters(capsys):
     assert (rv["type"], rv["range"], rv["unit"], rv["default"]) == ("float", "(0, 3]", "1/s", 1.0)
     for device in found["devices"]:
         assert device["module"].startswith("trackcore_devices.") and isinstance(device["params"], list)
+    assert found["device_daemons"] == [{"name": "device_daemon", "module": "trackcore_devices.service", "in_use": True}]
     formats_by_name = {f["name"]: f for f in found["formats"]}
     assert ".bvh" in formats_by_name["bvh"]["extensions"] and formats_by_name["bvh"]["read"]
     assert all({"name", "module", "error"} <= set(f) for f in found["failed"])
@@ -46,6 +47,23 @@ def test_track_plugins_text_shows_each_generator_and_its_parameters(capsys):
     assert "walking  (trackcore_generators.walking)" in text
     assert "rv = 1.0 (float, (0, 3], 1/s)" in text
     assert "formats:" in text and ".trk" in text
+    assert "device_daemon  (trackcore_devices.service)  runs `track devices`" in text
+
+
+def test_a_later_daemon_plugin_is_the_one_in_use_and_both_are_listed(capsys):
+    class OtherDaemon:
+        @plugins.hookimpl
+        def trackcore_device_daemon(self):
+            return lambda options: 0
+
+    plugins.manager().register(OtherDaemon(), name="other_daemon")
+    try:
+        daemons = run_json(capsys, "plugins", "--json")["device_daemons"]
+    finally:
+        plugins.manager().unregister(name="other_daemon")
+    assert [(d["name"], d["in_use"]) for d in daemons] == [("other_daemon", True), ("device_daemon", False)]
+    assert daemons[0]["module"] == __name__
+    assert [d.in_use for d in plugins.device_daemons()] == [True]
 
 
 @pytest.fixture

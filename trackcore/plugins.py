@@ -9,6 +9,7 @@ import importlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
+from types import ModuleType
 
 import pluggy
 
@@ -77,6 +78,27 @@ def devices() -> dict[str, type]:
 def formats() -> dict[str, type]:
     """Registered file format classes by name."""
     return _by_name(manager().hook.trackcore_formats())
+
+
+@dataclass(frozen=True)
+class DaemonPlugin:
+    """A plugin answering ``trackcore_device_daemon``; ``in_use``: it is the one ``track devices`` runs."""
+
+    name: str
+    module: str
+    in_use: bool
+
+
+def device_daemons() -> list[DaemonPlugin]:
+    """The plugins offering a device daemon, in the order pluggy asks them (the first answer wins)."""
+    hook = manager().hook.trackcore_device_daemon
+    found, answered = [], False
+    for impl in reversed(hook.get_hookimpls()):  # pluggy calls the last registered first
+        in_use = not answered and impl.function() is not None
+        answered = answered or in_use
+        module = impl.plugin.__name__ if isinstance(impl.plugin, ModuleType) else type(impl.plugin).__module__
+        found.append(DaemonPlugin(impl.plugin_name, module, in_use))
+    return found
 
 
 def plugin_of(cls: type) -> str:

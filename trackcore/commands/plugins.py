@@ -1,8 +1,9 @@
-"""`track plugins`: every registered generator, device and format, where it comes from, its parameters."""
+"""`track plugins`: every registered generator, device, device daemon and format, where it comes from, its
+parameters."""
 
 VERB = "plugins"
-HELP = ("list the registered generators, devices and file formats with their modules and parameters; "
-        "plugins that failed to load are listed with their errors")
+HELP = ("list the registered generators, devices, device daemons and file formats with their modules and "
+        "parameters; plugins that failed to load are listed with their errors")
 EXAMPLE = "track plugins --json"
 
 
@@ -18,6 +19,7 @@ def inventory():
     return {
         "generators": [describe(cls) for _, cls in sorted(plugins.generators().items())],
         "devices": [_device(name, cls) for name, cls in sorted(plugins.devices().items())],
+        "device_daemons": [{"name": d.name, "module": d.module, "in_use": d.in_use} for d in plugins.device_daemons()],
         "formats": [{"name": name, "module": plugins.plugin_of(cls), "extensions": list(cls.extensions),
                      "read": hasattr(cls, "read"), "write": hasattr(cls, "write")}
                     for name, cls in sorted(plugins.formats().items())],
@@ -62,6 +64,10 @@ def run(args):
             print(f"      full scale: {', '.join(f'{x:g}' for x in d['full_scale'])} (tx ty tz rx ry rz)")
         for p in d["params"]:
             print(_param_line(p))
+    print("device daemons:")
+    for d in found["device_daemons"]:
+        use = "runs `track devices`" if d["in_use"] else "not used: another daemon plugin answers first"
+        print(f"  {d['name']}  ({d['module']})  {use}")
     print("formats:")
     for f in found["formats"]:
         modes = "/".join(m for m in ("read", "write") if f[m])
