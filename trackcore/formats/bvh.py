@@ -8,6 +8,7 @@ An End Site becomes a NEUTRAL node ``<joint>.end``.
 """
 
 import math
+import os
 import re
 import warnings
 from bisect import bisect_right
@@ -45,23 +46,67 @@ def _decode(data):
         return data.decode("latin-1")
 
 
+def _normalized(text):
+    """The text with every line ending made ``\\n``."""
+    return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text
+
+
 def read(path, scale=1.0):
-    """Read a BVH file into a Motion; raises FormatError naming the file and line."""
-    return parse(_decode(read_bytes(path)), path=str(path), scale=scale)
+    """Read a BVH file into a Motion; raises FormatError naming the file and line.
+
+    A file whose MOTION rows each hold one frame of plain numbers is read as it streams
+    in, block by block, so memory stays near the size of its values; any other file
+    (wrapped frames, a bad number, old Mac line ends) is read whole by :func:`parse`,
+    which also says what is wrong and where.
+    """
+    try:
+        with open(path, "rb") as handle:
+            motion = _read_streaming(handle, str(path), scale)
+    except (OSError, FormatError):  # parse() reads it again and names the error
+        motion = None
+    return motion if motion is not None else parse(_decode(read_bytes(path)), path=str(path), scale=scale)
 
 
 def parse(text, path="<bvh>", scale=1.0):
     """Parse BVH text into a Motion."""
-    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    text = _normalized(text)
     lines = _Lines(text)
-    motion = re.search(r"^\s*MOTION\b", text, re.M | re.I)
+    hierarchy, frames, frame_time, header = _parse_head(text, lines, path, scale)
+    values = _parse_motion(text[header.end():], lines, header, frames, hierarchy, path)
+    return _motion(hierarchy, _in_radians(values, hierarchy.rotational, scale), frame_time, path)
+
+
+def _motion(hierarchy, values, frame_time, path):
+    times = np.arange(values.shape[0]) / (1.0 / frame_time)
+    sequence = Sequence.from_frames(times, hierarchy.dofs, values, rate=1.0 / frame_time)
+    return Motion(hierarchy, sequence, source=path, meta={"format": "bvh", "frame_time": frame_time})
+
+
+_MOTION = r"^\s*MOTION\b"
+_HEADER = r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)"
+
+
+def _parse_head(text, lines, path, scale):
+    """(hierarchy, frames, frame time, the match of the MOTION header) of BVH text."""
+    motion = re.search(_MOTION, text, re.M | re.I)
     if motion is None:
         raise FormatError("no MOTION section", path, len(lines.starts))
     joints = _parse_hierarchy(text[:motion.start()], lines, path)
     hierarchy = _build_hierarchy(joints, path, scale)
-    times, values, frame_time = _parse_motion(text, motion.end(), lines, path, hierarchy, scale)
-    sequence = Sequence.from_frames(times, hierarchy.dofs, values, rate=1.0 / frame_time)
-    return Motion(hierarchy, sequence, source=path, meta={"format": "bvh", "frame_time": frame_time})
+    header = re.compile(_HEADER, re.I).match(text, motion.end())
+    if header is None:
+        raise FormatError("expected 'Frames:' and 'Frame Time:' after MOTION", path, lines.at(motion.end()))
+    frames_text, dt_text = header.group(1), header.group(2)
+    if not re.fullmatch(r"\d+", frames_text):
+        raise FormatError(f"Frames: {frames_text!r} is not a whole number", path, lines.at(header.start(1)))
+    try:
+        frame_time = float(dt_text)
+    except ValueError:
+        raise FormatError(f"Frame Time: {dt_text!r} is not a number", path, lines.at(header.start(2))) from None
+    if not frame_time >= MIN_FRAME_TIME or not math.isfinite(frame_time):
+        raise FormatError(f"Frame Time {dt_text}: must be a finite number of seconds, at least 1 us",
+                          path, lines.at(header.start(2)))
+    return hierarchy, int(frames_text), frame_time, header
 
 
 def _parse_hierarchy(text, lines, path):
@@ -220,45 +265,98 @@ def _is_site(joint, parents):
     return not joint["channels"] and not joint["ends"] and joint["name"] not in parents
 
 
-_HEADER = re.compile(r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)", re.I)
-
-
-def _parse_motion(text, start, lines, path, hierarchy, scale):
-    header = _HEADER.match(text, start)
-    if header is None:
-        raise FormatError("expected 'Frames:' and 'Frame Time:' after MOTION", path, lines.at(start))
-    frames_text, dt_text = header.group(1), header.group(2)
-    if not re.fullmatch(r"\d+", frames_text):
-        raise FormatError(f"Frames: {frames_text!r} is not a whole number", path, lines.at(header.start(1)))
-    try:
-        frame_time = float(dt_text)
-    except ValueError:
-        raise FormatError(f"Frame Time: {dt_text!r} is not a number", path, lines.at(header.start(2))) from None
-    if not frame_time >= MIN_FRAME_TIME or not math.isfinite(frame_time):
-        raise FormatError(f"Frame Time {dt_text}: must be a finite number of seconds, at least 1 us",
-                          path, lines.at(header.start(2)))
-    frames = int(frames_text)
+def _parse_motion(body, lines, header, frames, hierarchy, path):
+    """The MOTION values (frames, channels) of ``body`` (the text after the header), as the file writes them."""
     channels = len(hierarchy.dofs)
-    body = text[header.end():]
+    first_line = lines.at(header.end())
     numbers = _numbers(body)
     if numbers is None or not np.all(np.isfinite(numbers)):
-        _raise_bad_number(body, lines.at(header.end()), path)
+        _raise_bad_number(body, first_line, path)
     if numbers.size != frames * channels:
         rows = sum(1 for row in body.split("\n") if row.strip())
         raise FormatError(f"Frames: {frames} x {channels} channels = {frames * channels} values declared, "
                           f"but {numbers.size} follow (in {rows} rows)", path, lines.at(header.start(1)))
     if channels:
-        _check_rows(body, channels, lines.at(header.end()), path)
+        _check_rows(body, channels, first_line, path)
     else:
         check_fits(frames, 8, f"{path}: Frames: {frames}")
-    values = numbers.reshape(frames, channels)
-    rotational = hierarchy.rotational
-    if frames:
-        values[:, rotational] = np.radians(values[:, rotational])
-        if scale != 1.0:
-            values[:, ~rotational] *= scale
-    times = np.arange(frames) / (1.0 / frame_time)
-    return times, values, frame_time
+    return numbers.reshape(frames, channels)
+
+
+def _in_radians(values, rotational, scale):
+    """``values`` with the angle columns turned from degrees to radians and lengths scaled, in place.
+
+    One product per value: ``d * (pi / 180)`` is exactly ``np.radians(d)``, which the writer inverts.
+    """
+    values *= np.where(rotational, np.pi / 180.0, scale)
+    return values
+
+
+# -- reading as the file streams in ------------------------------------------------------
+
+_BLOCK = 1 << 22  # bytes of MOTION rows parsed at a time
+_HEAD_START = 1 << 16  # bytes first read for the header, doubled until it is whole
+_HEAD_BYTES = re.compile((_MOTION + _HEADER).encode(), re.M | re.I)
+
+
+def _read_streaming(handle, path, scale):
+    """The Motion of an open BVH file whose rows are one frame each; None for any other file."""
+    head = _read_head(handle)
+    if head is None:
+        return None
+    head_bytes, first = head
+    text = _normalized(_decode(head_bytes))
+    hierarchy, frames, frame_time, header = _parse_head(text, _Lines(text), path, scale)
+    if header.end() != len(text):
+        return None
+    channels = len(hierarchy.dofs)
+    left = len(first) + os.fstat(handle.fileno()).st_size - handle.tell()
+    if not frames or not channels or 2 * frames * channels > left + 1:  # each value takes 2 bytes or more
+        return None
+    check_fits(frames, 8 * channels, f"{path}: Frames: {frames}")
+    values = np.empty((frames, channels))
+    filled = 0
+    for block in _blocks(first, handle):
+        rows = _block_rows(block, channels)
+        if rows is None or filled + rows.shape[0] > frames:
+            return None
+        values[filled:filled + rows.shape[0]] = _in_radians(rows, hierarchy.rotational, scale)
+        filled += rows.shape[0]
+    return _motion(hierarchy, values, frame_time, path) if filled == frames else None
+
+
+def _read_head(handle):
+    """(the bytes up to the end of the ``Frame Time`` value, the bytes read after it), or None."""
+    data = handle.read(_HEAD_START)
+    while True:
+        found = _HEAD_BYTES.search(data)
+        more = b"" if found is not None and found.end() < len(data) else handle.read(max(len(data), _HEAD_START))
+        if found is not None and (found.end() < len(data) or not more):
+            return data[:found.end()], data[found.end():] + more
+        if not more:
+            return None
+        data += more
+
+
+def _blocks(first, handle):
+    """The MOTION text in blocks of whole lines."""
+    block = first + handle.read(_BLOCK) + handle.readline()
+    while block:
+        yield block
+        block = handle.read(_BLOCK) + handle.readline()
+
+
+def _block_rows(block, channels):
+    """The rows of a block of MOTION lines when each is ``channels`` finite numbers, else None."""
+    if not block.isascii() or (b"\r" in block and block.count(b"\r") != block.count(b"\r\n")):
+        return None
+    if block.isspace():
+        return np.empty((0, channels))
+    try:
+        rows = np.loadtxt(block.decode("ascii").split("\n"), comments=None, ndmin=2)
+    except ValueError:
+        return None
+    return rows if rows.shape[1] == channels and np.isfinite(rows).all() else None
 
 
 def _check_rows(body, channels, first_line, path):
