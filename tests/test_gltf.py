@@ -11,6 +11,7 @@ from gltf_helpers import SHARED, height, needed, source_motion, world_positions
 from motions import humanoid_walk
 from trackcore import formats, kinematics
 from trackcore.cli import main
+from trackcore.edit import all_keys, assemble
 from trackcore.errors import FormatError
 from trackcore.formats.rig import rig_of
 from trackcore.sequence import dof_values
@@ -113,33 +114,50 @@ def test_inverse_bind_matrices_invert_the_rest_pose(gltf_lib, bvh_dir, tmp_path)
         assert np.allclose(inverse[k] @ world[joint], np.eye(4), atol=1e-4)
 
 
+def _foreign_file(lib, path, nodes, animations):
+    """Write a hand-made .glb: ``animations`` is a list of [(node, path, interpolation, times, values)]."""
+    blob, views, accessors = bytearray(), [], []
+
+    def add(array, kind):
+        array = np.asarray(array, np.float32)
+        views.append(lib.BufferView(buffer=0, byteOffset=len(blob), byteLength=array.nbytes))
+        blob.extend(array.tobytes())
+        bounds = {"min": [float(array.min())], "max": [float(array.max())]} if kind == "SCALAR" else {}
+        accessors.append(lib.Accessor(bufferView=len(views) - 1, componentType=5126, count=len(array), type=kind,
+                                      **bounds))
+        return len(accessors) - 1
+
+    built = []
+    for channels in animations:
+        samplers, targets = [], []
+        for node, target, interpolation, times, values in channels:
+            samplers.append(lib.AnimationSampler(input=add(times, "SCALAR"), output=add(values, f"VEC{len(values[0])}"),
+                                                 interpolation=interpolation))
+            targets.append(lib.AnimationChannel(sampler=len(samplers) - 1,
+                                                target=lib.AnimationChannelTarget(node=node, path=target)))
+        built.append(lib.Animation(name=f"clip{len(built)}", samplers=samplers, channels=targets))
+    gltf = lib.GLTF2(scene=0, scenes=[lib.Scene(nodes=[0])], nodes=nodes, buffers=[lib.Buffer(byteLength=len(blob))],
+                     bufferViews=views, accessors=accessors, animations=built)
+    gltf.set_binary_blob(bytes(blob))
+    path.write_bytes(b"".join(gltf.save_to_bytes()))
+    return path
+
+
+def _arm(lib):
+    """A scaled root with a rest rotation, an arm and a hand."""
+    return [lib.Node(name="root", children=[1], scale=[2, 2, 2],
+                     rotation=Rotation.from_euler("z", 90, degrees=True).as_quat().tolist()),
+            lib.Node(name="arm", children=[2], translation=[0, 1, 0]),
+            lib.Node(name="hand", translation=[0, 0, 1])]
+
+
 def test_a_foreign_file_becomes_one_joint_per_node(gltf_lib, tmp_path):
     """A hand-made file: a scaled root with a rest rotation, a LINEAR and a STEP channel."""
-    lib = gltf_lib
-    times = np.array([0.0, 0.5, 1.0], np.float32)
-    moves = np.array([[0, 0, 0], [1, 0, 0], [1, 2, 0]], np.float32)
-    turns = Rotation.from_euler("y", [[0], [45], [90]], degrees=True).as_quat().astype(np.float32)
-    blob = times.tobytes() + moves.tobytes() + turns.tobytes()
-    gltf = lib.GLTF2(
-        scene=0, scenes=[lib.Scene(nodes=[0])],
-        nodes=[lib.Node(name="root", children=[1], scale=[2, 2, 2],
-                        rotation=Rotation.from_euler("z", 90, degrees=True).as_quat().tolist()),
-               lib.Node(name="arm", children=[2], translation=[0, 1, 0]),
-               lib.Node(name="hand", translation=[0, 0, 1])],
-        buffers=[lib.Buffer(byteLength=len(blob))],
-        bufferViews=[lib.BufferView(buffer=0, byteOffset=0, byteLength=12),
-                     lib.BufferView(buffer=0, byteOffset=12, byteLength=36),
-                     lib.BufferView(buffer=0, byteOffset=48, byteLength=48)],
-        accessors=[lib.Accessor(bufferView=0, componentType=5126, count=3, type="SCALAR", min=[0], max=[1]),
-                   lib.Accessor(bufferView=1, componentType=5126, count=3, type="VEC3"),
-                   lib.Accessor(bufferView=2, componentType=5126, count=3, type="VEC4")],
-        animations=[lib.Animation(samplers=[lib.AnimationSampler(input=0, output=1, interpolation="LINEAR"),
-                                            lib.AnimationSampler(input=0, output=2, interpolation="STEP")],
-                                  channels=[lib.AnimationChannel(sampler=0, target=lib.AnimationChannelTarget(node=1, path="translation")),
-                                            lib.AnimationChannel(sampler=1, target=lib.AnimationChannelTarget(node=1, path="rotation"))])])
-    gltf.set_binary_blob(blob)
-    path = tmp_path / "foreign.glb"
-    path.write_bytes(b"".join(gltf.save_to_bytes()))
+    times = np.array([0.0, 0.5, 1.0])
+    moves = np.array([[0, 0, 0], [1, 0, 0], [1, 2, 0]])
+    turns = Rotation.from_euler("y", [[0], [45], [90]], degrees=True).as_quat()
+    path = _foreign_file(gltf_lib, tmp_path / "foreign.glb", _arm(gltf_lib),
+                         [[(1, "translation", "LINEAR", times, moves), (1, "rotation", "STEP", times, turns)]])
     motion = formats.read(path)
     assert motion.hierarchy.joint_names == ["root", "arm", "hand"]
     root = Rotation.from_euler("z", 90, degrees=True)
@@ -159,6 +177,44 @@ def test_a_foreign_file_becomes_one_joint_per_node(gltf_lib, tmp_path):
     nodes = [h.group(n).frame if n in h.joint_names else h.index(n) for n in ("root", "arm", "hand")]
     got = kinematics.positions(h, dof_values(h, bvh.sequence, at), nodes=nodes)
     assert np.abs(got - np.array(expected)[[0, 2, 4]]).max() < 1e-5
+
+
+def test_every_animation_of_a_foreign_file_is_a_take_and_a_node_another_take_moves_holds_its_rest(gltf_lib, tmp_path):
+    times = np.array([0.0, 1.0])
+    path = _foreign_file(gltf_lib, tmp_path / "clips.glb", _arm(gltf_lib), [
+        [(1, "translation", "LINEAR", times, [[0, 1, 0], [3, 1, 0]])],
+        [(2, "rotation", "LINEAR", times, Rotation.from_euler("x", [[0], [90]], degrees=True).as_quat())]])
+    motion = formats.read(path)
+    takes = (motion.sequence, *motion.extra_sequences)
+    assert [take.meta.get("name") for take in takes] == ["clip0", "clip1"]
+    root = Rotation.from_euler("z", 90, degrees=True)
+    h = motion.hierarchy
+    hand = h.group("hand").frame
+    slide, bend = (kinematics.positions(h, dof_values(h, take, [1.0]), nodes=[hand])[0, 0] for take in takes)
+    assert np.allclose(slide, root.apply([3, 1, 1]) * 2, atol=1e-6)  # the arm slid, the hand is straight
+    assert np.allclose(bend, root.apply([0, 1, 1]) * 2, atol=1e-6)  # the arm at rest (the hand turns in place)
+    assert np.allclose(kinematics.forward(h, dof_values(h, takes[1], [1.0]))[0, hand, :3, :3],
+                       (root * Rotation.from_euler("x", 90, degrees=True)).as_matrix(), atol=1e-6)
+
+
+def test_every_take_goes_out_and_comes_back_with_its_name_and_span(gltf_lib, tmp_path):
+    walk = humanoid_walk()
+    short = trim(walk.sequence, 0.2, 0.6).replace(meta={"name": "step"})
+    still = trim(walk.sequence, 0.0, 0.4)
+    still = still.replace(channels={n: c for n, c in still.channels.items() if not n.startswith("pelvis.t")})
+    still = assemble(None, {n: type(k)(k.times[[0, -1]], np.zeros(2), np.zeros(2), np.full(2, SlopeMode.FREE, np.int8),
+                                       0.0) for n, k in all_keys(still).items()})
+    motion = walk.replace(extra_sequences=(short, still.replace(rate=walk.sequence.rate)))
+    formats.write(tmp_path / "takes.trk", motion)
+    assert main(["convert", str(tmp_path / "takes.trk"), str(tmp_path / "takes.glb")]) == 0
+    back = formats.read(tmp_path / "takes.glb")
+    names = [take.meta.get("name") for take in (back.sequence, *back.extra_sequences)]
+    assert names == [walk.hierarchy.name, "step", f"{walk.hierarchy.name}_3"]
+    for ours, theirs in zip((walk.sequence, short, still), (back.sequence, *back.extra_sequences)):
+        assert (theirs.start, theirs.end) == pytest.approx((ours.start, ours.end), abs=1e-9)
+        times = ours.frame_times()
+        expected = world_positions(motion.replace(sequence=ours), times)
+        assert np.abs(world_positions(back.replace(sequence=theirs), times) - expected).max() <= 1e-6 * height(expected)
 
 
 @pytest.mark.parametrize("content, message", [

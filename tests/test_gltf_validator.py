@@ -1,5 +1,5 @@
 """The Khronos glTF validator (npm `gltf-validator`, run by node) finds no error and no warning in any
-export of the shared files and the humanoid: .glb and .gltf, with and without a skinned mesh."""
+export of the shared files and the humanoid: .glb and .gltf, with and without a skinned mesh, with two takes."""
 
 import json
 import os
@@ -14,6 +14,7 @@ from conftest import require
 from gltf_helpers import SOURCES, source_motion
 from trackcore import formats
 from trackcore.cli import main
+from trackcore.trim import trim
 
 ROOT = Path(__file__).resolve().parent.parent
 VALIDATOR_MODULES = Path(os.environ.get("TRACK_GLTF_VALIDATOR", ROOT / ".ci" / "node" / "node_modules"))
@@ -44,7 +45,9 @@ def exports(bvh_dir, tmp_path_factory):
     obj = folder / "boxes.obj"  # an OBJ mesh of the user's: a box around every joint of the walk's rest pose
     obj.write_text(_boxes(source_motion(bvh_dir, "walk01_zxy.bvh")))
     assert main(["convert", str(bvh_dir / "walk01_zxy.bvh"), str(folder / "walk_obj.gltf"), "--mesh", str(obj)]) == 0
-    return files + [folder / "walk_obj.gltf"]
+    walk = source_motion(bvh_dir, "humanoid")  # two takes: two animations
+    formats.write(folder / "takes.glb", walk.replace(extra_sequences=(trim(walk.sequence, 0.2, 0.6),)))
+    return files + [folder / "walk_obj.gltf", folder / "takes.glb"]
 
 
 def _boxes(motion, size=3.0):

@@ -1,8 +1,9 @@
 """glTF 2.0 export (.glb, or .gltf with the buffer embedded), through pygltflib.
 
 The figure is a skin: one node per rig joint (:mod:`trackcore.formats.rig`) holding its
-rest local transform, the inverse bind matrices of the rest pose. The motion is one
-animation: a joint's translation, where it is a sum of translational DOFs, is a
+rest local transform, the inverse bind matrices of the rest pose. Each take (the sequence,
+then a .trk's further sequences) is one animation, named by its ``meta["name"]``, its time
+base in the animation's ``extras.trackcore``: a joint's translation, where it is a sum of translational DOFs, is a
 ``CUBICSPLINE`` sampler on the DOFs' own keys (their slopes as tangents, so the curve
 is the same Hermite curve); otherwise it is sampled at the frame rate. Rotations are
 sampled at the frame rate as unit quaternions, each on the same side as the one before
@@ -92,13 +93,16 @@ def write(path, motion, skin=None, rate=None):
     inverse_bind = np.linalg.inv(rest_world(h, rig))
     gltf.skins.append(lib.Skin(name=h.name, joints=list(range(len(rig))), skeleton=roots[0] if len(roots) == 1 else None,
                                inverseBindMatrices=buffer.add(np.swapaxes(inverse_bind, 1, 2).reshape(-1, 16), "MAT4")))
-    start = min(sequence.start, 0.0)
-    if sequence.times.size:
-        _animation(gltf, lib, buffer, motion, rig, rest, start, rate)
+    for k, take in enumerate((sequence, *motion.extra_sequences)):
+        if take.times.size:
+            _animation(gltf, lib, buffer, motion.replace(sequence=take), rig, rest, rate,
+                       f"{h.name}_{k + 1}" if k else h.name)
     if skin is not None:
         roots.append(_mesh(gltf, lib, buffer, h, rig, skin))
     gltf.scenes.append(lib.Scene(name=h.name, nodes=roots))
-    gltf.extras = {"trackcore": _extras(motion, rig, start, rate)}
+    gltf.extras = {"trackcore": {**_time_base(motion, rate), "version": EXTRAS_VERSION,
+                                 "hierarchy": json.loads(json.dumps(h.to_dict(), default=plain)),
+                                 "joints": rig.names}}
     blob = bytes(buffer.data) + b"\0" * (-len(buffer.data) % 4)
     gltf.buffers.append(lib.Buffer(byteLength=len(blob)))
     if path.suffix.lower() == ".glb":
@@ -111,23 +115,26 @@ def write(path, motion, skin=None, rate=None):
         handle.write(content)
 
 
-def _extras(motion, rig, start, rate):
-    """What trackcore's reader needs beyond glTF: the hierarchy, the joints' names and the time base."""
+def _time_base(motion, rate):
+    """What trackcore's reader needs to give a take back its own times: the shift of the file's times
+    (glTF times start at 0 or later), the first instant, the rate, the frame count and frame time."""
     sequence = motion.sequence
     frame_time = 1.0 / rate if rate else motion.meta.get("frame_time")
-    return {"version": EXTRAS_VERSION, "hierarchy": json.loads(json.dumps(motion.hierarchy.to_dict(), default=plain)),
-            "joints": rig.names, "shift": start, "first": sequence.start, "rate": rate or sequence.rate,
+    return {"shift": min(sequence.start, 0.0), "first": sequence.start, "rate": rate or sequence.rate,
             "frames": int(sequence.frame_times(rate).size), "frame_time": frame_time}
 
 
-def _animation(gltf, lib, buffer, motion, rig, rest, start, rate):
-    """One animation: a channel for each joint translation or rotation that leaves its rest value."""
+def _animation(gltf, lib, buffer, motion, rig, rest, rate, fallback_name):
+    """One animation: a channel for each joint translation or rotation that leaves its rest value (the
+    first joint's rotation at least, so that a still take keeps its span)."""
     h, sequence = motion.hierarchy, motion.sequence
+    timing = _time_base(motion, rate)
+    start = timing["shift"]
     frames = sequence.frame_times(rate)
     local = local_matrices(h, rig, pose_values(motion, frames))
     size = max(np.abs(rest[:, :3, 3]).max(), 1.0)
     frame_input = []
-    animation = lib.Animation(name=sequence.meta.get("name") or h.name)
+    animation = lib.Animation(name=sequence.meta.get("name") or fallback_name, extras={"trackcore": timing})
 
     def frame_times():
         if not frame_input:
@@ -139,6 +146,9 @@ def _animation(gltf, lib, buffer, motion, rig, rest, start, rate):
         animation.channels.append(lib.AnimationChannel(
             sampler=len(animation.samplers) - 1, target=lib.AnimationChannelTarget(node=joint, path=target)))
 
+    def rotation(joint):
+        channel(joint, "rotation", frame_times(), buffer.add(continuous_quaternions(local[:, joint]), "VEC4"), "LINEAR")
+
     for joint in range(len(rig)):
         curve = translation_curve(motion, rig, joint)
         if curve is not None and curve[0].size > 1:
@@ -149,10 +159,10 @@ def _animation(gltf, lib, buffer, motion, rig, rest, start, rate):
         elif np.abs(local[:, joint, :3, 3] - rest[joint, :3, 3]).max() > 1e-9 * size:
             channel(joint, "translation", frame_times(), buffer.add(local[:, joint, :3, 3], "VEC3"), "LINEAR")
         if np.abs(local[:, joint, :3, :3] - rest[joint, :3, :3]).max() > 1e-9:
-            channel(joint, "rotation", frame_times(), buffer.add(continuous_quaternions(local[:, joint]), "VEC4"),
-                    "LINEAR")
-    if animation.channels:
-        gltf.animations.append(animation)
+            rotation(joint)
+    if not animation.channels:
+        rotation(0)
+    gltf.animations.append(animation)
 
 
 def _mesh(gltf, lib, buffer, h, rig, skin):

@@ -1,4 +1,7 @@
-"""glTF 2.0 import (.glb, .gltf): the node tree and its first animation, as a Motion.
+"""glTF 2.0 import (.glb, .gltf): the node tree and its animations, as a Motion.
+
+Every animation is a take: the first is the motion's sequence, the others its further
+sequences (kept by .trk, written back by glTF), each named after its animation.
 
 A file written by trackcore carries its hierarchy in ``extras.trackcore``: the DOFs come
 back under their own names and channel orders, translations from the ``CUBICSPLINE``
@@ -59,9 +62,14 @@ class _Reader:
     def __init__(self, gltf, path):
         self.gltf, self.path = gltf, path
         self.buffers = [self._buffer(k, b) for k, b in enumerate(gltf.buffers or [])]
-        self.channels = self._channels()
-        extras = gltf.extras if isinstance(gltf.extras, dict) else {}
-        self.extras = extras.get("trackcore") if isinstance(extras.get("trackcore"), dict) else {}
+        self.extras = _trackcore_extras(gltf)
+        self.takes = [_Take(self._channels(k, animation), _trackcore_extras(animation) or
+                            (self.extras if k == 0 else {}), animation.name)
+                      for k, animation in enumerate(gltf.animations or [])] or [_Take({}, self.extras, None)]
+        self.animated = {}  # node -> the paths any take animates
+        for take in self.takes:
+            for node, paths in take.channels.items():
+                self.animated.setdefault(node, set()).update(paths)
 
     # -- bytes ------------------------------------------------------------------------
     def _buffer(self, k, buffer):
@@ -110,12 +118,9 @@ class _Reader:
         return rows
 
     # -- the node tree and its animation -----------------------------------------------------
-    def _channels(self):
-        """{node: {"translation"|"rotation": (times, values, in, out, interpolation)}} of the first animation."""
+    def _channels(self, number, animation):
+        """{node: {"translation"|"rotation": (times, values, in, out, interpolation)}} of an animation."""
         out = {}
-        if not self.gltf.animations:
-            return out
-        animation = self.gltf.animations[0]
         for channel in animation.channels:
             target = channel.target
             if target.node is None or target.path not in ("translation", "rotation"):
@@ -125,10 +130,10 @@ class _Reader:
             values = self.accessor(sampler.output)
             interpolation = sampler.interpolation or "LINEAR"
             if interpolation not in _MODES:
-                raise FormatError(f"animation sampler {channel.sampler}: unknown interpolation {interpolation!r}",
-                                  self.path)
+                raise FormatError(f"animation {number} sampler {channel.sampler}: unknown interpolation "
+                                  f"{interpolation!r}", self.path)
             if np.any(np.diff(times) <= 0):
-                raise FormatError(f"animation sampler {channel.sampler}: times do not increase", self.path)
+                raise FormatError(f"animation {number} sampler {channel.sampler}: times do not increase", self.path)
             if interpolation == "CUBICSPLINE":
                 keys = values.reshape(times.size, 3, -1)
                 channel_data = (times, keys[:, 1], keys[:, 0], keys[:, 2], interpolation)
@@ -149,40 +154,32 @@ class _Reader:
         scale = np.array(node.scale if node.scale is not None else [1, 1, 1], float)
         return translation, rotation, scale
 
-    def times(self, file_times):
-        """File times as the motion's times: shifted back, snapped to the frame grid where within float32."""
-        shift = float(self.extras.get("shift") or 0.0)
-        times = np.asarray(file_times, float) + shift
-        rate, first = self.extras.get("rate"), self.extras.get("first")
-        if isinstance(rate, (int, float)) and rate > 0 and isinstance(first, (int, float)):
-            grid = first + np.round((times - first) * rate) / rate
-            close = np.abs(grid - times) <= 1e-6 + 2.5e-7 * np.abs(times)
-            times = np.where(close, grid, times)
-        return times
-
     def motion(self):
         hierarchy = self._stored_hierarchy()
         if hierarchy is not None and self.extras.get("frames") == 0:  # a skeleton without motion
-            return self._motion(hierarchy, {})
+            return self._motion(hierarchy, [{}])
         if hierarchy is not None:
-            tracks = _Stored(self, hierarchy).tracks()
-            if tracks is not None:
-                return self._motion(hierarchy, tracks)
+            stored = _Stored(self, hierarchy)
+            if stored.invertible():
+                return self._motion(hierarchy, [stored.tracks(take) for take in self.takes])
         hierarchy, placement = self._generic_hierarchy()
-        return self._motion(hierarchy, _generic_tracks(self, hierarchy, placement))
+        return self._motion(hierarchy, [_generic_tracks(self, take, placement) for take in self.takes])
 
-    def _motion(self, hierarchy, tracks):
-        rate = self.extras.get("rate")
-        if not isinstance(rate, (int, float)) or not rate > 0:
-            rate = _rate_of(self.channels)
-        try:
-            sequence = euler_filter(Sequence.from_tracks(tracks, rate=rate), hierarchy)
-        except TrackError as error:
-            raise FormatError(f"the animation does not make tracks: {error}", self.path) from None
-        frame_time = self.extras.get("frame_time")
+    def _motion(self, hierarchy, takes):
+        """The Motion of one set of tracks per take."""
+        sequences = []
+        for k, (take, tracks) in enumerate(zip(self.takes, takes)):
+            try:
+                sequence = Sequence.from_tracks(tracks, rate=take.rate, meta={"name": str(take.name)} if take.name else None)
+                sequences.append(euler_filter(sequence, hierarchy))
+            except TrackError as error:
+                raise FormatError(f"animation {k} does not make tracks: {error}", self.path) from None
+        first = self.takes[0]
+        frame_time = first.timing.get("frame_time")
         if not isinstance(frame_time, (int, float)) or not frame_time > 0:
-            frame_time = 1.0 / rate if rate else None
-        return Motion(hierarchy, sequence, source=str(self.path), meta={"format": "gltf", "frame_time": frame_time})
+            frame_time = 1.0 / first.rate if first.rate else None
+        return Motion(hierarchy, sequences[0], source=str(self.path), meta={"format": "gltf", "frame_time": frame_time},
+                      extra_sequences=sequences[1:])
 
     def _stored_hierarchy(self):
         data = self.extras.get("hierarchy")
@@ -213,13 +210,13 @@ class _Reader:
                 raise FormatError(f"node {index} appears twice in the node tree", self.path)
             seen.add(index)
             node = gltf.nodes[index]
-            if node.mesh is not None and not node.children and index not in self.channels:
+            if node.mesh is not None and not node.children and index not in self.animated:
                 continue
             translation, rotation, scale = self.rest(index)
             if not np.allclose(scale, scale[0], rtol=1e-6):
                 raise FormatError(f"node {index} ({node.name}): a non-uniform scale cannot be read", self.path)
             name = _unique(node.name or f"node{index}", used)
-            animated = self.channels.get(index, {})
+            animated = self.animated.get(index, set())
             moves = "translation" in animated
             turns = "rotation" in animated or not np.allclose(rotation.as_quat()[:3], 0, atol=1e-9)
             channels = (["Xposition", "Yposition", "Zposition"] if moves else []) + \
@@ -240,6 +237,29 @@ class _Reader:
         return Hierarchy(nodes, groups, name=self.path.stem, units="m", meta={"format": "gltf"}), placement
 
 
+class _Take:
+    """One animation: its channels by node, the time base trackcore wrote for it (if it did), and its first
+    instant ``start``, where a DOF the animation leaves at rest is keyed."""
+
+    def __init__(self, channels, timing, name):
+        self.channels, self.timing, self.name = channels, timing, name
+        rate = timing.get("rate")
+        self.rate = rate if isinstance(rate, (int, float)) and rate > 0 else _rate_of(channels)
+        first = min((c[0][0] for node in channels.values() for c in node.values() if c[0].size), default=0.0)
+        self.start = float(self.times([first])[0])
+
+    def times(self, file_times):
+        """File times as the take's times: shifted back, snapped to the frame grid where within float32."""
+        shift = self.timing.get("shift")
+        times = np.asarray(file_times, float) + (shift if isinstance(shift, (int, float)) else 0.0)
+        rate, first = self.timing.get("rate"), self.timing.get("first")
+        if isinstance(rate, (int, float)) and rate > 0 and isinstance(first, (int, float)):
+            grid = first + np.round((times - first) * rate) / rate
+            close = np.abs(grid - times) <= 1e-6 + 2.5e-7 * np.abs(times)
+            times = np.where(close, grid, times)
+        return times
+
+
 class _Stored:
     """The DOF tracks of a file written by trackcore, from its own hierarchy's chains."""
 
@@ -248,18 +268,18 @@ class _Stored:
         self.rig = rig_of(hierarchy)
         names = [node.name for node in reader.gltf.nodes]
         self.node_of_joint = [names.index(name) for name in self.rig.names]
+        self.chains = {joint: self._chain(joint, group) for joint, group in enumerate(self.rig.groups)
+                       if group is not None}
 
-    def tracks(self):
+    def invertible(self):
+        """Whether every group's chain can be read back as its own DOFs."""
+        return all(chain is not None for chain in self.chains.values())
+
+    def tracks(self, take):
         tracks = {}
-        for joint, group in enumerate(self.rig.groups):
-            if group is None:
-                continue
-            chain = self._chain(joint, group)
-            if chain is None:
-                return None
-            translations, rotations = chain
-            tracks.update(self._translation_tracks(joint, *translations))
-            tracks.update(self._rotation_tracks(joint, rotations))
+        for joint, (translations, rotations) in self.chains.items():
+            tracks.update(self._translation_tracks(take, joint, *translations))
+            tracks.update(self._rotation_tracks(take, joint, rotations))
         return tracks
 
     def _chain(self, joint, group):
@@ -281,35 +301,35 @@ class _Stored:
             return None
         return terms, rotations
 
-    def _translation_tracks(self, joint, constant, terms):
+    def _translation_tracks(self, take, joint, constant, terms):
         if not terms:
             return {}
         axes = np.array([axis for _, axis in terms])
         solve = np.linalg.pinv(axes.T)
-        animated = self.reader.channels.get(self.node_of_joint[joint], {}).get("translation")
+        animated = take.channels.get(self.node_of_joint[joint], {}).get("translation")
         if animated is None:
             translation = self.reader.rest(self.node_of_joint[joint])[0]
             values = solve @ (translation - constant)
-            return {name: Track([self.reader.times([0.0])[0]], [values[j]]) for j, (name, _) in enumerate(terms)}
+            return {name: Track([take.start], [values[j]]) for j, (name, _) in enumerate(terms)}
         file_times, values, left, right, interpolation = animated
-        times = self.reader.times(file_times)
+        times = take.times(file_times)
         dof_values = (values - constant) @ solve.T
         if interpolation != "CUBICSPLINE":
             return {name: Track(times, dof_values[:, j], modes=_MODES[interpolation]) for j, (name, _) in enumerate(terms)}
         return {name: _hermite(times, dof_values[:, j], (left @ solve.T)[:, j], (right @ solve.T)[:, j])
                 for j, (name, _) in enumerate(terms)}
 
-    def _rotation_tracks(self, joint, rotations):
+    def _rotation_tracks(self, take, joint, rotations):
         if not rotations:
             return {}
-        animated = self.reader.channels.get(self.node_of_joint[joint], {}).get("rotation")
+        animated = take.channels.get(self.node_of_joint[joint], {}).get("rotation")
         if animated is None:
-            times = self.reader.times([0.0])
+            times = [take.start]
             rotation = self.reader.rest(self.node_of_joint[joint])[1]
             mode = SlopeMode.CARDINAL
         else:
             file_times, quaternions, _, _, interpolation = animated
-            times = self.reader.times(file_times)
+            times = take.times(file_times)
             rotation = Rotation.from_quat(quaternions)
             mode = SlopeMode.STEPPED if interpolation == "STEP" else SlopeMode.CARDINAL
         angles = euler_angles(rotation, [k for _, k, _ in rotations]) * [s for _, _, s in rotations]
@@ -350,13 +370,18 @@ def _hermite(times, values, left, right):
     return Track(times, values, right, modes)
 
 
-def _generic_tracks(reader, hierarchy, placement):
+def _generic_tracks(reader, take, placement):
+    """One take's tracks on the hierarchy of :meth:`_Reader._generic_hierarchy`; a node that another take
+    moves or turns holds its rest translation or rotation in this one."""
     tracks = {}
     for name, (index, parent_scale, moves, turns) in placement.items():
-        animated = reader.channels.get(index, {})
-        if moves:
+        animated = take.channels.get(index, {})
+        if moves and "translation" not in animated:
+            times, rest = [take.start], reader.rest(index)[0] * parent_scale
+            tracks.update({f"{name}.{axis}position": Track(times, [rest[k]]) for k, axis in enumerate("XYZ")})
+        elif moves:
             file_times, values, left, right, interpolation = animated["translation"]
-            times = reader.times(file_times)
+            times = take.times(file_times)
             for k, axis in enumerate("XYZ"):
                 channel = f"{name}.{axis}position"
                 if interpolation == "CUBICSPLINE":
@@ -367,14 +392,20 @@ def _generic_tracks(reader, hierarchy, placement):
         if turns:
             if "rotation" in animated:
                 file_times, quaternions, _, _, interpolation = animated["rotation"]
-                times, rotation = reader.times(file_times), Rotation.from_quat(quaternions)
+                times, rotation = take.times(file_times), Rotation.from_quat(quaternions)
                 mode = SlopeMode.STEPPED if interpolation == "STEP" else SlopeMode.CARDINAL
             else:
-                times, rotation, mode = reader.times([0.0]), reader.rest(index)[1], SlopeMode.CARDINAL
+                times, rotation, mode = [take.start], reader.rest(index)[1], SlopeMode.CARDINAL
             angles = np.atleast_2d(euler_angles(rotation, ["XYZ".index(a) for a in _GENERIC_ORDER]))
             for k, axis in enumerate(_GENERIC_ORDER):
                 tracks[f"{name}.{axis}rotation"] = Track(times, angles[:, k], modes=mode)
     return tracks
+
+
+def _trackcore_extras(item):
+    """The ``extras.trackcore`` map of a glTF object, or {}."""
+    extras = item.extras if isinstance(item.extras, dict) else {}
+    return extras.get("trackcore") if isinstance(extras.get("trackcore"), dict) else {}
 
 
 def _rate_of(channels):
