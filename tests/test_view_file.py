@@ -80,3 +80,14 @@ def test_a_file_with_a_bus_option_or_a_missing_file_is_a_one_line_error(processe
         assert wait_until(lambda: viewer.errors, 5)
         lines = "".join(viewer.errors).strip().splitlines()
         assert lines[-1].startswith("track: error:") and not any("Traceback" in line for line in lines)
+
+
+def test_a_file_name_that_is_no_bus_name_plays_under_a_safe_one(processes, bvh_dir, tmp_path):
+    odd = tmp_path / ".my take (2).bvh"
+    odd.write_bytes((bvh_dir / "simple_2joint.bvh").read_bytes())
+    viewer = processes.start("view", odd, "--port", "0", "--json")
+    ready = json_line(viewer, timeout=30)
+    assert ready["figure"] == "my_take__2_"
+    assert wait_until(lambda: status(ready["url"])["received"].get("skeleton", 0) >= 1, 20)
+    assert processes.stop(viewer, signal.SIGTERM, timeout=20) == 0
+    assert not any("Traceback" in line for line in viewer.errors)

@@ -92,11 +92,12 @@ def _file_player(args, stack):
     """The file's motion on a private bus (closed with ``stack``), ready to play."""
     from pathlib import Path
 
+    from trackcore.bus import wire
     from trackcore.commands._common import read_motion
     from trackcore.nodes.solo import FilePlayer, SoloBus
 
     motion = read_motion(args.file, args.scale)
     bus = stack.enter_context(SoloBus())
-    player = FilePlayer(motion, Path(args.file).stem, bus.config, loop=args.loop)
+    player = FilePlayer(motion, wire.safe_name(Path(args.file).stem), bus.config, loop=args.loop)
     stack.callback(player.stop)
     return player

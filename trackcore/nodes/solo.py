@@ -15,7 +15,7 @@ import urllib.request
 from dataclasses import replace
 from pathlib import Path
 
-from trackcore.bus import Publisher
+from trackcore.bus import Publisher, wire
 from trackcore.bus import config as bus_config
 from trackcore.bus.broker import Broker
 from trackcore.nodes.player import play, skeleton_of
@@ -62,7 +62,7 @@ class FilePlayer:
         self.thread.start()
 
     def _run(self):
-        with Publisher(f"play-{self.figure}", self.config, linger=0) as publisher:
+        with Publisher(wire.safe_name(f"play-{self.figure}"), self.config, linger=0) as publisher:
             publisher.send(f"skeleton/{self.figure}", skeleton_of(self.motion, self.figure), retain=True)
             while not self.loop and not self._stop.is_set() and not self._page_open():
                 publisher.beat("waiting")  # sends the skeleton again once connected to the broker
