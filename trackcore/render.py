@@ -219,8 +219,9 @@ def _target(path, suffix, fps):
 
 class _GIF:
     """Frames of an animated GIF, looping, through Pillow (the library imageio's GIF plugin drives),
-    each mapped at once onto one palette made of the drawing's own colours and their blends: ten times
-    faster than choosing a palette per frame, steady colours, and one byte per pixel kept."""
+    each mapped at once onto one palette made of the drawing's own colours and their blends: 28 times
+    faster than imageio, which has Pillow choose a palette per frame (docs/architecture.md), steady
+    colours, and one byte per pixel kept."""
 
     def __init__(self, path, fps):
         self.path, self.fps, self.frames = path, fps, []
