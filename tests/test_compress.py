@@ -10,7 +10,8 @@ from scipy.integrate import simpson
 
 from trackcore import formats
 from trackcore.cli import main
-from trackcore.compress import body_height, compress, measure, position_error, resolve_tolerance
+from trackcore.compress import body_height, compress, measure, position_error
+from trackcore.display import resolve_tolerance
 from trackcore.errors import ParameterError
 from trackcore.sequence import Sequence
 from trackcore.track import SlopeMode, Track

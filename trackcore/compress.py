@@ -315,24 +315,21 @@ class Compression:
     def kept_ratio(self):
         return self.keys_after / self.keys_before if self.keys_before else 1.0
 
-    def summary(self, hierarchy=None):
-        """Plain figures (the ``--json`` fields): value errors in degrees for rotations, else file units."""
-        angles = set()
-        if hierarchy is not None:
-            angles = {n for n in self.max_value_error if hierarchy.is_rotational(n)}
-
-        def worst(table, names, scale, reduce):
-            values = [table[n] * scale for n in names]
-            return float(reduce(values)) if values else None
-
+    def figures(self, hierarchy=None):
+        """Plain figures: key counts, value errors over the rotational DOFs (radians) and over the other
+        tracks (their units; None where there are none), and the position error (file units)."""
+        angles = {n for n in self.max_value_error if hierarchy is not None and hierarchy.is_rotational(n)}
         others = [n for n in self.max_value_error if n not in angles]
-        degrees = np.degrees(1.0)
+
+        def worst(table, names, reduce):
+            return float(reduce([table[n] for n in names])) if names else None
+
         return {"keys_before": self.keys_before, "keys_after": self.keys_after,
                 "kept_ratio": round(self.kept_ratio, 6),
-                "max_value_error_deg": worst(self.max_value_error, sorted(angles), degrees, max),
-                "mean_value_error_deg": worst(self.mean_value_error, sorted(angles), degrees, np.mean),
-                "max_value_error_units": worst(self.max_value_error, others, 1.0, max),
-                "mean_value_error_units": worst(self.mean_value_error, others, 1.0, np.mean),
+                "max_rotation_error_rad": worst(self.max_value_error, sorted(angles), max),
+                "mean_rotation_error_rad": worst(self.mean_value_error, sorted(angles), np.mean),
+                "max_value_error_units": worst(self.max_value_error, others, max),
+                "mean_value_error_units": worst(self.mean_value_error, others, np.mean),
                 "max_position_error": self.max_position_error,
                 "body_height": self.body_height}
 
@@ -605,29 +602,5 @@ def measure(original, compressed, hierarchy=None, names=None):
 
 def compress_motion(motion, tolerance, method="refit", metric="position"):
     """Compress a Motion's sequence and measure it: a (Motion, Compression) pair."""
-    from trackcore.sequence import Motion
-
     compressed = compress(motion.sequence, tolerance, method, metric, hierarchy=motion.hierarchy)
-    report = measure(motion.sequence, compressed, motion.hierarchy)
-    return Motion(motion.hierarchy, compressed, motion.source, dict(motion.meta)), report
-
-
-def resolve_tolerance(hierarchy, names, spec, metric):
-    """A tolerance as a person gives it, in the units :func:`compress` takes.
-
-    For ``position``: a length in file units, or a percentage of the body height ("1%").
-    For ``max``/``area``: degrees for rotational DOFs, file units for the other tracks.
-    """
-    text = str(spec).strip()
-    percent = text.endswith("%")
-    try:
-        number = float(text[:-1] if percent else text)
-    except ValueError:
-        raise ParameterError(f"tolerance {spec!r} is not a number (or a percentage like 1%)") from None
-    if not number > 0 or not np.isfinite(number):
-        raise ParameterError(f"tolerance must be a positive number, not {spec!r}")
-    if metric == "position":
-        return number / 100.0 * body_height(hierarchy) if percent else number
-    if percent:
-        raise ParameterError("a percentage tolerance is a share of the body height: use it with --metric position")
-    return {n: np.radians(number) if hierarchy.is_rotational(n) else number for n in names}
+    return motion.replace(sequence=compressed), measure(motion.sequence, compressed, motion.hierarchy)

@@ -40,33 +40,36 @@ def motion_files(directory):
     return sorted(p for p in directory.rglob("*") if p.is_file() and p.suffix.lower() in EXTENSIONS)
 
 
-def compress_file(source, target, tolerance, method="refit", metric="position"):
-    """Read, compress and write one file; returns a FileResult (a failure is its ``error``, never raised)."""
+def compress_file(source, target, bound, method="refit", metric="position"):
+    """Read, compress and write one file; returns a FileResult (a failure is its ``error``, never raised).
+
+    ``bound(hierarchy, names)`` gives the file's tolerance in :func:`~trackcore.compress.compress`'s
+    units (a module-level function or a partial of one, so that worker processes can receive it).
+    """
     from trackcore import formats
-    from trackcore.compress import compress_motion, resolve_tolerance
+    from trackcore.compress import compress_motion
 
     started = time.perf_counter()
     try:
         motion = formats.read(source)
-        bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, tolerance, metric)
-        compressed, report = compress_motion(motion, bound, method, metric)
+        tolerance = bound(motion.hierarchy, motion.sequence.names)
+        compressed, report = compress_motion(motion, tolerance, method, metric)
         Path(target).parent.mkdir(parents=True, exist_ok=True)
         formats.write(target, compressed)
-        return FileResult(str(source), str(target), "ok", None, report.summary(motion.hierarchy),
+        return FileResult(str(source), str(target), "ok", None, report.figures(motion.hierarchy),
                           time.perf_counter() - started)
     except Exception as error:  # one bad file is reported, never fatal to the batch
         return FileResult(str(source), str(target), "error", f"{type(error).__name__}: {error}"
                           if not isinstance(error, TrackError) else str(error), {}, time.perf_counter() - started)
 
 
-def compress_library(source, target, tolerance, method="refit", metric="position", jobs=None, progress=None):
+def compress_library(source, target, bound, method="refit", metric="position", jobs=None, progress=None):
     """Compress every motion file below ``source`` into ``target`` as .trk files (a format that holds
     keys), keeping the folders; a list of FileResult.
 
-    ``jobs`` worker processes (default: every core); ``progress(done, total, result)``
-    is called as each file finishes.
+    ``bound`` as in :func:`compress_file`; ``jobs`` worker processes (default: every core);
+    ``progress(done, total, result)`` is called as each file finishes.
     """
-    _check_tolerance(tolerance, metric)
     files = motion_files(source)
     source, target = Path(source), Path(target)
     if target.resolve() == source.resolve():
@@ -80,31 +83,18 @@ def compress_library(source, target, tolerance, method="refit", metric="position
     results = []
     if jobs == 1:
         for k, (src, dst) in enumerate(tasks, 1):
-            results.append(compress_file(src, dst, tolerance, method, metric))
+            results.append(compress_file(src, dst, bound, method, metric))
             if progress:
                 progress(k, len(tasks), results[-1])
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(compress_file, src, dst, tolerance, method, metric) for src, dst in tasks]
+            futures = [pool.submit(compress_file, src, dst, bound, method, metric) for src, dst in tasks]
             for k, future in enumerate(as_completed(futures), 1):
                 results.append(future.result())
                 if progress:
                     progress(k, len(tasks), results[-1])
     order = {str(src): k for k, (src, _) in enumerate(tasks)}
     return sorted(results, key=lambda r: order[r.input])
-
-
-def _check_tolerance(spec, metric):
-    """Refuse a malformed tolerance once, rather than once per file."""
-    text = str(spec).strip()
-    try:
-        number = float(text[:-1] if text.endswith("%") else text)
-    except ValueError:
-        raise ParameterError(f"tolerance {spec!r} is not a number (or a percentage like 1%)") from None
-    if not 0 < number < float("inf"):
-        raise ParameterError(f"tolerance must be a positive number, not {spec!r}")
-    if text.endswith("%") and metric != "position":
-        raise ParameterError("a percentage tolerance is a share of the body height: use it with --metric position")
 
 
 class ProgressBar:
