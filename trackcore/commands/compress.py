@@ -27,8 +27,10 @@ def add_arguments(parser):
 def run(args):
     import sys
     import time
+    from functools import partial
     from pathlib import Path
 
+    from trackcore.display import in_degrees, parse_tolerance, resolve_tolerance
     from trackcore.errors import ParameterError
 
     if Path(args.input).is_dir():
@@ -39,20 +41,23 @@ def run(args):
         if args.in_place or args.precision is not None:
             raise ParameterError("--in-place and --precision apply to one file, not a folder (which is written "
                                  "as .trk files beside each other)")
-        results = compress_library(args.input, args.output, args.tolerance, args.method, args.metric,
+        parse_tolerance(args.tolerance, args.metric)  # refused once, not once per file
+        bound = partial(resolve_tolerance, spec=args.tolerance, metric=args.metric)
+        results = compress_library(args.input, args.output, bound, args.method, args.metric,
                                    args.jobs, None if args.json else ProgressBar(sys.stderr))
         failed = [r for r in results if r.status != "ok"]
         for r in failed:
             print(f"track: skipped {r.input}: {r.error}", file=sys.stderr)
         if args.json:
-            print_json({"input": args.input, "output": args.output, "files": [r.as_dict() for r in results],
-                        "count": len(results), "failed": len(failed)})
+            print_json({"input": args.input, "output": args.output,
+                        "files": [in_degrees(r.as_dict()) for r in results], "count": len(results),
+                        "failed": len(failed)})
         else:
             print(summary_table(results))
         return 1 if failed else 0
 
     from trackcore import formats
-    from trackcore.compress import compress_motion, resolve_tolerance
+    from trackcore.compress import compress_motion
 
     check_output(args.output, [args.input], args.in_place, keys=True)
     started = time.perf_counter()
@@ -61,7 +66,7 @@ def run(args):
     compressed, report = compress_motion(motion, bound, args.method, args.metric)
     write_motion(args, compressed, keys=True)
     figures = {"input": args.input, "output": args.output, "method": args.method, "metric": args.metric,
-               "tolerance": args.tolerance, **report.summary(motion.hierarchy),
+               "tolerance": args.tolerance, **in_degrees(report.figures(motion.hierarchy)),
                "elapsed_s": round(time.perf_counter() - started, 4)}
     if args.json:
         print_json(figures)
