@@ -63,10 +63,10 @@ def run(args):
 
 
 def _compressor(spec):
-    from trackcore.compress import compress_motion, resolve_tolerance
-    from trackcore.figure import humanoid
+    from trackcore.compress import compress_motion
+    from trackcore.display import parse_tolerance, resolve_tolerance
 
-    resolve_tolerance(humanoid(), [], spec, "position")  # refuse a malformed tolerance now, not at the first take
+    parse_tolerance(spec)  # refuse a malformed tolerance now, not at the first take
 
     def apply(motion):
         tolerance = resolve_tolerance(motion.hierarchy, motion.sequence.names, spec, "position")
