@@ -23,7 +23,7 @@ def add_arguments(parser):
 
 def run(args):
     from trackcore.commands._common import length_units, print_json, read_motion
-    from trackcore.compress import resolve_tolerance
+    from trackcore.display import resolve_tolerance
     from trackcore.diff import diff
     from trackcore.errors import ParameterError
 
