@@ -20,7 +20,8 @@ import pytest
 
 from trackcore import formats
 from trackcore.constraints import floor
-from trackcore.compress import compress, resolve_tolerance
+from trackcore.compress import compress
+from trackcore.display import resolve_tolerance
 from trackcore.correct import coach_trainee
 from trackcore.jumps import boundary_jumps, velocity_jumps
 from trackcore.kinematics import positions

@@ -131,12 +131,13 @@ def _correct(coach):
 
 def _compress(motion):
     """The compressed Motion and its figures."""
-    from trackcore.compress import compress_motion, resolve_tolerance
+    from trackcore.compress import compress_motion
+    from trackcore.display import in_degrees, resolve_tolerance
 
     tolerance = resolve_tolerance(motion.hierarchy, motion.sequence.names, COMPRESSION_TOLERANCE, "position")
     compressed, measured = compress_motion(motion, tolerance, metric="position")
     return compressed, {"tolerance": f"{COMPRESSION_TOLERANCE} of the body height ({tolerance * 1000:.1f} mm) "
-                                     "on every joint's position", **measured.summary(motion.hierarchy)}
+                                     "on every joint's position", **in_degrees(measured.figures(motion.hierarchy))}
 
 
 def _plots(out, coach, trainee, compressed, planted):

@@ -127,7 +127,8 @@ def run(args):
 
 def _plots(correction, hierarchy, directory):
     """The correction's pictures, the compressed one with the trainee kept within 0.1 % of the body height."""
-    from trackcore.compress import compress, resolve_tolerance
+    from trackcore.compress import compress
+    from trackcore.display import resolve_tolerance
     from trackcore.plot import plot_correction
 
     bound = resolve_tolerance(hierarchy, correction.sequence.names, "0.1%", "position")
