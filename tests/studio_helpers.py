@@ -3,6 +3,7 @@
 import numpy as np
 
 from trackcore import compress, formats
+from trackcore.display import resolve_tolerance
 from trackcore.sequence import Motion, Sequence
 
 CLIP = "cmu_01_01.bvh"
@@ -20,7 +21,7 @@ def short_motion(bvh_dir, frames=240):
 def sparse_motion(bvh_dir, frames=240, tolerance="2%"):
     """The short clip compressed (position metric): few keys, well apart on screen."""
     motion = short_motion(bvh_dir, frames)
-    bound = compress.resolve_tolerance(motion.hierarchy, motion.sequence.names, tolerance, "position")
+    bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, tolerance, "position")
     compressed, _ = compress.compress_motion(motion, bound)
     return compressed
 

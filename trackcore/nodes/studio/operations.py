@@ -15,7 +15,8 @@ import numpy as np
 
 from trackcore import edit, formats
 from trackcore.compose import blend, concat, root_heading, rotational_tracks
-from trackcore.compress import compress_motion, resolve_tolerance
+from trackcore.compress import compress_motion
+from trackcore.display import in_degrees, resolve_tolerance
 from trackcore.constraints import Cylinder, Plane, Sphere, floor
 from trackcore.correct import coach_trainee
 from trackcore.errors import TrackError
@@ -235,7 +236,7 @@ def compress(session, sequence, message):
         if compressed.sequence.channels[name].index.size < ch.index.size and name not in originals:
             originals[name] = (sequence.times[ch.index], ch.values)
     summary = {"tool": "compress", "tolerance": str(tolerance), "metric": metric, "method": method,
-               **report.summary(motion.hierarchy)}
+               **in_degrees(report.figures(motion.hierarchy))}
     return Edit(f"compress {tolerance} {metric}", compressed.sequence, originals, summary)
 
 
