@@ -104,6 +104,7 @@ def test_a_wheel_installed_in_a_fresh_venv_runs_from_another_folder(tmp_path, pr
     assert {g["name"] for g in listed["generators"]} >= {"keyframe", "walking", "ik", "coach_trainee"}
     assert {d["name"] for d in listed["devices"]} >= {"spaceball", "magellan", "spacemouse", "trackball"}
     assert listed["failed"] == []
+    assert [(d["module"], d["in_use"]) for d in listed["device_daemons"]] == [("trackcore_devices.service", True)]
     demo = json.loads(track("demo", "--out", "demo", "--duration", "1", "--json"))
     written = [elsewhere / path for path in demo["files"].values()]  # relative to the folder it ran in
     assert written and all(path.is_relative_to(elsewhere / "demo") and path.is_file() for path in written)
