@@ -34,7 +34,8 @@ _DEFINED_IN = {
                          "DeviceError"),
 }
 #: The tools and the plugin registry, as modules: ``trackcore.edit.move_key(...)``.
-_MODULES = ("edit", "compress", "compose", "correct", "euler", "plugins")
+_MODULES = ("edit", "compress", "compose", "correct", "euler", "trim", "diff", "mirror", "reorient", "render",
+            "plugins")
 _SOURCE = {name: module for module, names in _DEFINED_IN.items() for name in names}
 
 __all__ = [*_SOURCE, *_MODULES]
@@ -56,7 +57,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # what static checkers and editors see; tests/test_api.py keeps it equal to _DEFINED_IN
-    from trackcore import compose, compress, correct, edit, euler, plugins
+    from trackcore import compose, compress, correct, diff, edit, euler, mirror, plugins, render, reorient, trim
     from trackcore.device import Device, DeviceClass, DeviceConfig, DeviceSpec, Identity
     from trackcore.errors import DeviceError, EditError, FormatError, HierarchyError, ParameterError, TrackError
     from trackcore.figure import humanoid, load_figure

@@ -13,7 +13,7 @@ from trackcore.compose import rotational_tracks
 from trackcore.edit import TIME_TOLERANCE
 from trackcore.errors import EditError
 from trackcore.kinematics import positions
-from trackcore.sequence import dof_values
+from trackcore.sequence import Motion, dof_values
 
 
 @dataclass
@@ -30,19 +30,20 @@ class Difference:
     only_in_first: list = field(default_factory=list)
     only_in_second: list = field(default_factory=list)
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
+        """The figures as plain data (the JSON of ``track diff --json``)."""
         return {"frames": self.frames, "start_s": self.start, "end_s": self.end,
                 "max_distance": self.max_distance, "mean_distance": self.mean_distance,
                 "joints": self.joints, "dofs": self.dofs,
                 "only_in_first": self.only_in_first, "only_in_second": self.only_in_second}
 
 
-def angle_difference(a, b):
+def angle_difference(a: float | np.ndarray, b: float | np.ndarray) -> np.ndarray:
     """|a - b| modulo 2 pi, in [0, pi]."""
     return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi)
 
 
-def diff(first, second, rate=None):
+def diff(first: Motion, second: Motion, rate: float | None = None) -> Difference:
     """A :class:`Difference` between two Motions of one figure (joints matched by name)."""
     h1, h2 = first.hierarchy, second.hierarchy
     joints = [name for name in h1.joint_names if name in set(h2.joint_names)]

@@ -15,7 +15,9 @@ letter standing as a word at either end, ``L``/``R`` or ``l``/``r``, before an u
 letter or a separator (LThumb, l_hip, L.Hand) or after a separator (hand.L, foot_r).
 """
 
+import os
 import re
+from collections.abc import Collection, Mapping
 
 import numpy as np
 
@@ -39,7 +41,7 @@ def _swap_case(word):
     return other.capitalize() if word[0].isupper() else other
 
 
-def candidates(name):
+def candidates(name: str) -> list[str]:
     """Names the rule could pair ``name`` with, in the order the rule tries them."""
     found = []
     word = _WORD.search(name)
@@ -52,7 +54,7 @@ def candidates(name):
     return found
 
 
-def partner(name, names):
+def partner(name: str, names: Collection[str]) -> str:
     """The name ``name`` pairs with among ``names`` by the rule (itself when none matches)."""
     for candidate in candidates(name):
         if candidate != name and candidate in names:
@@ -60,7 +62,7 @@ def partner(name, names):
     return name
 
 
-def read_map(path):
+def read_map(path: str | os.PathLike) -> dict[str, str]:
     """Pairs from a TOML or JSON file: ``[pairs]`` of ``left = "right"``; both directions apply."""
     table = read_values(path, "pairs")
     pairs = {}
@@ -74,7 +76,7 @@ def read_map(path):
     return pairs
 
 
-def joint_pairs(hierarchy, pairs=None):
+def joint_pairs(hierarchy: Hierarchy, pairs: Mapping[str, str] | None = None) -> dict[str, str]:
     """Each joint's partner by name: the map's pairs first, then the rule."""
     names = set(hierarchy.joint_names)
     given = dict(pairs or {})
@@ -108,7 +110,7 @@ def _node_partners(hierarchy, joints):
     return out
 
 
-def mirror(motion, axis="x", pairs=None):
+def mirror(motion: Motion, axis: str = "x", pairs: Mapping[str, str] | None = None) -> Motion:
     """A new Motion: ``motion`` reflected through the plane normal to ``axis``, left and right swapped."""
     if axis not in AXES:
         raise EditError(f"mirror: axis must be x, y or z, not {axis!r}")

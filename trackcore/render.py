@@ -10,13 +10,15 @@ by the light of the camera.
 
 import contextlib
 import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from trackcore.errors import ParameterError
 from trackcore.kinematics import forward
-from trackcore.sequence import dof_values
+from trackcore.sequence import Motion, Sequence, dof_values
 
 CAMERAS = ("side", "front", "orbit")
 FORMATS = (".png", ".gif", ".mp4")
@@ -44,7 +46,7 @@ class View:
         return np.array([math.cos(a), 0.0, -math.sin(a)]), np.array([math.sin(a), 0.0, math.cos(a)])
 
 
-def sample_times(sequence, fps, frames=None):
+def sample_times(sequence: Sequence, fps: float, frames: np.ndarray | None = None) -> np.ndarray:
     """Output frame times at ``fps`` over the motion, or over its frame numbers ``frames`` (at its rate)."""
     times = sequence.frame_times()
     if not times.size:
@@ -88,13 +90,17 @@ class _Panel:
         return cls(forward(h, values)[:, :, :3, 3], joints, bones, meshes, None if skin is None else skin.faces, title)
 
 
-def render(motion, out, times, size=(640, 480), camera="side", skin=None, fps=25.0, progress=None):
+def render(motion: Motion, out: str | os.PathLike, times: np.ndarray, size: tuple[int, int] = (640, 480),
+           camera: str = "side", skin: object = None, fps: float = 25.0,
+           progress: Callable[[int, int], None] | None = None) -> int:
     """Draw ``motion`` at ``times`` into ``out`` (.png: the first time only, .gif, .mp4); return frames drawn."""
     return render_side_by_side([motion], out, times, size, camera, [skin], fps, progress)
 
 
-def render_side_by_side(motions, out, times, size=(640, 480), camera="side", skins=None, fps=25.0, progress=None,
-                        titles=None):
+def render_side_by_side(motions: list[Motion], out: str | os.PathLike, times: np.ndarray,
+                        size: tuple[int, int] = (640, 480), camera: str = "side", skins: list | None = None,
+                        fps: float = 25.0, progress: Callable[[int, int], None] | None = None,
+                        titles: list[str] | None = None) -> int:
     """Draw motions in panels side by side, one view and one scale for all (a coach and its trainee)."""
     from pathlib import Path
 

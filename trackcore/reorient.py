@@ -19,7 +19,7 @@ UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 
-def reoriented(motion, up="y", scale=1.0):
+def reoriented(motion: Motion, up: str = "y", scale: float = 1.0) -> Motion:
     """A new Motion with lengths times ``scale`` and, for ``up="z"``, the world turned to Z up."""
     if up not in ("y", "z"):
         raise ParameterError(f"--up must be y or z, not {up!r}")

@@ -15,12 +15,13 @@ import numpy as np
 
 from trackcore.edit import TIME_TOLERANCE, Keys, assemble
 from trackcore.errors import EditError
+from trackcore.sequence import Sequence
 from trackcore.track import SlopeMode, resolve_slopes
 
 SAME_INSTANT = 1e-9  # seconds: a track's key this near a cut (already on the time base) is the cut's key
 
 
-def trim(sequence, start, end, rebase=False):
+def trim(sequence: Sequence, start: float, end: float, rebase: bool = False) -> Sequence:
     """A new Sequence holding ``sequence`` from ``start`` to ``end`` seconds (``rebase``: from 0 s)."""
     start, end = float(start), float(end)
     if not np.isfinite(start) or not np.isfinite(end) or not start < end:
