@@ -1,8 +1,10 @@
 """Forward kinematics of a Hierarchy, batched over frames, with a movable motion root.
 
-Poses are propagated level by level (nodes at the same distance from the motion root at
-once), so F frames cost a handful of numpy operations per level, never a Python loop
-over frames. Internally a transform is a rotation (..., 3, 3) and a translation (..., 3).
+Poses are propagated node by node in breadth-first order from the motion root, each step a
+handful of numpy operations on whole arrays of F frames, never a Python loop over frames;
+only the nodes the asked-for ones depend on are computed. Internally a world rotation is
+held as three (3, F) columns and a translation as (3, F): an elementary rotation about
+x, y or z then mixes two columns and shares the third.
 
 The motion root is the node whose world transform is held fixed (a stance foot): the
 tree is walked from it as an undirected graph, with inverse local matrices used when
@@ -10,6 +12,7 @@ going from a child to its parent.
 """
 
 import functools
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,11 +79,11 @@ def _plan(parent_key, root):
         while parent[top] >= 0:
             top = int(parent[top])
     steps = [(i, -1, False) for i in range(n) if parent[i] < 0 and i != top]
-    stack = [s[0] for s in steps] + ([] if root is None else [root])
+    stack = deque([s[0] for s in steps] + ([] if root is None else [root]))
     for node, _, _ in steps:
         seen[node] = True
     while stack:
-        node = stack.pop(0)
+        node = stack.popleft()
         for child in children[node]:
             if not seen[child]:
                 seen[child] = True
@@ -94,101 +97,130 @@ def _plan(parent_key, root):
     return tuple(steps)
 
 
-def _rotate_columns(world, axis, sign, cos, sin):
-    """``world`` (F, 3, 3) times the rotation about a cardinal axis (angles as cos, sin (F,))."""
-    b, c = (axis + 1) % 3, (axis + 2) % 3
-    out = world.copy()
-    sin = sin if sign > 0 else -sin
-    col_b, col_c = world[:, :, b], world[:, :, c]
-    out[:, :, b] = col_b * cos[:, None] + col_c * sin[:, None]
-    out[:, :, c] = col_c * cos[:, None] - col_b * sin[:, None]
-    return out
-
-
-def _apply(rotation, vector):
-    """(F, 3, 3) times a constant (3,) or per-frame (F, 3) vector."""
-    if vector.ndim == 1:
-        out = None
-        for k in np.nonzero(vector)[0]:
-            term = rotation[:, :, k] * vector[k]
-            out = term if out is None else out + term
-        return np.zeros(rotation.shape[:2]) if out is None else out
-    return np.einsum("fij,fj->fi", rotation, vector)
+@functools.lru_cache(maxsize=256)
+def _needed(parent_key, root, wanted):
+    """Which nodes the ``wanted`` ones (a tuple, or None for all) need placed, and which turned:
+    (world translations to compute, world rotations to compute), as masks over the nodes."""
+    n = len(parent_key) // 8
+    if wanted is None:
+        return np.ones(n, dtype=bool), np.ones(n, dtype=bool)
+    place, turn = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    place[list(wanted)] = True
+    for node, via, up in reversed(_plan(parent_key, root)):
+        if place[node]:
+            turn[node] |= up  # a step up places the parent through its own rotation
+            if via >= 0:
+                place[via] = turn[via] = True
+    return place, turn
 
 
 class _Pose:
-    """Local transforms of every node at given values, computed on demand, shared across steps."""
+    """What propagation needs of the local transforms at given values, computed once for every node.
 
-    def __init__(self, hierarchy, values):
-        self.h, self.values = hierarchy, values
-        self._trig = {}
+    A world rotation is held as its three columns, each (3, F) with frames last, so that
+    turning about a signed x, y or z axis mixes two columns with whole-array products and
+    leaves the third shared, and a translation is (3, F).
+    """
 
-    def trig(self, node):
-        if node not in self._trig:
-            angle = self.values[:, self.h.dof_of_node[node]]
-            self._trig[node] = (np.cos(angle), np.sin(angle))
-        return self._trig[node]
+    def __init__(self, hierarchy, values, turned):
+        h = self.h = hierarchy
+        self.values = values
+        rotating = np.nonzero((h.dof_of_node >= 0) & ~h.translational & turned)[0]
+        angles = values.T[h.dof_of_node[rotating]]
+        cos, sin = np.cos(angles), np.sin(angles)
+        self.turns = {}  # node -> (cos, sin, axis index or -1 when not cardinal) of its rotation
+        for k, (node, cardinal, axis, sign) in enumerate(zip(rotating.tolist(), h.cardinal[rotating].tolist(),
+                                                             h.axis_index[rotating].tolist(),
+                                                             h.axis_sign[rotating].tolist())):
+            self.turns[node] = (cos[k], -sin[k] if cardinal and sign < 0 else sin[k], axis if cardinal else -1)
+        self.free = set(np.flatnonzero(h.type == NodeType.FREE).tolist())
+        self.offsets = {}  # node -> [(axis, length)] of its constant local translation
+        for node, k in zip(*np.nonzero(h.rest[:, :3, 3])):
+            self.offsets.setdefault(int(node), []).append((int(k), float(h.rest[node, k, 3])))
+        self.slides = {int(node): ([(int(k), float(h.axis[node, k])) for k in np.flatnonzero(h.axis[node])],
+                                   values[:, h.dof_of_node[node]]) for node in np.flatnonzero(h.translational)}
 
-    def rotate(self, world, node, inverse):
-        """``world`` times node's local rotation (or its inverse); the same object when identity."""
-        h = self.h
-        if h.dof_of_node[node] >= 0 and not h.translational[node]:
-            cos, sin = self.trig(node)
+    def rotate(self, columns, node, inverse):
+        """``columns`` times the node's local rotation (or its inverse); the same columns when identity."""
+        turn = self.turns.get(node)
+        if turn is not None:
+            cos, sin, a = turn
             if inverse:
                 sin = -sin
-            if h.cardinal[node]:
-                return _rotate_columns(world, h.axis_index[node], h.axis_sign[node], cos, sin)
-            local = axis_rotations(h.axis[node][None], np.arctan2(sin, cos)[None])[0]
-            return world @ local
-        if h.type[node] == NodeType.FREE:  # a constant rest rotation
-            rest = h.rest[node, :3, :3]
-            return world @ (rest.T if inverse else rest)
-        return world
+            if a >= 0:
+                b, c = (a + 1) % 3, (a + 2) % 3
+                out = list(columns)
+                out[b] = columns[b] * cos + columns[c] * sin
+                out[c] = columns[c] * cos - columns[b] * sin
+                return tuple(out)
+            local = axis_rotations(self.h.axis[node][None], np.arctan2(sin, cos)[None])[0]
+            return _mix(columns, local.transpose(1, 2, 0))
+        if node in self.free:  # a constant rest rotation
+            rest = self.h.rest[node, :3, :3]
+            return _mix(columns, rest.T if inverse else rest)
+        return columns
 
-    def translation(self, node):
-        """Local translation: constant (3,) or per frame (F, 3)."""
-        h = self.h
-        if h.translational[node]:
-            return h.rest[node, :3, 3] + self.values[:, h.dof_of_node[node], None] * h.axis[node]
-        return h.rest[node, :3, 3]
+    def moved(self, columns, origin, node, sign):
+        """``origin`` (3, F) plus (``sign`` 1) or minus (-1) ``columns`` times the node's local translation."""
+        out = origin
+        for k, length in self.offsets.get(node, ()):
+            out = out + columns[k] * (sign * length)
+        if node in self.slides:
+            axis, amount = self.slides[node]
+            along = sum(columns[k] * component for k, component in axis)
+            out = out + along * (sign * amount)
+        return out
 
 
-def _propagate(hierarchy, values, root):
-    """Per-node world rotations (F, 3, 3) and translations (F, 3), held fixed at ``root``.
+def _mix(columns, matrix):
+    """The columns of (rotation given by ``columns``) times ``matrix``: (3, 3), or (3, 3, F) per frame."""
+    return tuple(sum(columns[k] * matrix[k, j] for k in range(3)) for j in range(3))
 
-    Elementary rotations are applied by mixing two columns, and a node whose local
-    rotation (or translation) is the identity shares its neighbour's array.
+
+def _propagate(hierarchy, values, root, wanted=None):
+    """Per-node world rotations (as three (3, F) columns) and translations (3, F), held fixed at ``root``.
+
+    Only what the ``wanted`` nodes (default: all) depend on is computed; a node whose local
+    rotation (or translation) is the identity shares its neighbour's arrays.
     """
     frames = values.shape[0]
     n = len(hierarchy)
-    pose = _Pose(hierarchy, values)
+    key = (hierarchy.parent.tobytes(), None if root is None else int(root.node))
+    place, turn = _needed(*key, None if wanted is None else tuple(int(i) for i in wanted))
+    pose = _Pose(hierarchy, values, turn)
     world_r, world_t = [None] * n, [None] * n
-    identity = np.broadcast_to(np.eye(3), (frames, 3, 3))
-    origin = np.zeros((frames, 3))
+    identity = tuple(np.broadcast_to(np.eye(3)[:, k, None], (3, frames)) for k in range(3))
+    origin = np.broadcast_to(np.zeros((3, 1)), (3, frames))
     if root is not None:
         held = np.broadcast_to(np.asarray(root.world, dtype=float), (frames, 4, 4))
-        world_r[root.node], world_t[root.node] = held[:, :3, :3], held[:, :3, 3]
-    for node, via, up in _plan(hierarchy.parent.tobytes(), None if root is None else int(root.node)):
+        world_r[root.node] = tuple(held[:, :3, k].T for k in range(3))
+        world_t[root.node] = held[:, :3, 3].T
+    for node, via, up in _plan(*key):
+        if not place[node]:
+            continue
         if via < 0:
             parent_r, parent_t = identity, origin
         else:
             parent_r, parent_t = world_r[via], world_t[via]
         if not up:
-            world_r[node] = pose.rotate(parent_r, node, inverse=False)
-            offset = pose.translation(node)
-            world_t[node] = parent_t + _apply(parent_r, offset) if np.any(offset) else parent_t
+            if turn[node]:
+                world_r[node] = pose.rotate(parent_r, node, inverse=False)
+            world_t[node] = pose.moved(parent_r, parent_t, node, 1.0)
         else:
             world_r[node] = pose.rotate(parent_r, via, inverse=True)
-            offset = pose.translation(via)
-            world_t[node] = parent_t - _apply(world_r[node], offset) if np.any(offset) else parent_t
+            world_t[node] = pose.moved(world_r[node], parent_t, via, -1.0)
     return world_r, world_t
 
 
 def forward_transforms(hierarchy, values, root=None):
     """World rotations (F, N, 3, 3) and translations (F, N, 3) at ``values`` (F, D)."""
     values = np.atleast_2d(np.asarray(values, dtype=float))
+    frames = values.shape[0]
     world_r, world_t = _propagate(hierarchy, values, root)
-    return np.stack(np.broadcast_arrays(*world_r), axis=1), np.stack(np.broadcast_arrays(*world_t), axis=1)
+    rotation = np.empty((len(hierarchy), 3, 3, frames))  # node, column, row, frame
+    for i, columns in enumerate(world_r):
+        rotation[i] = columns
+    return rotation.transpose(3, 0, 2, 1).copy(), _frames_first(world_t, range(len(hierarchy)), frames)
 
 
 def forward(hierarchy, values, root=None):
@@ -203,8 +235,15 @@ def positions(hierarchy, values, nodes=None, root=None):
     else:
         index = np.array([hierarchy.index(n) for n in nodes], dtype=np.int64)
     values = np.atleast_2d(np.asarray(values, dtype=float))
-    world_t = _propagate(hierarchy, values, root)[1]
-    return np.stack([np.broadcast_to(world_t[i], (values.shape[0], 3)) for i in index], axis=1)
+    return _frames_first(_propagate(hierarchy, values, root, index)[1], index, values.shape[0])
+
+
+def _frames_first(translations, index, frames):
+    """The (3, F) translations of the nodes ``index`` as one (F, K, 3) array."""
+    out = np.empty((len(index), 3, frames))
+    for k, i in enumerate(index):
+        out[k] = translations[i]
+    return out.transpose(2, 0, 1).copy()
 
 
 def forward_with_root_changes(hierarchy, values, changes, initial_root=None):
