@@ -1,19 +1,29 @@
 """What the built-in device plugins share: their errors, and how decoded values become events."""
 
 import time
+from dataclasses import dataclass
 
-from trackcore.errors import DeviceError, FormatError
+from trackcore.errors import DeviceError
 from trackcore.input import InputEvent, button_numbers
 
 
-class ProtocolError(FormatError):
-    """Bytes that break a device protocol; names what was wrong and where in the stream."""
+class ProtocolError(DeviceError):
+    """Bytes that break a device protocol (a device failing, not a file): names what was wrong and where in
+    the stream, ``source`` (the device's path) and byte ``offset``."""
 
     def __init__(self, message, source=None, offset=None):
-        self.offset = offset
-        where = f"byte {offset}" if offset is not None else None
-        text = f"{where}: {message}" if where else message
-        super().__init__(text, path=source)
+        self.source, self.offset, self.reason = source, offset, message
+        where = [str(source)] if source is not None else []
+        where += [f"byte {offset}"] if offset is not None else []
+        super().__init__(": ".join([*where, message]))
+
+
+@dataclass(frozen=True)
+class Reply:
+    """A serial device's reply to, or acknowledgement of, a host command: its type letter and payload."""
+
+    type: str
+    payload: bytes
 
 
 class DeviceGone(DeviceError):

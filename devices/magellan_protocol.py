@@ -8,7 +8,7 @@ or 4 nibbles; echoes of host commands are replies.
 
 from dataclasses import dataclass
 
-from .base import ProtocolError
+from .base import ProtocolError, Reply
 
 CR = 0x0D
 MAX_LINE = 128
@@ -51,12 +51,6 @@ class Version:
 @dataclass(frozen=True)
 class Fault:
     problem: str
-
-
-@dataclass(frozen=True)
-class Reply:
-    type: str
-    payload: bytes
 
 
 def encode_nibble(value):

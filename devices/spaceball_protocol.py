@@ -11,7 +11,7 @@ next CR.
 import re
 from dataclasses import dataclass
 
-from .base import ProtocolError
+from .base import ProtocolError, Reply
 
 CR = 0x0D
 ESCAPE = 0x5E
@@ -78,14 +78,6 @@ class Fault:
     """An ``E`` packet: what the device reports as wrong."""
 
     problems: tuple
-
-
-@dataclass(frozen=True)
-class Reply:
-    """A reply or acknowledgement of a host command."""
-
-    type: str
-    payload: bytes
 
 
 def escape(payload):

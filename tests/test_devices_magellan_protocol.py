@@ -2,6 +2,7 @@
 
 from hypothesis import given, settings, strategies as st
 
+from trackcore.errors import DeviceError, FormatError
 from trackcore_devices.base import ProtocolError
 from trackcore_devices.magellan import to_spaceball_frame
 from trackcore_devices.magellan_protocol import (
@@ -43,7 +44,8 @@ def test_keys_with_three_and_four_nibbles():
 def test_invalid_nibble_rejects_the_packet_and_names_the_character():
     (error,) = parse(b"dHBA5G?HKH000H0I6GNA6H06B\r")
     assert isinstance(error, ProtocolError)
-    assert "'I'" in str(error) and "byte 15" in str(error)
+    assert str(error).startswith("test: byte 15: ") and "'I'" in str(error)
+    assert isinstance(error, DeviceError) and not isinstance(error, FormatError)  # a device failing, not a file
 
 
 def test_wrong_lengths():
