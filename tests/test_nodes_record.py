@@ -1,6 +1,7 @@
 """Player -> broker -> recorder with real processes: exact takes, new takes, lost frames, kill -9 and recover."""
 
 import contextlib
+import io
 import os
 import signal
 import time
@@ -298,6 +299,42 @@ def test_recover_skips_and_counts_records_whose_checksum_fails(tmp_path, capsys)
     assert summary["source"] == "src" and summary["input"] == str(writer.path)
     times = formats.read(tmp_path / "out.trk").sequence.times
     assert np.allclose(times, [n / 10 for n in range(10) if n != 4])
+    *_, (_, payload) = msgpack.Unpacker(io.BytesIO(bytes(data)))
+    after_checksum = len(payload) + 2  # the payload and its bin header
+    for cut in (1, after_checksum, after_checksum + 2):  # a cut in the last record's payload, after its checksum, in it
+        writer.path.write_bytes(bytes(data[:-cut]))
+        assert main(["recover", str(writer.path), str(tmp_path / "out.trk"), "--json"]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["frames"] == 8 and summary["clean_end"] is False, cut
+
+
+def test_recover_salvages_a_version_1_journal_left_by_an_earlier_recorder(tmp_path, capsys):
+    """Version 1 (before the checksums) wrote each record as its own msgpack map; a crashed take of it is cut
+    mid-record. Its complete frames come back, the cut one is said."""
+    import json
+
+    from trackcore.cli import main
+
+    skeleton = synthetic_skeleton("arm", 2)
+    records = [{"journal": "trackcore", "version": 1, "skeleton": skeleton}]
+    records += [{"n": n, "t": n / 10, "values": np.array([n + 0.5, -n], "<f8").tobytes(), "lost": n // 4}
+                for n in range(8)]
+    data = b"".join(msgpack.packb(r, use_bin_type=True) for r in records)
+    old = tmp_path / "arm-20250101-120000.journal"
+    old.write_bytes(data[:-5])
+    assert main(["recover", str(old), str(tmp_path / "out.trk"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 7 and summary["clean_end"] is False and summary["corrupt_records"] == 0
+    assert summary["figure"] == "arm" and summary["source"] == "" and summary["lost_frames"] == 1
+    take = formats.read(tmp_path / "out.trk").sequence
+    assert np.array_equal(take.times, np.arange(7) / 10)
+    assert np.array_equal(take.sample(take.times), [[n + 0.5, -n] for n in range(7)])
+    assert old.read_bytes() == data[:-5]
+    records[0]["version"] = 3
+    old.write_bytes(b"".join(msgpack.packb(r, use_bin_type=True) for r in records))
+    assert main(["recover", str(old), str(tmp_path / "out3.trk")]) == 2
+    assert capsys.readouterr().err == f"track: error: {old}: journal version 3, this trackcore reads versions 1, 2\n"
+    assert not (tmp_path / "out3.trk").exists()
 
 
 def test_journal_names_are_unique_and_never_beside_an_existing_take(tmp_path):

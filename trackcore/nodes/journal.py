@@ -8,7 +8,9 @@ bytes, and ``lost``, the frames lost on the wire so far in this take. Records ar
 as they come (no buffer in the process: a ``kill -9`` loses none) and fsynced every
 :data:`SYNC_PERIOD`. A journal cut anywhere (power loss, a full disk) still reads up to its
 last complete record; :func:`read` says whether the end was clean and how many records
-failed their checksum (skipped).
+failed their checksum (skipped). Journals of version 1 (before the checksums: each record its
+own msgpack map, no ``figure`` or ``source`` in the header) are read too, so a take that a
+recorder of an earlier trackcore left behind can still be salvaged.
 
 Journal names are ``<figure>-<YYYYmmdd-HHMMSS>-<pid>-<k>.journal``, created with O_EXCL and
 never beside a take of the same name, so recorders sharing a directory never collide.
@@ -31,6 +33,8 @@ from trackcore.sequence import Motion, Sequence
 
 MAGIC = "trackcore"
 VERSION = 2
+#: every version :func:`read` salvages: 1 had no checksums
+READABLE = (1, 2)
 SUFFIX = ".journal"
 SYNC_PERIOD = 0.5
 TAKE_SUFFIXES = (".trk", ".bvh")
@@ -125,25 +129,29 @@ def read(path):
     data = read_bytes(path)
     unpacker = msgpack.Unpacker(raw=False, **_LIMITS)
     unpacker.feed(data)
-    records, corrupt, clean = [], 0, True
+    items, clean, end = [], True, 0
     try:
         for item in unpacker:
-            record = _checked(item)
-            if record is None:
-                corrupt += 1
-            else:
-                records.append(record)
+            items.append(item)
+            end = unpacker.tell()  # after a complete record (within a cut one, tell() counts its bytes read)
     except (ValueError, msgpack.UnpackException):
         clean = False
-    clean = clean and unpacker.tell() == len(data)
+    clean = clean and end == len(data)
+    unchecked = bool(items) and isinstance(items[0], dict)  # version 1: records without checksums
+    records = items if unchecked else [_checked(item) for item in items]
     header = records[0] if records else None
     if not isinstance(header, dict) or header.get("journal") != MAGIC:
-        raise FormatError("not a trackcore journal" if not corrupt else "the journal's header is damaged", path)
-    if header.get("version") != VERSION:
-        raise FormatError(f"journal version {header.get('version')!r}, this trackcore reads {VERSION}", path)
+        damaged = not unchecked and None in records
+        raise FormatError("the journal's header is damaged" if damaged else "not a trackcore journal", path)
+    version = header.get("version")
+    if version not in READABLE or (version == 1) != unchecked:
+        raise FormatError(f"journal version {version!r}, this trackcore reads versions "
+                          f"{', '.join(map(str, READABLE))}", path)
     frames = [r for r in records[1:] if isinstance(r, dict) and {"n", "t", "values"} <= r.keys()]
-    corrupt += len(records) - 1 - len(frames)
-    return Journal(header["skeleton"], frames, clean, corrupt, str(header.get("source", "")))
+    skeleton = header.get("skeleton")
+    if not isinstance(skeleton, dict):
+        raise FormatError("the journal's header holds no skeleton", path)
+    return Journal(skeleton, frames, clean, len(records) - 1 - len(frames), str(header.get("source", "")))
 
 
 def _checked(item):
