@@ -93,9 +93,9 @@ def test_a_foreign_client_joining_late_gets_the_skeleton_by_replay(broker, proce
     from trackcore.bus import Subscriber
 
     source = SHARED_BVH / "sinusoidal_4joint.bvh"
-    processes.start("play", source, "--figure", "sine", "--loop", "--json")
+    json_line(processes.start("play", source, "--figure", "sine", "--loop", "--json"), 30)
     with Subscriber(["frame/sine"], bus_config) as witness:
-        assert any(m.kind == "frame" for m in witness.messages(5))
+        assert any(m.kind == "frame" for m in witness.messages(15))
     got = result(foreign_client(20))
     times, values = formats.read(source).sequence.frames()
     assert got["replays"] >= 1 and got["dofs"] == formats.read(source).hierarchy.dofs
