@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from trackcore import formats
 from trackcore.cli import main
 from trackcore.compose import blend, blend_weight, concat, repeat, root_heading, rotational_tracks
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.euler import _filter_triple, euler_filter
 from trackcore.kinematics import axis_rotations, positions
 from trackcore.sequence import Sequence
@@ -75,7 +75,7 @@ def test_overlap_raises_and_points_to_blend():
     loop = periodic()
     with pytest.raises(EditError, match="use blend"):
         concat(loop, loop, delay=-0.1)
-    with pytest.raises(EditError, match="mode"):
+    with pytest.raises(ParameterError, match="mode"):
         concat(loop, loop, mode="sideways")
 
 
@@ -212,5 +212,5 @@ def test_relative_blend_starts_b_from_where_a_is(walk):
     assert out.track(x)(2.0) == pytest.approx(sequence.track(x)(2.0))
     absolute = blend(sequence, sequence, 2.0, 3.0)
     assert abs(absolute.track(x)(3.0) - sequence.track(x)(1.0)) < 1e-9  # B as it is, moved in time only
-    with pytest.raises(EditError, match="mode"):
+    with pytest.raises(ParameterError, match="mode"):
         blend(sequence, sequence, 2.0, 3.0, mode="sideways")

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import CubicHermiteSpline
 
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.track import SlopeMode, Track
 
 
@@ -122,8 +122,10 @@ def test_invalid_keys_raise_edit_errors(times, values, message):
 
 
 def test_unknown_mode_and_missing_free_slope_are_errors():
-    with pytest.raises(EditError, match="unknown slope mode"):
+    with pytest.raises(ParameterError, match="unknown slope mode"):
         Track([0, 1], [0, 1], modes="bouncy")
+    with pytest.raises(ParameterError, match="tension"):
+        Track([0, 1], [0, 1], tension=2.0)
     with pytest.raises(EditError, match="needs a slope"):
         Track([0, 1], [0, 1], modes="free")
 

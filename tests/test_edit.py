@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from trackcore import edit, formats
 from trackcore.cli import main
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.sequence import Sequence
 from trackcore.track import SlopeMode, Track
 
@@ -122,7 +122,7 @@ def test_errors_name_the_problem_and_change_nothing():
         edit.set_value(sequence, 1.0, 0.0, ["a", "b"])
     with pytest.raises(EditError, match="no track named 'nope'"):
         edit.set_value(sequence, 1.0, 0.0, "nope")
-    with pytest.raises(EditError, match="unknown slope mode"):
+    with pytest.raises(ParameterError, match="unknown slope mode"):
         edit.set_mode(sequence, 1.0, "wobbly")
     with pytest.raises(EditError, match="finite"):
         edit.set_value(sequence, 1.0, float("nan"), "a")

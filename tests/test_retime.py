@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from trackcore import edit, formats
 from trackcore.cli import main
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.sequence import Sequence
 from trackcore.track import Track
 
@@ -120,7 +120,7 @@ def test_shift_before_and_after():
     assert list(after.times) == [0.0, 1.0, 1.5, 2.5]
     with pytest.raises(EditError, match="past its key at 2"):
         edit.shift_keys(sequence, 1.0, 2.0, "before")
-    with pytest.raises(EditError, match="side"):
+    with pytest.raises(ParameterError, match="side"):
         edit.shift_keys(sequence, 1.0, 2.0, "sideways")
 
 

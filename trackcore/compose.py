@@ -13,7 +13,7 @@ import numpy as np
 
 from trackcore.compress import compress
 from trackcore.edit import TIME_TOLERANCE, Keys, all_keys, assemble, keys_of
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.sequence import Sequence
 from trackcore.track import SlopeMode
 
@@ -56,11 +56,11 @@ def concat(first, second, mode="absolute", delay=0.0, tracks=None, heading=None)
     by the yaw offset. A negative delay that makes a shared track overlap raises.
     """
     if mode not in MODES:
-        raise EditError(f"unknown concatenation mode {mode!r} (one of {', '.join(MODES)})")
+        raise ParameterError(f"unknown concatenation mode {mode!r} (one of {', '.join(MODES)})")
     if not first.times.size or not second.times.size:
         raise EditError("cannot concatenate an empty sequence")
     if not np.isfinite(delay):
-        raise EditError(f"the delay must be a finite number of seconds, not {delay}")
+        raise ParameterError(f"the delay must be a finite number of seconds, not {delay}")
     offset = first.end + float(delay) - second.start
     a, b = all_keys(first), _shifted(second, offset)
     for name in a.keys() & b.keys():
@@ -153,7 +153,7 @@ def blend(first, second, start, end, rotational=(), rate=None, tolerance=1e-4, m
         raise EditError(f"the blend zone lasts {end - start:g} s, longer than the second sequence "
                         f"({second.duration:g} s)")
     if mode not in MODES:
-        raise EditError(f"unknown blend mode {mode!r} (one of {', '.join(MODES)})")
+        raise ParameterError(f"unknown blend mode {mode!r} (one of {', '.join(MODES)})")
     offset = start - second.start
     a, b = all_keys(first), _shifted(second, offset)
     if mode == "relative":

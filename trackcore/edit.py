@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 from trackcore.sequence import Channel, Sequence
 from trackcore.track import SlopeMode, parse_mode, resolve_slopes
 
@@ -208,7 +208,7 @@ def move_key(sequence, at, to, dofs=None):
 def shift_keys(sequence, at, to, side="before", dofs=None):
     """Shift: move the key at ``at`` to ``to`` with every key before (or after) it."""
     if side not in ("before", "after"):
-        raise EditError(f"side must be 'before' or 'after', not {side!r}")
+        raise ParameterError(f"side must be 'before' or 'after', not {side!r}")
     at, to = float(at), float(to)
     delta = to - at
     tracks = all_keys(sequence)

@@ -1,4 +1,20 @@
-"""The one hierarchy of exceptions: every error trackcore raises on purpose is a TrackError."""
+"""The one hierarchy of exceptions: every error trackcore raises on purpose is a TrackError.
+
+One class per kind of failure, and a check raises the same class wherever it is made:
+
+- :class:`FormatError`: a file that cannot be read or written as its format says (names the file and line);
+- :class:`WireError`: a bus message that cannot be used (counted by its ``reason`` and dropped);
+- :class:`ProtocolError`: device bytes that break the device's protocol (names the source and the byte);
+- :class:`EditError`: an edit, or a sequence being built, that would break an invariant (key times out
+  of order, a key outside its neighbours, a track without keys, metadata that is not plain data), or a
+  track the sequence does not have;
+- :class:`ParameterError`: a parameter outside its schema: an unknown name or choice, a number out of
+  its range (a rate, a tolerance, a tension), a value of the wrong type;
+- :class:`HierarchyError`: an ill-formed hierarchy, or a node, DOF or joint it does not have;
+- :class:`DeviceError`: an input device that cannot be opened, does not answer, or fails while read.
+
+The bus's :class:`~trackcore.bus.errors.BusError` (a socket that cannot bind or connect) is one more.
+"""
 
 
 class TrackError(Exception):
@@ -6,7 +22,7 @@ class TrackError(Exception):
 
 
 class FormatError(TrackError):
-    """A file or message that cannot be read: names where (file and line) and what."""
+    """A file that cannot be read or written: names where (file and line) and what."""
 
     def __init__(self, message, path=None, line=None):
         self.path = None if path is None else str(path)
@@ -18,16 +34,35 @@ class FormatError(TrackError):
         self.reason = message
 
 
+class WireError(TrackError):
+    """A bus message that cannot be used; ``reason`` is the short name it is counted under."""
+
+    def __init__(self, reason, detail=""):
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+
+
+class ProtocolError(TrackError):
+    """Bytes that break a device protocol: names the ``source`` (a port, a HID path), the byte ``offset``
+    in the stream, and what was wrong."""
+
+    def __init__(self, message, source=None, offset=None):
+        self.source, self.offset = source, offset
+        where = [str(source)] if source is not None else []
+        where += [f"byte {offset}"] if offset is not None else []
+        super().__init__(": ".join([*where, message]))
+
+
 class EditError(TrackError):
     """An edit that would break an invariant; the object edited is left as it was."""
 
 
 class ParameterError(TrackError):
-    """A parameter outside its schema (type, range, unknown name)."""
+    """A parameter outside its schema (type, range, unknown name or choice)."""
 
 
 class HierarchyError(TrackError):
-    """An ill-formed hierarchy: unknown node, duplicate name, bad axis, cycle."""
+    """An ill-formed hierarchy (duplicate name, bad axis, cycle), or a node, DOF or joint it does not have."""
 
 
 class DeviceError(TrackError):

@@ -96,7 +96,7 @@ class Sequence:
             if ch.index.size and (ch.index.min() < 0 or ch.index.max() >= times.size
                                   or np.any(np.diff(ch.index) <= 0)):
                 raise EditError(f"track {name!r}: key indices must increase inside the time base")
-        state = {"times": times, "_channels": channels, "rate": None if rate is None else float(rate),
+        state = {"times": times, "_channels": channels, "rate": None if rate is None else check_rate(rate),
                  "meta": frozen_map(meta, "sequence meta", EditError), "_tracks": {}, "_tables": {}}
         self.__dict__.update(state)
 
@@ -226,11 +226,11 @@ class Sequence:
         return all(n in self._channels and self._channels[n].index.size == self.times.size for n in names)
 
     def frame_times(self, rate=None):
-        """Instants from the first to the last at ``rate`` (default: the nominal rate)."""
-        rate = rate or self.rate
+        """Instants from the first to the last at ``rate`` (default: the nominal rate; without one, the time base)."""
+        rate = self.rate if rate is None else rate
         if not self.times.size:
             return np.zeros(0)
-        if not rate:
+        if rate is None:
             return self.times.copy()
         return frame_times(self.start, self.duration, rate)
 

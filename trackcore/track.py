@@ -19,7 +19,7 @@ from enum import IntEnum
 import numpy as np
 from scipy.interpolate import PPoly
 
-from trackcore.errors import EditError
+from trackcore.errors import EditError, ParameterError
 
 
 class SlopeMode(IntEnum):
@@ -40,7 +40,7 @@ def parse_mode(mode):
             return SlopeMode[mode.upper()]
         except KeyError:
             names = ", ".join(m.name.lower() for m in SlopeMode)
-            raise EditError(f"unknown slope mode {mode!r} (one of {names})") from None
+            raise ParameterError(f"unknown slope mode {mode!r} (one of {names})") from None
     return SlopeMode(int(mode))
 
 
@@ -49,7 +49,7 @@ def _mode_array(modes):
     array = np.asarray(modes).reshape(-1)
     if array.dtype.kind in "iu":
         if array.size and (array.min() < 0 or array.max() >= len(SlopeMode)):
-            raise EditError(f"slope mode codes run from 0 to {len(SlopeMode) - 1}")
+            raise ParameterError(f"slope mode codes run from 0 to {len(SlopeMode) - 1}")
         return array.astype(np.int8)
     return np.array([parse_mode(m) for m in array], dtype=np.int8)
 
@@ -228,7 +228,7 @@ class Track:
             if modes.shape != times.shape:
                 raise EditError(f"{times.size} keys but {modes.size} slope modes")
         if not -1.0 <= tension <= 1.0:
-            raise EditError(f"tension {tension} outside [-1, 1]")
+            raise ParameterError(f"tension {tension} outside [-1, 1]")
         resolved = resolve_slopes(times, values, modes, slopes, tension)
         for array in (times, values, resolved, modes):
             array.flags.writeable = False
