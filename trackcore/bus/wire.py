@@ -13,7 +13,7 @@ import re
 
 import msgpack
 
-from trackcore.errors import FormatError, ParameterError
+from trackcore.errors import ParameterError, WireError
 
 VERSION = 1
 KINDS = ("skeleton", "frame", "input", "meshdef", "mesh", "control", "heartbeat")
@@ -71,14 +71,6 @@ def _types(kinds, optional=False):
 _CHECKS = {kind: tuple((key, _types(t)) for key, t in {**_COMMON, **table}.items())
            + tuple((key, _types(t, optional=True)) for key, t in _OPTIONAL.get(kind, {}).items())
            for kind, table in _FIELDS.items()}
-
-
-class WireError(FormatError):
-    """A message that cannot be used; ``reason`` is a short counter name."""
-
-    def __init__(self, reason, detail=""):
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
 
 
 class Message:
