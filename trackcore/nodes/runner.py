@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackcore import plugins
-from trackcore.errors import ParameterError
+from trackcore.errors import ParameterError, WireError
 from trackcore.input import AXES, InputEvent
 from trackcore.bus import messages
 from trackcore.sequence import Motion, Sequence
@@ -133,7 +133,7 @@ class Runner:
     def _input(self, message):
         try:
             event = InputEvent.from_message(message.fields)
-        except (TypeError, ValueError):
+        except WireError:
             self.refused += 1
             return
         self.inputs[event.device] = event
