@@ -3,19 +3,8 @@
 import time
 from dataclasses import dataclass
 
-from trackcore.errors import DeviceError
+from trackcore.errors import DeviceError, ProtocolError
 from trackcore.input import InputEvent, button_numbers
-
-
-class ProtocolError(DeviceError):
-    """Bytes that break a device protocol (a device failing, not a file): names what was wrong and where in
-    the stream, ``source`` (the device's path) and byte ``offset``."""
-
-    def __init__(self, message, source=None, offset=None):
-        self.source, self.offset, self.reason = source, offset, message
-        where = [str(source)] if source is not None else []
-        where += [f"byte {offset}"] if offset is not None else []
-        super().__init__(": ".join([*where, message]))
 
 
 @dataclass(frozen=True)
