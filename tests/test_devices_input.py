@@ -2,7 +2,7 @@
 
 import pytest
 
-from trackcore.errors import FormatError
+from trackcore.errors import WireError
 from trackcore.input import InputEvent, button_numbers
 
 
@@ -14,10 +14,10 @@ def test_message_round_trip():
     assert InputEvent.from_message({**message, "v": 1, "src": "devices", "seq": 0}) == event
 
 
-def test_bad_messages_are_format_errors():
-    with pytest.raises(FormatError, match="unknown input event kind"):
+def test_bad_messages_are_wire_errors():
+    with pytest.raises(WireError, match="unknown input event kind"):
         InputEvent.from_message({"device": "x", "kind": "explosion"})
-    with pytest.raises(FormatError, match="exactly 6 axes"):
+    with pytest.raises(WireError, match="exactly 6 axes"):
         InputEvent.from_message({"device": "x", "kind": "motion", "axes": [1, 2]})
 
 

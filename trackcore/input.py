@@ -8,7 +8,7 @@ the wire, ``buttons`` is the bitmask of buttons held after the event.
 
 from dataclasses import asdict, dataclass, field
 
-from trackcore.errors import FormatError
+from trackcore.errors import WireError
 
 AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
 ZERO = (0.0,) * 6
@@ -55,7 +55,7 @@ class InputEvent:
 
     @classmethod
     def from_message(cls, fields):
-        """Rebuild an event from a decoded ``input/<device>`` message; FormatError if it cannot be one."""
+        """Rebuild an event from a decoded ``input/<device>`` message; WireError if it cannot be one."""
         known = {name: fields[name] for name in cls.__dataclass_fields__ if name in fields}
         try:
             for name in ("axes", "raw", "motion", "pressed", "released"):
@@ -63,7 +63,7 @@ class InputEvent:
                     known[name] = tuple(known[name])
             return cls(**known)
         except (TypeError, ValueError) as error:
-            raise FormatError(f"not an input event: {error}") from None
+            raise WireError("bad_field", f"not an input event: {error}") from None
 
 
 def button_numbers(mask):
