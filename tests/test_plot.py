@@ -8,7 +8,7 @@ from matplotlib import image
 
 from trackcore import formats
 from trackcore.cli import main
-from trackcore.errors import ParameterError
+from trackcore.errors import EditError, ParameterError
 from trackcore.plot import default_tracks, joint_paths, plot_paths, plot_tracks, track_figure_size
 from trackcore.sequence import Sequence
 from trackcore.track import Track
@@ -44,7 +44,7 @@ def test_a_plot_differs_with_its_data(tmp_path):
 
 def test_plot_checks_its_inputs(tmp_path):
     sequence = Sequence.from_tracks({"a": Track([0, 1], [0, 1])})
-    with pytest.raises(ParameterError, match="no track named 'zz'"):
+    with pytest.raises(EditError, match="no track named 'zz'"):
         plot_tracks(sequence, ["zz"], tmp_path / "x.png")
     many = Sequence.from_tracks({f"t{k}": Track([0, 1], [0, k]) for k in range(30)})
     with pytest.raises(ParameterError, match="at most 24"):

@@ -36,7 +36,7 @@ from trackcore.errors import EditError, HierarchyError, ParameterError
 from trackcore.ik import Damping, clip_norm, limited_step
 from trackcore.jacobian import Chain
 from trackcore.kinematics import forward_transforms, positions
-from trackcore.sequence import Sequence, dof_values
+from trackcore.sequence import Sequence, check_rate, dof_values
 
 _SETTLE_ROUNDS = 8  # at most, for the first frame of a correction to reach the step's fixed point
 
@@ -123,8 +123,8 @@ def coach_trainee(sequence, hierarchy, constraints, effectors, chains=None, *, r
         raise EditError("a correction needs at least one constraint and one effector")
     if not max_step > 0:
         raise ParameterError(f"max_step must be positive, not {max_step}")
-    if rate is not None and not (rate > 0 and np.isfinite(rate)):
-        raise ParameterError(f"rate must be a positive number of Hz, not {rate}")
+    if rate is not None:
+        check_rate(rate)
     if not (lookahead >= 0 and np.isfinite(lookahead)):
         raise ParameterError(f"lookahead must be a number of seconds >= 0, not {lookahead}")
     times = sequence.frame_times(rate)

@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from trackcore.correct import deviations
-from trackcore.errors import ParameterError
+from trackcore.errors import EditError, ParameterError
 from trackcore.formats.atomic import atomic_writer
 from trackcore.sequence import Motion, Sequence, dof_values
 
@@ -90,7 +90,7 @@ def plot_tracks(sequences, dofs, out, slopes=False, keys=True, hierarchy=None,
         raise ParameterError(f"{len(names)} tracks asked for; a picture holds at most {MAX_TRACKS}")
     missing = [n for n in names if not any(n in s.channels for s, _ in series.values())]
     if missing:
-        raise ParameterError(f"no track named {', '.join(map(repr, missing))}")
+        raise EditError(f"no track named {', '.join(map(repr, missing))}")
     size = track_figure_size(len(names), width)
     size = (size[0], size[1] if height is None else int(height))
     figure = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100, layout="constrained")
