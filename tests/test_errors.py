@@ -9,7 +9,7 @@ from trackcore.compose import blend, concat
 from trackcore.compress import compress
 from trackcore.correct import coach_trainee
 from trackcore.constraints import floor
-from trackcore.errors import (EditError, FormatError, HierarchyError, ParameterError, ProtocolError, TrackError,
+from trackcore.errors import (DeviceError, EditError, FormatError, HierarchyError, ParameterError, ProtocolError, TrackError,
                               WireError)
 from trackcore.figure import humanoid
 from trackcore.input import InputEvent
@@ -34,6 +34,7 @@ def test_wire_and_device_protocol_errors_are_not_file_format_errors():
     protocol = ProtocolError("a checksum that does not add up", "/dev/ttyS0", 17)
     for error in (bad_frame.value, bad_event.value, protocol):
         assert isinstance(error, TrackError) and not isinstance(error, FormatError)
+    assert isinstance(protocol, DeviceError)
     assert bad_event.value.reason == "bad_field"
     assert str(protocol) == "/dev/ttyS0: byte 17: a checksum that does not add up" and protocol.offset == 17
 

@@ -4,14 +4,14 @@ One class per kind of failure, and a check raises the same class wherever it is 
 
 - :class:`FormatError`: a file that cannot be read or written as its format says (names the file and line);
 - :class:`WireError`: a bus message that cannot be used (counted by its ``reason`` and dropped);
-- :class:`ProtocolError`: device bytes that break the device's protocol (names the source and the byte);
 - :class:`EditError`: an edit, or a sequence being built, that would break an invariant (key times out
   of order, a key outside its neighbours, a track without keys, metadata that is not plain data), or a
   track the sequence does not have;
 - :class:`ParameterError`: a parameter outside its schema: an unknown name or choice, a number out of
   its range (a rate, a tolerance, a tension), a value of the wrong type;
 - :class:`HierarchyError`: an ill-formed hierarchy, or a node, DOF or joint it does not have;
-- :class:`DeviceError`: an input device that cannot be opened, does not answer, or fails while read.
+- :class:`DeviceError`: an input device that cannot be opened, does not answer, or fails while read, and
+  :class:`ProtocolError`, one whose bytes break its protocol (names the source and the byte).
 
 The bus's :class:`~trackcore.bus.errors.BusError` (a socket that cannot bind or connect) is one more.
 """
@@ -42,17 +42,6 @@ class WireError(TrackError):
         self.reason = reason
 
 
-class ProtocolError(TrackError):
-    """Bytes that break a device protocol: names the ``source`` (a port, a HID path), the byte ``offset``
-    in the stream, and what was wrong."""
-
-    def __init__(self, message, source=None, offset=None):
-        self.source, self.offset = source, offset
-        where = [str(source)] if source is not None else []
-        where += [f"byte {offset}"] if offset is not None else []
-        super().__init__(": ".join([*where, message]))
-
-
 class EditError(TrackError):
     """An edit that would break an invariant; the object edited is left as it was."""
 
@@ -67,3 +56,14 @@ class HierarchyError(TrackError):
 
 class DeviceError(TrackError):
     """An input device that cannot be opened, does not answer, or fails while read."""
+
+
+class ProtocolError(DeviceError):
+    """Bytes that break a device protocol (a device failing, not a file): names what was wrong and where in
+    the stream, ``source`` (the device's path) and byte ``offset``."""
+
+    def __init__(self, message, source=None, offset=None):
+        self.source, self.offset, self.reason = source, offset, message
+        where = [str(source)] if source is not None else []
+        where += [f"byte {offset}"] if offset is not None else []
+        super().__init__(": ".join([*where, message]))
