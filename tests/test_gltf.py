@@ -248,3 +248,18 @@ def test_every_verb_reads_gltf_and_a_mesh_needs_gltf_or_usd_output(gltf_lib, bvh
     assert len(json.loads(capsys.readouterr().out)["positions"]) == 2
     assert main(["convert", str(bvh_dir / "walk01_zxy.bvh"), str(tmp_path / "x.bvh"), "--mesh", "capsule"]) == 2
     assert "--mesh goes with glTF" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("key, value", [("rate", 1e308), ("first", 1e308), ("shift", -1e300), ("frame_time", -1.0),
+                                        ("rate", "fast")])
+def test_an_absurd_time_base_in_our_extras_is_refused_in_one_line(gltf_lib, bvh_dir, tmp_path, capsys, key, value):
+    """Found by fuzzing: a rate of 1e308 was a traceback from numpy, a first instant of 1e308 overflow warnings."""
+    path = tmp_path / "odd.gltf"
+    formats.write(path, formats.read(bvh_dir / "simple_2joint.bvh"))
+    content = json.loads(path.read_text())
+    content["animations"][0]["extras"]["trackcore"][key] = value
+    path.write_text(json.dumps(content))
+    assert main(["info", str(path)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith(f"track: error: {path}: animation 0: extras.trackcore.{key} must be a number")
+    assert len(error.strip().splitlines()) == 1

@@ -38,6 +38,8 @@ _NORMALIZED = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _MODES = {"LINEAR": SlopeMode.LINEAR, "STEP": SlopeMode.STEPPED, "CUBICSPLINE": SlopeMode.FREE}
 _GENERIC_ORDER = "ZYX"
+MAX_RATE = 1e6  # Hz: samples closer than 1 us are a broken file, not a motion (as a BVH frame time)
+MAX_TIME = 1e9  # seconds: a time base beyond this is a broken file
 
 
 def read(path):
@@ -53,7 +55,8 @@ def read(path):
     except Exception as error:  # pygltflib raises whatever its parsers raise
         raise FormatError(f"not a readable glTF file ({type(error).__name__}: {error})", path) from None
     try:
-        return _Reader(gltf, path).motion()
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # what overflows is refused below
+            return _Reader(gltf, path).motion()
     except (KeyError, IndexError, TypeError, ValueError, AttributeError) as error:
         raise FormatError(f"ill-formed glTF content ({type(error).__name__}: {error})", path) from None
 
@@ -63,13 +66,28 @@ class _Reader:
         self.gltf, self.path = gltf, path
         self.buffers = [self._buffer(k, b) for k, b in enumerate(gltf.buffers or [])]
         self.extras = _trackcore_extras(gltf)
-        self.takes = [_Take(self._channels(k, animation), _trackcore_extras(animation) or
-                            (self.extras if k == 0 else {}), animation.name)
-                      for k, animation in enumerate(gltf.animations or [])] or [_Take({}, self.extras, None)]
+        self.takes = [_Take(self._channels(k, animation), self._timing(k, _trackcore_extras(animation) or
+                                                                       (self.extras if k == 0 else {})), animation.name)
+                      for k, animation in enumerate(gltf.animations or [])] or [_Take({}, self._timing(0, self.extras), None)]
         self.animated = {}  # node -> the paths any take animates
         for take in self.takes:
             for node, paths in take.channels.items():
                 self.animated.setdefault(node, set()).update(paths)
+
+    def _timing(self, number, extras):
+        """The time base trackcore wrote for animation ``number``, each number checked."""
+        bounds = {"shift": (-MAX_TIME, MAX_TIME), "first": (-MAX_TIME, MAX_TIME), "rate": (1.0 / MAX_TIME, MAX_RATE),
+                  "frame_time": (1.0 / MAX_RATE, MAX_TIME)}
+        timing = {}
+        for key, (low, high) in bounds.items():
+            value = extras.get(key)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+                raise FormatError(f"animation {number}: extras.trackcore.{key} must be a number from {low:g} to "
+                                  f"{high:g}, not {value!r}", self.path)
+            timing[key] = float(value)
+        return timing
 
     # -- bytes ------------------------------------------------------------------------
     def _buffer(self, k, buffer):
@@ -134,6 +152,9 @@ class _Reader:
                                   f"{interpolation!r}", self.path)
             if np.any(np.diff(times) <= 0):
                 raise FormatError(f"animation {number} sampler {channel.sampler}: times do not increase", self.path)
+            if times.size and np.abs(times).max() > MAX_TIME:
+                raise FormatError(f"animation {number} sampler {channel.sampler}: a time beyond {MAX_TIME:g} s",
+                                  self.path)
             if interpolation == "CUBICSPLINE":
                 keys = values.reshape(times.size, 3, -1)
                 channel_data = (times, keys[:, 1], keys[:, 0], keys[:, 2], interpolation)
@@ -175,9 +196,7 @@ class _Reader:
             except TrackError as error:
                 raise FormatError(f"animation {k} does not make tracks: {error}", self.path) from None
         first = self.takes[0]
-        frame_time = first.timing.get("frame_time")
-        if not isinstance(frame_time, (int, float)) or not frame_time > 0:
-            frame_time = 1.0 / first.rate if first.rate else None
+        frame_time = first.timing.get("frame_time") or (1.0 / first.rate if first.rate else None)
         return Motion(hierarchy, sequences[0], source=str(self.path), meta={"format": "gltf", "frame_time": frame_time},
                       extra_sequences=sequences[1:])
 
@@ -243,17 +262,15 @@ class _Take:
 
     def __init__(self, channels, timing, name):
         self.channels, self.timing, self.name = channels, timing, name
-        rate = timing.get("rate")
-        self.rate = rate if isinstance(rate, (int, float)) and rate > 0 else _rate_of(channels)
+        self.rate = timing.get("rate") or _rate_of(channels)
         first = min((c[0][0] for node in channels.values() for c in node.values() if c[0].size), default=0.0)
         self.start = float(self.times([first])[0])
 
     def times(self, file_times):
         """File times as the take's times: shifted back, snapped to the frame grid where within float32."""
-        shift = self.timing.get("shift")
-        times = np.asarray(file_times, float) + (shift if isinstance(shift, (int, float)) else 0.0)
+        times = np.asarray(file_times, float) + self.timing.get("shift", 0.0)
         rate, first = self.timing.get("rate"), self.timing.get("first")
-        if isinstance(rate, (int, float)) and rate > 0 and isinstance(first, (int, float)):
+        if rate is not None and first is not None:
             grid = first + np.round((times - first) * rate) / rate
             close = np.abs(grid - times) <= 1e-6 + 2.5e-7 * np.abs(times)
             times = np.where(close, grid, times)
@@ -409,9 +426,10 @@ def _trackcore_extras(item):
 
 
 def _rate_of(channels):
-    """The rate of the densest sampler (1 / its median step), None without animation."""
+    """The rate of the densest sampler (1 / its median step); None without animation or above ``MAX_RATE``."""
     steps = [np.median(np.diff(c[0])) for node in channels.values() for c in node.values() if c[0].size > 1]
-    return float(1.0 / min(steps)) if steps else None
+    rate = float(1.0 / min(steps)) if steps else None
+    return rate if rate is not None and rate <= MAX_RATE else None
 
 
 def _unique(name, used):
