@@ -113,6 +113,13 @@ def run_track(*args):
 def test_user_errors_are_one_line(tmp_path):
     result = run_track("studio", tmp_path / "missing.bvh", "--no-browser")
     assert result.returncode == 2 and result.stderr.strip() == f"track: error: {tmp_path / 'missing.bvh'}: No such file"
+    (tmp_path / "broken.bvh").write_text("HIERARCHY\nROOT x\n{\nOFFSET 0 0\n")
+    for args, words in ((["studio", tmp_path / "broken.bvh"], "broken.bvh"), (["studio", "--port", "70000"], "--port"),
+                        (["studio", "--figure", "a/b"], "--figure"), (["studio", tmp_path / "notes.txt"], "notes.txt"),
+                        (["studio", "--trackball-daemon", "devices"], "--trackball-daemon goes with --bus")):
+        result = run_track(*args, "--no-browser")
+        assert result.returncode == 2 and words in result.stderr, (args, result.stderr)
+        assert result.stderr.strip().splitlines()[-1].startswith("track: error:") and "Traceback" not in result.stderr
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
