@@ -7,7 +7,6 @@ mouse and the keyboard, and its result is compared with the `track` verbs and th
 """
 
 import os
-import random
 import shutil
 import subprocess
 import sys
@@ -16,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from bus_helpers import ROOT, json_line
+from bus_helpers import json_line
 from conftest import require
 from studio_helpers import assert_same_keys, keys, short_motion, sparse_motion, write
 from trackcore import formats, kinematics

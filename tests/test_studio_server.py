@@ -24,6 +24,7 @@ def studio(bvh_dir, tmp_path):
     processes = Processes({"PYTHONUNBUFFERED": "1", "PATH": "/usr/bin:/bin"})
     process = processes.start("studio", opened, "--port", "0", "--no-browser", "--json")
     ready = json_line(process, timeout=30)
+    assert ready["event"] == "ready" and ready["input"] == str(opened) and ready["url"].startswith("http://127.0.0.1:")
     yield process, ready["url"], opened
     processes.cleanup()
 
@@ -100,7 +101,8 @@ def test_stopping_keeps_unsaved_changes_in_a_file_of_their_own(studio):
     assert process.wait(15) == 0
     stopped = json_line(process)
     assert stopped["event"] == "stopped" and stopped["dirty"] and stopped["edits"] == 1
-    kept = formats.read(stopped["recovered"]).sequence
+    assert stopped["input"] == str(opened)
+    kept = formats.read(stopped["output"]).sequence
     assert kept.key_count() == formats.read(opened).sequence.key_count() - 1
     assert opened.read_bytes() == before  # the opened file is only replaced by a save
 

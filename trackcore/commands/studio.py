@@ -26,7 +26,8 @@ def add_arguments(parser):
                         help="with --bus: send Ctrl-drags in the 3D view to this device daemon instead of "
                              "publishing input/trackball")
     parser.add_argument("--json", action="store_true",
-                        help='print {"event": "ready", "url": ...} when serving and {"event": "stopped", ...} at the end')
+                        help='print {"event": "ready", "url": ..., "input": FILE} when serving and {"event": "stopped", '
+                             '"input": the open file, "output": where unsaved changes were kept, ...} at the end')
 
 
 def run(args):
@@ -49,11 +50,13 @@ def run(args):
 
         config = bus_config.load(args.pub, args.sub)
 
-        def live(studio, port):
+        def on_the_bus(studio, port):
             return Live(studio, config, f"studio-{port}", daemon=args.trackball_daemon)
 
+        live = on_the_bus
+
     def ready(url):
-        event(args.json, event="ready", url=url, file=args.file, figure=args.figure, bus=args.bus)
+        event(args.json, event="ready", url=url, input=args.file, figure=args.figure, bus=args.bus)
         status(f"studio: {url} ({args.file or 'new sequence on the humanoid'}; Ctrl-C stops)")
         if not args.no_browser:
             webbrowser.open(url)
@@ -62,7 +65,7 @@ def run(args):
     kept = recover(studio.session) if studio.session.dirty else None
     if kept:
         status(f"studio: unsaved changes kept in {kept}")
-    event(args.json, event="stopped", file=None if studio.session.path is None else str(studio.session.path),
-          dirty=studio.session.dirty, recovered=None if kept is None else str(kept), edits=studio.handled,
+    event(args.json, event="stopped", input=None if studio.session.path is None else str(studio.session.path),
+          dirty=studio.session.dirty, output=None if kept is None else str(kept), edits=studio.handled,
           errors=studio.errors)
     return 0

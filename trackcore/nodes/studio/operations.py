@@ -21,6 +21,7 @@ from trackcore.constraints import Cylinder, Plane, Sphere, floor
 from trackcore.correct import coach_trainee
 from trackcore.errors import TrackError
 from trackcore.euler import euler_filter
+from trackcore.same_figure import require_same_figure
 from trackcore.nodes.studio import scoped
 from trackcore.nodes.studio.session import motion_path
 from trackcore.track import SlopeMode
@@ -286,31 +287,37 @@ def correct(session, sequence, message):
                 correction.sequence, {}, summary)
 
 
-def _second(message):
-    return formats.read(motion_path(message.get("file"))).sequence
+def _second(session, message):
+    """The second motion of concat and blend: a motion file of this figure, as the verbs require."""
+    path = motion_path(message.get("file"))
+    labels = (str(session.path or "the open motion"), str(path))
+    return require_same_figure(session.opened, formats.read(path), labels).sequence
 
 
 def concatenate(session, sequence, message):
     """``file, mode, delay``: the file's motion after this one, as `track concat`."""
     mode = choice(message, "mode", ("absolute", "relative"), "absolute")
     heading = root_heading(session.hierarchy)
-    out = concat(sequence, _second(message), mode=mode, delay=number(message, "delay", 0.0),
+    out = concat(sequence, _second(session, message), mode=mode, delay=number(message, "delay", 0.0),
                  tracks=[n for n in heading if n], heading=heading)
     return Edit(f"concat {mode}", out, {})
 
 
 def blend_with(session, sequence, message):
-    """``file, start, end, mode, tolerance``: blend into the file's motion over [start, end], as `track blend`."""
+    """``file, start, end, mode, tolerance`` (degrees for rotations, file units for the other tracks, 0.01 as
+    `track blend`): blend into the file's motion over [start, end], as `track blend`."""
     mode = choice(message, "mode", ("absolute", "relative"), "absolute")
-    tolerance = number(message, "tolerance", 1e-4, positive=True)
-    second = _second(message)
+    tolerance = number(message, "tolerance", 0.01, positive=True)
+    second = _second(session, message)
     h = session.hierarchy
     if message.get("euler_filter", True) is not False:
         sequence, second = euler_filter(sequence, h), euler_filter(second, h)
+    rotational = rotational_tracks(h, sequence.names)
     heading = root_heading(h)
-    out = blend(sequence, second, number(message, "start"), number(message, "end"),
-                rotational=rotational_tracks(h, sequence.names), tolerance=tolerance, mode=mode,
-                tracks=[n for n in heading if n], heading=heading)
+    out = blend(sequence, second, number(message, "start"), number(message, "end"), rotational=rotational,
+                tolerance={n: math.radians(tolerance) if n in rotational else tolerance
+                           for n in set(sequence.names) | set(second.names)},
+                mode=mode, tracks=[n for n in heading if n], heading=heading)
     return Edit(f"blend {mode}", out, {})
 
 

@@ -59,6 +59,7 @@ class Studio:
         self.numbers = itertools.count(1)
         self.handled = 0
         self.errors = 0
+        self.computing = set()  # previews being computed (tasks)
 
     # -- what the pages are told --------------------------------------------------------------
     def state(self):
@@ -114,37 +115,52 @@ class Studio:
         return websocket
 
     async def handle(self, page, text):
-        """Apply one request; anything wrong with it goes back to the page as ``studio/error``."""
+        """Apply one request; anything wrong with it goes back to the page as ``studio/error``.
+
+        A preview runs as a task of its own, so the page's edits go on while it computes.
+        """
         self.handled += 1
-        reply = None
         try:
             message = protocol.request(text)
-            reply = message.get("id")
-            if message.get("type") == "pointer":
-                if self.live is not None:
-                    self.live.pointer(page, message)
-                return
-            op = message["op"]
-            if op in operations.EDITS:
-                await self._edit(page, message)
-            elif op in _REQUESTS:
-                await _REQUESTS[op](self, page, message)
-            elif self.live is not None and op in self.live.requests:
-                await self.live.requests[op](page, message)
-            else:
-                raise OperationError(f"unknown op {op[:40]!r}")
         except TrackError as error:
-            self.errors += 1
-            page.send("error", {"reply": reply, "message": str(error)})
+            return self._refused(page, None, error)
+        if message.get("op") in operations.PREVIEW and message.get("preview") is True:
+            task = asyncio.get_running_loop().create_task(self._guarded(page, message, self._preview))
+            self.computing.add(task)
+            task.add_done_callback(self.computing.discard)
+            return
+        await self._guarded(page, message, self._dispatch)
+
+    async def _guarded(self, page, message, run):
+        try:
+            await run(page, message)
+        except TrackError as error:
+            self._refused(page, message.get("id"), error)
         except Exception as error:  # a bug must not take the studio down with the user's work
-            self.errors += 1
             traceback.print_exc(file=sys.stderr)
-            page.send("error", {"reply": reply, "message": f"internal error: {type(error).__name__}: {error}"})
+            self._refused(page, message.get("id"), f"internal error: {type(error).__name__}: {error}")
+
+    def _refused(self, page, reply, error):
+        self.errors += 1
+        page.send("error", {"reply": reply, "message": str(error)})
+
+    async def _dispatch(self, page, message):
+        if message.get("type") == "pointer":
+            if self.live is not None:
+                self.live.pointer(page, message)
+            return
+        op = message["op"]
+        if op in operations.EDITS:
+            await self._edit(page, message)
+        elif op in _REQUESTS:
+            await _REQUESTS[op](self, page, message)
+        elif self.live is not None and op in self.live.requests:
+            await self.live.requests[op](page, message)
+        else:
+            raise OperationError(f"unknown op {op[:40]!r}")
 
     async def _edit(self, page, message):
         op = message["op"]
-        if op in operations.PREVIEW and message.get("preview") is True:
-            return await self._preview(page, message)
         drag = message.get("drag")
         merge = None if drag is None else (page.number, str(drag)[:64])
         async with self.lock:
@@ -276,9 +292,9 @@ async def serve(session, port, stopping, ready=lambda url: None, figure="studio"
     finally:
         for page in list(studio.pages):
             await page.websocket.close(code=1001, message=b"studio stopping")
-        for task in tasks:
+        for task in [*tasks, *studio.computing]:
             task.cancel()
-        await asyncio.gather(*tasks, return_exceptions=True)
+        await asyncio.gather(*tasks, *studio.computing, return_exceptions=True)
         if studio.live is not None:
             studio.live.close()
         await runner.cleanup()
