@@ -148,8 +148,12 @@ def test_a_joint_moves_on_screen_between_two_frames(session):
                                           "document.getElementById('scene').clientHeight]")
     first = session.frames_after(-1, timeout=20)
     hand = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'LeftHand')")
-    later = session.frames_after(first["n"] + 40)
-    moved = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'LeftHand')")
+    later = first
+    for _ in range(30):  # the clip begins standing still: look further on until the hand has moved
+        later = session.frames_after(later["n"] + 40)
+        moved = session.page.evaluate(f"window.trackViewer.screenPosition('{FIGURE}', 'LeftHand')")
+        if math.hypot(moved["x"] - hand["x"], moved["y"] - hand["y"]) > 1.0:
+            break
     for point in (hand, moved):
         assert 0 <= point["x"] <= width and 0 <= point["y"] <= height
     assert later["n"] >= first["n"] + 40

@@ -31,9 +31,9 @@ function timed(part, job) {
   stats.workMs[part] += performance.now() - started;
   return out;
 }
-const play = { started: 0, from: 0, speed: 1 };
+const play = { started: 0, from: 0 };
 const drag = { events: [], waiting: [], next: 1 };
-let picking = null, live = null, tools = null;
+let picking = null, live = null;
 let drawn = { version: -1, selection: -1, time: NaN };
 
 // -- the connection ------------------------------------------------------------------------------------
@@ -68,10 +68,8 @@ function takeFrame(buffer) {
   else if (name === "update") {
     model.update(fields);
     if (fields.reply !== null && fields.ms !== undefined) stats.serverEditMs.push(fields.ms);
-  } else if (name === "error") {
-    showError(fields.message);
   } else if (name === "live" && live) live.status(fields);
-  requests.settle(name, fields);
+  if (!requests.settle(name, fields) && name === "error") showError(fields.message);  // else its request says it
 }
 
 function openSession(fields) {
@@ -90,7 +88,8 @@ function openSession(fields) {
   if (!model.selected.length) model.selected = defaultSelection();
   curves.frame();
   if (!model.selected.length) Object.assign(model.view, { t0: start, t1: end });
-  live = fields.live ? new Live($("live"), app, fields.live) : null;
+  if (!fields.live) live = null;
+  else if (!live) live = new Live($("live"), app, fields.live);  // kept when another file opens: its figures stay
   $("live-box").hidden = !live;
   $("trackball-hint").hidden = !live;
   refreshFiles();
@@ -176,8 +175,10 @@ function showError(message) {
 
 function showNote(message) {
   const line = $("message");
-  line.textContent = message;
-  line.className = "ok";
+  if (line) {
+    line.textContent = message;
+    line.className = "ok";
+  }
 }
 
 // -- windows ----------------------------------------------------------------------------------------------
@@ -191,7 +192,7 @@ const curves = new CurveEditor($("curves"), model, actions);
 const dope = new DopeSheet($("dopesheet"), model, actions);
 const graph = new HierarchyGraph($("hierarchy"), (node, event) => pickFrom(node, null, event.ctrlKey || event.shiftKey));
 const browser = new TrackBrowser($("track-search"), $("track-list"), model, select);
-tools = new Tools(app);
+const tools = new Tools(app);
 attachSplitters(document.body, () => { curves.changed = dope.changed = view.changed = true; });
 
 /** A node clicked in the 3D view (`joint`: a whole joint) or the hierarchy: a tool's pick, or a selection. */

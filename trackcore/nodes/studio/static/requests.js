@@ -63,14 +63,15 @@ export class Requests {
     return this.waiting.size === 0 && ![...this.drags.values()].some((d) => d.busy || d.pending);
   }
 
-  /** A message from the server: settles the request it answers (`reply`). */
+  /** A message from the server: settles the request it answers (`reply`); false when it answers none. */
   settle(kind, fields) {
     const reply = fields.reply;
-    if (reply === null || reply === undefined || !this.waiting.has(reply)) return;
+    if (reply === null || reply === undefined || !this.waiting.has(reply)) return false;
     const { resolve, reject } = this.waiting.get(reply);
     this.waiting.delete(reply);
     if (kind === "error") reject(new Error(fields.message));
     else resolve(fields);
+    return true;
   }
 
   /** The connection closed: everything waiting fails. */
