@@ -2,8 +2,10 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -275,23 +277,33 @@ def test_motions_of_different_figures_are_refused_unless_a_map_renames_them(bvh_
     assert "not the same figure" in capsys.readouterr().err
 
 
-def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bvh_dir, tmp_path, monkeypatch,
-                                                                            capsys):
+def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bvh_dir, tmp_path, monkeypatch):
     import errno
+
+    from harness import run
 
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    source = str(bvh_dir / "simple_2joint.bvh")
-    for name in ("o.bvh", "o.trk", "o.csv"):
-        (tmp_path / name).write_text("old")
+    simple = str(bvh_dir / "simple_2joint.bvh")
+    writers = [["convert", simple, "{out}.bvh"], ["convert", simple, "{out}.trk"], ["convert", simple, "{out}.csv"],
+               ["convert", simple, "{out}.glb"], ["convert", simple, "{out}.usda"], ["compress", simple, "{out}.trk"],
+               ["edit", simple, "{out}.trk", "--at", "0", "--value", "1"], ["walk", "{out}.bvh", "--duration", "0.1"],
+               ["plot", simple, "--out", "{out}.png"], ["render", simple, "--out", "{out}.png"],
+               ["trim", simple, "{out}.trk", "--from", "0"], ["mirror", simple, "{out}.bvh"],
+               ["correct", simple, "{out}.trk", "--floor", "-100", "--effectors", "End"]]
+    for k, argv in enumerate(writers):
+        out = tmp_path / f"o{k}"
+        argv = [a.format(out=out) for a in argv]
+        written = Path(next(a for a in argv if a.startswith(str(out))))
+        written.write_text("old")
         monkeypatch.setattr(os, "fsync", full)
-        code = main(["convert", source, str(tmp_path / name)])
+        outcome = run(argv)
         monkeypatch.undo()
-        err = capsys.readouterr().err.strip().splitlines()
-        assert code == 2 and len(err) == 1 and "No space left on device" in err[0] and name in err[0]
-        assert (tmp_path / name).read_text() == "old"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.bvh", "o.csv", "o.trk"]
+        err = outcome.err.strip().splitlines()
+        assert outcome.code == 2 and len(err) == 1 and "No space left on device" in err[0], outcome
+        assert written.read_text() == "old", argv
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary file left
 
 
 # -- one interface --------------------------------------------------------------------------------
@@ -379,3 +391,18 @@ def test_every_verbs_json_names_paths_counts_and_units_alike(bvh_dir, tmp_path, 
             assert "input" in report, verb
         if verb not in ("info", "positions", "diff", "plugins"):
             assert "output" in report, verb
+
+
+def test_docs_cli_lists_every_option_of_every_verb_it_documents():
+    """Each `## track VERB ...` heading of docs/cli.md names exactly the verb's options (view and studio,
+    which have a page of their own, at least name real ones)."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
+    headings = re.findall(r"^## `track (\w+) (.*)`$", text, re.M)
+    assert len(headings) >= 15
+    for verb, usage in headings:
+        documented = set(re.findall(r"--[a-z][a-z-]*", usage))
+        options = _options(verb) - {"-h", "--help"}
+        if verb in ("view", "studio"):
+            assert documented <= options, (verb, documented - options)
+        else:
+            assert documented == options, (verb, documented ^ options)

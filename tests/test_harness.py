@@ -291,6 +291,14 @@ def _recover(i):
     return ["recover", journal, _output(i, journal, *MOTION_OUT), *_some(i, "--json")]
 
 
+def _render(i):
+    return ["render", _motion(i), "--out", _output(i, str(i.valid / "a.bvh"), ".png", ".gif", ".jpg"),
+            *_some(i, ("--frames", st.sampled_from(["0:1", "1", "x", "5:2"])),
+                   ("--size", st.sampled_from(["64x48", "0x0", "x", "99999x99999", "-1x5"])),
+                   ("--camera", st.sampled_from(["side", "front", "orbit"])), ("--fps", numbers("5")),
+                   ("--mesh", st.just(i("mesh.obj"))), "--json")]
+
+
 def _keys(i):
     return ["keys", i.draw(st.sampled_from([str(i.folder / "keys"), str(i.valid / "a.bvh"), "/proc/nope"])),
             *_some(i, ("--name", st.sampled_from(["server", "../up", "", "a/b", "."])), "--json")]
@@ -298,7 +306,8 @@ def _keys(i):
 
 VERBS = {"info": _info, "positions": _positions, "convert": _convert, "edit": _edit, "retime": _retime,
          "compress": _compress, "concat": _concat, "blend": _blend, "plot": _plot, "walk": _walk, "sample": _sample,
-         "trim": _trim, "diff": _diff, "mirror": _mirror, "correct": _correct, "recover": _recover, "keys": _keys}
+         "trim": _trim, "diff": _diff, "mirror": _mirror, "correct": _correct, "recover": _recover, "keys": _keys,
+         "render": _render}
 STATUS = {"diff": (0, 1)}  # diff: 1 when the motions differ
 
 

@@ -1,5 +1,5 @@
 """The hardening harness for the verbs that run until stopped (bus, play, run, record, deform, up, view,
-devices): what a user gets wrong makes each fail at once with one error line, as a real process.
+studio, devices): what a user gets wrong makes each fail at once with one error line, as a real process.
 
 They run as processes, all at once, because a case that wrongly succeeded would serve forever; the bus
 endpoints point at ports nobody listens on, so nothing reaches another test's broker.
@@ -59,6 +59,11 @@ CASES = {
     "up: broken setup": (["up", "{root}/garbage.toml"], "garbage.toml"),
     "up: unknown verb": (["up", "{root}/unknown.toml"], "frobnicate"),
     "view: port": (["view", "--port", "70000"], "--port"),
+    "view: missing file": (["view", "{root}/missing.bvh", "--port", "0"], "No such file"),
+    "view: broken file": (["view", "{root}/garbage.bvh", "--port", "0"], "garbage.bvh"),
+    "studio: missing file": (["studio", "{root}/missing.bvh", "--port", "0", "--no-browser"], "No such file"),
+    "studio: broken file": (["studio", "{root}/garbage.bvh", "--port", "0", "--no-browser"], "garbage.bvh"),
+    "studio: figure name": (["studio", "--figure", "a/b", "--port", "0", "--no-browser"], "--figure"),
     "view: daemon name": (["view", "--trackball-daemon", "a/b"], "--trackball-daemon"),
     "devices: broken config": (["devices", "--config", "{root}/garbage.toml", "--no-hid"], "garbage.toml"),
 }
