@@ -1,19 +1,21 @@
 """`track compress`: fewer keys within a bound, for one file or a whole library."""
 
-from trackcore.commands._common import add_json, add_output, check_output, print_json, write_motion
+from trackcore.commands._common import add_json, add_output, check_output, length_units, print_json, write_motion
 
 VERB = "compress"
 HELP = ("compress the tracks of a motion file (or of every .bvh/.trk below a directory) to few keys "
         "within a tolerance; prints keys before/after and the errors")
 EXAMPLE = "track compress walk.bvh walk.trk --tolerance 1% --metric position --json"
+DEFAULT_TOLERANCE = {"position": "1%", "max": "0.5", "area": "0.5"}
 
 
 def add_arguments(parser):
     parser.add_argument("input", help="a .bvh or .trk file, or a directory of them")
     add_output(parser, help="the .trk file to write (a format holding keys), or a directory")
-    parser.add_argument("--tolerance", default="1%",
+    parser.add_argument("--tolerance",
                         help="position metric: a length in file units or a percentage of the body height "
-                             "(default 1%%); max/area metrics: degrees for rotations, file units for lengths")
+                             f"(default {DEFAULT_TOLERANCE['position']}%%); max/area metrics: degrees for "
+                             f"rotations, file units for other tracks (default {DEFAULT_TOLERANCE['max']})")
     parser.add_argument("--metric", choices=("position", "max", "area"), default="position",
                         help="position: world error of every joint (default); max: largest value error "
                              "of each track; area: mean value error")
@@ -33,6 +35,7 @@ def run(args):
     from trackcore.display import in_degrees, parse_tolerance, resolve_tolerance
     from trackcore.errors import ParameterError
 
+    tolerance = args.tolerance or DEFAULT_TOLERANCE[args.metric]
     if Path(args.input).is_dir():
         from trackcore.library import ProgressBar, compress_library, summary_table
 
@@ -41,8 +44,8 @@ def run(args):
         if args.in_place or args.precision is not None:
             raise ParameterError("--in-place and --precision apply to one file, not a folder (which is written "
                                  "as .trk files beside each other)")
-        parse_tolerance(args.tolerance, args.metric)  # refused once, not once per file
-        bound = partial(resolve_tolerance, spec=args.tolerance, metric=args.metric)
+        parse_tolerance(tolerance, args.metric)  # refused once, not once per file
+        bound = partial(resolve_tolerance, spec=tolerance, metric=args.metric)
         results = compress_library(args.input, args.output, bound, args.method, args.metric,
                                    args.jobs, None if args.json else ProgressBar(sys.stderr))
         failed = [r for r in results if r.status != "ok"]
@@ -62,11 +65,13 @@ def run(args):
     check_output(args.output, [args.input], args.in_place, keys=True)
     started = time.perf_counter()
     motion = formats.read(args.input)
-    bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, args.tolerance, args.metric)
+    bound = resolve_tolerance(motion.hierarchy, motion.sequence.names, tolerance, args.metric)
     compressed, report = compress_motion(motion, bound, args.method, args.metric)
     write_motion(args, compressed, keys=True)
+    given = {"tolerance": bound} if args.metric == "position" else \
+        {"tolerance_deg": float(tolerance), "tolerance": float(tolerance)}
     figures = {"input": args.input, "output": args.output, "method": args.method, "metric": args.metric,
-               "tolerance": args.tolerance, **in_degrees(report.figures(motion.hierarchy)),
+               **given, **in_degrees(report.figures(motion.hierarchy)), "units": length_units(motion.hierarchy),
                "elapsed_s": round(time.perf_counter() - started, 4)}
     if args.json:
         print_json(figures)
