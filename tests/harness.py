@@ -1,7 +1,7 @@
 """The hardening harness's tools: valid inputs to start from, mutations of them, and one verb run checked.
 
 A verb run passes when it ends with status 0 (or another status the verb documents), or with
-status 2 and exactly one line ``track: error: ...`` last on standard error; never a traceback,
+status 2 and exactly one line, ``track: error: ...``, on standard error; never a traceback,
 never an input changed by a single byte, never ``NaN`` or ``Infinity`` in its JSON.
 """
 
@@ -139,8 +139,8 @@ def check(outcome, allowed=(0,)):
     assert outcome.code in (*allowed, 2), outcome
     assert "Traceback" not in outcome.err, outcome
     if outcome.code == 2:
-        errors = [line for line in outcome.err.splitlines() if line.startswith("track: error: ")]
-        assert len(errors) == 1 and outcome.err.rstrip("\n").splitlines()[-1] == errors[0], outcome
+        lines = outcome.err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("track: error: "), outcome
     elif "--json" in outcome.argv and outcome.out.strip():
         for line in outcome.out.strip().splitlines():
             json.loads(line, parse_constant=_no_constant)

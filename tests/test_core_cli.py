@@ -83,11 +83,9 @@ def test_convert_to_bvh_and_csv(capsys, bvh_dir, tmp_path):
     assert data.shape == (51, 61) and np.allclose(np.diff(data[:, 0]), 1 / 12)
 
 
-@pytest.mark.parametrize("verb", ["info", "positions", "convert", "demo"])
-def test_every_verb_help_shows_an_example(verb):
-    parser = build_parser()
-    sub = parser._subparsers._group_actions[0].choices[verb]
-    assert "example: track " in sub.format_help()
+def test_every_verb_help_shows_an_example():
+    for verb, sub in build_parser()._subparsers._group_actions[0].choices.items():
+        assert f"example: track {verb}" in sub.format_help(), verb
 
 
 @pytest.mark.parametrize("args, message", [
@@ -95,10 +93,10 @@ def test_every_verb_help_shows_an_example(verb):
     (["info", "README.md"], "unknown file type"),
     (["positions", "{bvh}", "--frames", "a:b"], "--frames"),
     (["convert", "{bvh}", "/nonexistent/dir/out.trk"], "cannot write"),
-    (["positions", "{bvh}", "--rate", "-3"], "invalid positive value"),
-    (["positions", "{bvh}", "--rate", "inf"], "invalid positive value"),
+    (["positions", "{bvh}", "--rate", "-3"], "'-3' is not a positive finite number"),
+    (["positions", "{bvh}", "--rate", "inf"], "'inf' is not a positive finite number"),
     (["positions", "{bvh}", "--rate", "1e9"], "GiB of memory"),
-    (["info", "{bvh}", "--scale", "nan"], "invalid positive value"),
+    (["info", "{bvh}", "--scale", "nan"], "'nan' is not a positive finite number"),
     (["convert", "{bvh}", "/"], "is a folder"),
     (["frobnicate"], "invalid choice"),
 ])

@@ -17,11 +17,13 @@ from trackcore import __version__, commands
 from trackcore.errors import TrackError
 
 
+class _UsageError(Exception):
+    """Arguments argparse refused; :func:`main` prints it as the one error line."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.print_usage(sys.stderr)
-        print(f"track: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+        raise _UsageError(f"{message} (see {self.prog} --help)")
 
 
 def _verb_modules():
@@ -53,7 +55,10 @@ def build_parser():
 
 def main(argv=None):
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as error:
+        return _error(error)
     if not getattr(args, "run", None):
         parser.print_help()
         return 2

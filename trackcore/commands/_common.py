@@ -1,5 +1,6 @@
 """Helpers shared by the verbs: options spelled once, reading and writing motions safely, JSON, frame ranges."""
 
+import argparse
 import json
 import math
 import os
@@ -14,35 +15,37 @@ from trackcore.errors import ParameterError
 
 # -- argparse types -------------------------------------------------------------------------------
 
+def _checked(value, kind, accept, what):
+    """``value`` converted by ``kind`` if ``accept`` takes it; else argparse's error naming ``what``."""
+    try:
+        number = kind(value)
+    except ValueError:
+        number = None
+    if number is None or not accept(number):
+        raise argparse.ArgumentTypeError(f"{value!r} is not {what}")
+    return number
+
+
 def positive(value):
     """argparse type: a positive finite number."""
-    number = float(value)
-    if not (number > 0 and math.isfinite(number)):
-        raise ValueError(value)
-    return number
+    return _checked(value, float, lambda x: x > 0 and math.isfinite(x), "a positive finite number")
 
 
 def finite(value):
     """argparse type: a finite number."""
-    number = float(value)
-    if not math.isfinite(number):
-        raise ValueError(value)
-    return number
+    return _checked(value, float, math.isfinite, "a finite number")
 
 
 def digits(value):
     """argparse type: a number of digits after the point, 0 to 17."""
-    number = int(value)
-    if not 0 <= number <= 17:
-        raise ValueError(value)
-    return number
+    return _checked(value, int, lambda x: 0 <= x <= 17, "a whole number of digits from 0 to 17")
 
 
 def names(value):
     """argparse type: comma-separated names (spaces around them ignored)."""
     found = [name.strip() for name in value.split(",") if name.strip()]
     if not found:
-        raise ValueError(value)
+        raise argparse.ArgumentTypeError(f"{value!r} names nothing (expected names separated by commas)")
     return found
 
 
