@@ -14,7 +14,7 @@ def add_arguments(parser):
     add_output(parser, help="the .trk file to write (a format holding keys), or a directory")
     parser.add_argument("--tolerance",
                         help="position metric: a length in file units or a percentage of the body height "
-                             f"(default {DEFAULT_TOLERANCE['position']}%%); max/area metrics: degrees for "
+                             f"(default {DEFAULT_TOLERANCE['position'].replace('%', '%%')}); max/area metrics: degrees for "
                              f"rotations, file units for other tracks (default {DEFAULT_TOLERANCE['max']})")
     parser.add_argument("--metric", choices=("position", "max", "area"), default="position",
                         help="position: world error of every joint (default); max: largest value error "
