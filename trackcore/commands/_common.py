@@ -41,6 +41,29 @@ def digits(value):
     return _checked(value, int, lambda x: 0 <= x <= 17, "a whole number of digits from 0 to 17")
 
 
+def count(value):
+    """argparse type: a whole number, 0 or more."""
+    number = int(value)
+    if number < 0:
+        raise ValueError(value)
+    return number
+
+
+def port(value):
+    """argparse type: a TCP port, 0 to 65535 (0: any free port)."""
+    number = int(value)
+    if not 0 <= number <= 65535:
+        raise ValueError(value)
+    return number
+
+
+def node(value):
+    """argparse type: a node name on the bus (one topic segment)."""
+    if not value or "/" in value or "\0" in value:
+        raise ValueError(value)
+    return value
+
+
 def names(value):
     """argparse type: comma-separated names (spaces around them ignored)."""
     found = [name.strip() for name in value.split(",") if name.strip()]

@@ -9,7 +9,7 @@ EXAMPLE = "track studio walk.bvh --port 8766   (then open http://127.0.0.1:8766/
 
 
 def add_arguments(parser):
-    from trackcore.commands.view import node, port
+    from trackcore.commands._common import node, port
 
     parser.add_argument("file", nargs="?", help="a motion file to open (.bvh, .trk); default: an empty "
                                                 "sequence on the built-in humanoid")

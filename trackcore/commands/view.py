@@ -8,23 +8,8 @@ HELP = ("serve the live 3D viewer on 127.0.0.1: every figure, mesh and chosen tr
 EXAMPLE = "track view --port 8765   (then open http://127.0.0.1:8765/), or: track view walk.bvh --loop"
 
 
-def port(text):
-    """argparse type: a TCP port, 0 to 65535."""
-    number = int(text)
-    if not 0 <= number <= 65535:
-        raise ValueError(text)
-    return number
-
-
-def node(text):
-    """argparse type: a node name (one topic segment)."""
-    if not text or "/" in text or "\0" in text:
-        raise ValueError(text)
-    return text
-
-
 def add_arguments(parser):
-    from trackcore.commands._common import add_scale
+    from trackcore.commands._common import add_scale, node, port
 
     parser.add_argument("file", nargs="?", help="a motion file to play on a private bus (default: watch the bus)")
     parser.add_argument("--loop", action="store_true", help="with FILE: play it again and again from the start")
