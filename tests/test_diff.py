@@ -71,3 +71,6 @@ def test_different_figures_and_bad_tolerances_are_one_line_errors(bvh_dir, capsy
     assert main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"),
                  "--tolerance", "much"]) == 2
     assert capsys.readouterr().err.startswith("track: error:")
+    with pytest.raises(SystemExit) as stopped:
+        main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"), "--top", "-1"])
+    assert stopped.value.code == 2 and "--top" in capsys.readouterr().err

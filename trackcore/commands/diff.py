@@ -10,6 +10,8 @@ DEFAULT_TOLERANCE = "1e-6%"
 
 
 def add_arguments(parser):
+    from trackcore.commands._common import count
+
     parser.add_argument("first", help="a motion file")
     parser.add_argument("second", help="a motion file of the same figure")
     parser.add_argument("--tolerance", default=DEFAULT_TOLERANCE,
@@ -17,7 +19,7 @@ def add_arguments(parser):
                              f"first figure's height (default {DEFAULT_TOLERANCE.replace('%', '%%')})")
     parser.add_argument("--rate", type=float, metavar="HZ",
                         help="compare at this rate (default: the first motion's frames)")
-    parser.add_argument("--top", type=int, default=5, metavar="N", help="joints and DOFs listed (default 5)")
+    parser.add_argument("--top", type=count, default=5, metavar="N", help="joints and DOFs listed (default 5)")
     parser.add_argument("--json", action="store_true", help="every figure as JSON")
 
 
@@ -40,10 +42,10 @@ def run(args):
     print(f"{result.frames} frames, {result.start:g}..{result.end:g} s: joint distance max "
           f"{result.max_distance:.6g}, mean {result.mean_distance:.6g} (tolerance {tolerance:.6g}): "
           f"{'same' if same else 'DIFFERENT'}")
-    worst = sorted(result.joints.items(), key=lambda item: -item[1]["max"])[:max(args.top, 0)]
+    worst = sorted(result.joints.items(), key=lambda item: -item[1]["max"])[:args.top]
     for name, figures in worst:
         print(f"  joint {name}: max {figures['max']:.6g}, mean {figures['mean']:.6g}")
-    for name, gap in sorted(result.dofs.items(), key=lambda item: -item[1])[:max(args.top, 0)]:
+    for name, gap in sorted(result.dofs.items(), key=lambda item: -item[1])[:args.top]:
         print(f"  dof {name}: max {gap:.6g}")
     for label, names in (("only in the first", result.only_in_first), ("only in the second", result.only_in_second)):
         if names:
