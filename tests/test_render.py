@@ -108,6 +108,7 @@ def test_progress_is_drawn_on_a_terminal_and_nothing_when_piped(imageio, walk, t
     (["--out", "x.jpg"], "must end in"),
     (["--out", "x.mp4", "--size", "321x240"], "even width"),
     (["--out", "x.gif", "--frames", "40:30"], "selects none"),
+    (["--out", "x.gif", "--fps", "60"], "at most 50 frames a second"),
 ])
 def test_bad_requests_are_one_line_errors_and_write_nothing(walk, tmp_path, capsys, monkeypatch, arguments, message):
     monkeypatch.chdir(tmp_path)

@@ -4,6 +4,7 @@ VERB = "render"
 HELP = ("draw a motion's skeleton (and a skinned mesh) into a PNG (one pose), GIF or MP4, without a browser; "
         "the camera looks from the figure's side, its front, or orbits it once")
 EXAMPLE = "track render walk.bvh --out walk.gif --frames 0:120 --size 480x360 --camera side"
+GIF_MAX_FPS = 50  # a GIF frame delay is whole hundredths of a second, and browsers play 2 at the least
 
 
 def size(text):
@@ -26,7 +27,7 @@ def add_arguments(parser):
     parser.add_argument("--size", type=size, default=(640, 480), metavar="WxH", help="pixels (default 640x480)")
     parser.add_argument("--camera", choices=CAMERAS, default="side",
                         help="side: from the figure's right (default); front; orbit: once round it")
-    parser.add_argument("--fps", type=positive, default=25.0, help="frames per second of a GIF or MP4 (default 25)")
+    parser.add_argument("--fps", type=positive, default=25.0, help=f"frames per second of a GIF (at most {GIF_MAX_FPS}) or MP4 (default 25)")
     parser.add_argument("--mesh", metavar="capsule|FILE.obj", help="draw a mesh skinned as `track deform` does")
     parser.add_argument("--json", action="store_true", help="print what was written as JSON")
     add_scale(parser)
@@ -41,8 +42,12 @@ def run(args):
     from trackcore.nodes.lifecycle import status
     from trackcore.render import render, sample_times
 
-    if Path(args.out).suffix.lower() == ".mp4" and (args.size[0] % 2 or args.size[1] % 2):
+    suffix = Path(args.out).suffix.lower()
+    if suffix == ".mp4" and (args.size[0] % 2 or args.size[1] % 2):
         raise ParameterError(f"--size {args.size[0]}x{args.size[1]}: MP4 needs an even width and height")
+    if suffix == ".gif" and args.fps > GIF_MAX_FPS:
+        raise ParameterError(f"--fps {args.fps:g}: a GIF plays at most {GIF_MAX_FPS} frames a second (browsers "
+                             "slow shorter frame delays down to 10 a second); write .mp4 for more")
     motion = read_motion(args.file, args.scale)
     frames = frame_range(args.frames, motion.sequence.frame_times().size) if args.frames else None
     times = sample_times(motion.sequence, args.fps, frames)
