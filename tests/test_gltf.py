@@ -263,3 +263,17 @@ def test_an_absurd_time_base_in_our_extras_is_refused_in_one_line(gltf_lib, bvh_
     error = capsys.readouterr().err
     assert error.startswith(f"track: error: {path}: animation 0: extras.trackcore.{key} must be a number")
     assert len(error.strip().splitlines()) == 1
+
+
+def test_blenders_scale_noise_is_uniform_its_constant_scales_ignored_a_real_one_refused(gltf_lib, tmp_path, capsys):
+    nodes = _arm(gltf_lib)
+    nodes[1].scale = [1.0, 0.99999994, 1.0000243]  # as Blender writes a bone's rest scale
+    times = np.arange(25) / 24.0 + 1 / 24  # float32 times: a median step of 1 / 23.999997 s
+    still = [(1, "scale", "LINEAR", times, np.tile(nodes[1].scale, (25, 1)))]
+    turns = [(1, "rotation", "LINEAR", times, Rotation.from_euler("y", times[:, None] * 90, degrees=True).as_quat())]
+    motion = formats.read(_foreign_file(gltf_lib, tmp_path / "blender.glb", nodes, [turns + still]))
+    assert motion.sequence.rate == 24.0 and motion.sequence.frame_times().size == 25
+    growing = [(1, "scale", "LINEAR", times, np.outer(1 + times, [1, 1, 1]))]
+    path = _foreign_file(gltf_lib, tmp_path / "growing.glb", _arm(gltf_lib), [turns + growing])
+    assert main(["info", str(path)]) == 2
+    assert "node 1 (arm) is scaled over time, which moves its children" in capsys.readouterr().err

@@ -10,8 +10,9 @@ decomposed into the chain's Euler angles at every sample (then the Euler filter)
 other file becomes one joint per node: a translation channel gives it three position
 DOFs, a rotation (animated, or a rest rotation) three rotation DOFs in ZYX order, named
 as BVH would (``<node>.Xposition``, ``<node>.Zrotation``), so every verb, BVH export
-included, works on it. Static uniform scales are baked into the offsets; meshes,
-cameras and animated scales are left out. Buffers are read from the GLB chunk, from
+included, works on it. Static uniform scales (within 1e-4, as Blender writes them) are
+baked into the offsets; an animated scale that moves a node's children is refused, a
+constant one ignored; meshes and cameras are left out. Buffers are read from the GLB chunk, from
 ``data:`` URIs, or from a plain file name beside the .gltf (never any other path).
 """
 
@@ -40,6 +41,7 @@ _MODES = {"LINEAR": SlopeMode.LINEAR, "STEP": SlopeMode.STEPPED, "CUBICSPLINE": 
 _GENERIC_ORDER = "ZYX"
 MAX_RATE = 1e6  # Hz: samples closer than 1 us are a broken file, not a motion (as a BVH frame time)
 MAX_TIME = 1e9  # seconds: a time base beyond this is a broken file
+UNIFORM = 1e-4  # a scale whose factors differ by less (relatively) is uniform: Blender writes 1.0000243
 
 
 def read(path):
@@ -141,9 +143,12 @@ class _Reader:
         out = {}
         for channel in animation.channels:
             target = channel.target
-            if target.node is None or target.path not in ("translation", "rotation"):
+            if target.node is None or target.path not in ("translation", "rotation", "scale"):
                 continue
             sampler = animation.samplers[channel.sampler]
+            if target.path == "scale":
+                self._still_scale(number, target.node, self.accessor(sampler.output))
+                continue
             times = self.accessor(sampler.input)[:, 0]
             values = self.accessor(sampler.output)
             interpolation = sampler.interpolation or "LINEAR"
@@ -162,6 +167,14 @@ class _Reader:
                 channel_data = (times, values.reshape(times.size, -1), None, None, interpolation)
             out.setdefault(target.node, {})[target.path] = channel_data
         return out
+
+    def _still_scale(self, number, index, scales):
+        """Refuse an animated scale that moves the node's children (Blender writes a constant one everywhere)."""
+        node = self.gltf.nodes[index]
+        rest = self.rest(index)[2]
+        if node.children and np.abs(scales / np.where(rest != 0, rest, 1) - 1).max(initial=0) > UNIFORM:
+            raise FormatError(f"animation {number}: node {index} ({node.name}) is scaled over time, which moves its "
+                              "children and is not read", self.path)
 
     def rest(self, index):
         """A node's rest (translation (3,), rotation, scale (3,))."""
@@ -232,7 +245,7 @@ class _Reader:
             if node.mesh is not None and not node.children and index not in self.animated:
                 continue
             translation, rotation, scale = self.rest(index)
-            if not np.allclose(scale, scale[0], rtol=1e-6):
+            if not np.allclose(scale, scale[0], rtol=UNIFORM):
                 raise FormatError(f"node {index} ({node.name}): a non-uniform scale cannot be read", self.path)
             name = _unique(node.name or f"node{index}", used)
             animated = self.animated.get(index, set())
@@ -426,10 +439,15 @@ def _trackcore_extras(item):
 
 
 def _rate_of(channels):
-    """The rate of the densest sampler (1 / its median step); None without animation or above ``MAX_RATE``."""
+    """The rate of the densest sampler (1 / its median step, a whole number of Hz where it is within float32
+    rounding of one); None without animation or above ``MAX_RATE``."""
     steps = [np.median(np.diff(c[0])) for node in channels.values() for c in node.values() if c[0].size > 1]
-    rate = float(1.0 / min(steps)) if steps else None
-    return rate if rate is not None and rate <= MAX_RATE else None
+    if not steps:
+        return None
+    rate = float(1.0 / min(steps))
+    if abs(rate - round(rate)) <= 1e-5 * rate:  # 24 Hz, not the 23.999997 of float32 times
+        rate = float(round(rate))
+    return rate if rate <= MAX_RATE else None
 
 
 def _unique(name, used):
