@@ -68,13 +68,18 @@ class _Reader:
         self.gltf, self.path = gltf, path
         self.buffers = [self._buffer(k, b) for k, b in enumerate(gltf.buffers or [])]
         self.extras = _trackcore_extras(gltf)
-        self.takes = [_Take(self._channels(k, animation), self._timing(k, _trackcore_extras(animation) or
-                                                                       (self.extras if k == 0 else {})), animation.name)
-                      for k, animation in enumerate(gltf.animations or [])] or [_Take({}, self._timing(0, self.extras), None)]
+        self.takes = [self._take(k, animation) for k, animation in enumerate(gltf.animations or [])] or \
+            [_Take({}, self._timing(0, self.extras), None)]
         self.animated = {}  # node -> the paths any take animates
         for take in self.takes:
             for node, paths in take.channels.items():
                 self.animated.setdefault(node, set()).update(paths)
+
+    def _take(self, number, animation):
+        """Animation ``number`` as a take; a file of trackcore's first version kept the first one's time base
+        in the root extras."""
+        extras = _trackcore_extras(animation) or (self.extras if number == 0 else {})
+        return _Take(self._channels(number, animation), self._timing(number, extras), animation.name)
 
     def _timing(self, number, extras):
         """The time base trackcore wrote for animation ``number``, each number checked."""
