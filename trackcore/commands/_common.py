@@ -167,25 +167,8 @@ def write_motion(args, motion, output=None, keys=False, timing=True, **options):
 
 # -- printing -------------------------------------------------------------------------------------
 
-def json_safe(value):
-    """``value`` with numpy data made plain and every NaN or infinity made None (JSON has neither)."""
-    if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.ndarray):
-        if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
-            value = np.where(np.isfinite(value), value.astype(object), None)
-        return value.tolist()
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def print_json(data):
-    json.dump(json_safe(data), sys.stdout, separators=(",", ":"), allow_nan=False)
+    json.dump(formats.json_safe(data), sys.stdout, separators=(",", ":"), allow_nan=False)
     sys.stdout.write("\n")
 
 

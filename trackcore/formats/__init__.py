@@ -1,5 +1,6 @@
 """File formats: BVH, the native .trk, CSV export; chosen by extension (see :func:`read`, :func:`write`)."""
 
+import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,6 +22,23 @@ def read_bytes(path):
             return handle.read()
     except OSError as error:
         raise FormatError(error.strerror or str(error), path) from None
+
+
+def json_safe(value):
+    """``value`` with numpy data made plain and every NaN or infinity made None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
+            value = np.where(np.isfinite(value), value.astype(object), None)
+        return value.tolist()
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def plain(value):
