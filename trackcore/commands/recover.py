@@ -13,9 +13,9 @@ def add_arguments(parser):
 
 
 def run(args):
-    import json
     import os
 
+    from trackcore.commands._common import print_json
     from trackcore.errors import FormatError
     from trackcore.nodes.recorder import write_take
 
@@ -32,7 +32,7 @@ def run(args):
                "source": meta["source"], "frames": meta["frames"], "lost_frames": meta["lost_frames"],
                "corrupt_records": meta["corrupt_records"], "clean_end": meta["journal_clean"]}
     if args.json:
-        print(json.dumps(summary))
+        print_json(summary)
     else:
         notes = []
         if summary["corrupt_records"]:

@@ -4,6 +4,8 @@ import json
 import signal
 import sys
 
+from trackcore.formats import json_safe
+
 
 def stop_on_signals(stop):
     """Call ``stop()`` on SIGINT or SIGTERM instead of raising, so the daemon can finish its work."""
@@ -20,4 +22,4 @@ def status(text, end="\n"):
 def event(enabled, **fields):
     """One JSON line on stdout (``--json``), flushed at once so a reading process sees it now."""
     if enabled:
-        print(json.dumps(fields), flush=True)
+        print(json.dumps(json_safe(fields), allow_nan=False), flush=True)
