@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trackcore.formats import json_safe
 from trackcore.formats.atomic import atomic_writer
 from trackcore.sequence import dof_values
 
@@ -256,7 +257,7 @@ def run(out="track-demo", speed=1.2, duration=4.0, rate=100.0, progress=None):
     }
     report = out / "report.json"
     with atomic_writer(report, "w") as handle:
-        json.dump(result.report, handle, indent=2)
+        json.dump(json_safe(result.report), handle, indent=2, allow_nan=False)
         handle.write("\n")
     result.files["report"] = str(report)
     return result

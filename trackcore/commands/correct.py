@@ -1,6 +1,6 @@
 """`track correct`: Coach-Trainee correction of a motion against half-space constraints."""
 
-from trackcore.commands._common import add_output, check_output, write_motion
+from trackcore.commands._common import add_output, check_output, print_json, write_motion
 
 VERB = "correct"
 HELP = ("correct a motion so chosen end effectors respect half-space constraints (a floor, planes, "
@@ -82,7 +82,6 @@ def _names(text):
 
 
 def run(args):
-    import json
     import math
 
     from trackcore import formats
@@ -109,7 +108,7 @@ def run(args):
     if args.plots:
         figures["plots"] = _plots(correction, motion.hierarchy, args.plots)
     if args.json:
-        print(json.dumps(figures))
+        print_json(figures)
         return 0
     mode = f"anticipating {args.lookahead:g} s" if args.lookahead else "online"
     print(f"corrected {args.input} -> {args.output} ({mode}): {figures['frames']} frames, "
