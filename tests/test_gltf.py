@@ -197,7 +197,7 @@ def test_every_animation_of_a_foreign_file_is_a_take_and_a_node_another_take_mov
                        (root * Rotation.from_euler("x", 90, degrees=True)).as_matrix(), atol=1e-6)
 
 
-def test_every_take_goes_out_and_comes_back_with_its_name_and_span(gltf_lib, tmp_path):
+def test_every_take_goes_out_and_comes_back_with_its_name_and_span(gltf_lib, tmp_path, capsys):
     walk = humanoid_walk()
     short = trim(walk.sequence, 0.2, 0.6).replace(meta={"name": "step"})
     still = trim(walk.sequence, 0.0, 0.4)
@@ -210,6 +210,13 @@ def test_every_take_goes_out_and_comes_back_with_its_name_and_span(gltf_lib, tmp
     back = formats.read(tmp_path / "takes.glb")
     names = [take.meta.get("name") for take in (back.sequence, *back.extra_sequences)]
     assert names == [walk.hierarchy.name, "step", f"{walk.hierarchy.name}_3"]
+    capsys.readouterr()
+    assert main(["info", str(tmp_path / "takes.glb"), "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)["takes"]
+    assert [(t["name"], t["start_s"], t["frames"]) for t in listed] == [(names[0], 0.0, 51), ("step", 0.2, 21),
+                                                                       (names[2], 0.0, 21)]
+    assert main(["info", str(tmp_path / "takes.glb")]) == 0
+    assert "3 takes: humanoid (0..1 s), step (0.2..0.6 s)" in capsys.readouterr().out
     for ours, theirs in zip((walk.sequence, short, still), (back.sequence, *back.extra_sequences)):
         assert (theirs.start, theirs.end) == pytest.approx((ours.start, ours.end), abs=1e-9)
         times = ours.frame_times()

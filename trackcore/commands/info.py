@@ -35,7 +35,13 @@ def describe(motion, path, keys=False):
     return {"input": str(path), "figure": h.name, "joints": h.joint_names, "dofs": list(h.dofs),
             "frames": int(seq.frame_times().size), "rate_hz": seq.rate, "frame_time_s": frame_time(motion),
             "start_s": seq.start, "end_s": seq.end, "duration_s": seq.duration, "units": length_units(h, "rad" if keys else None),
-            "tracks": tracks, "sites": sites(motion)}
+            "tracks": tracks, "sites": sites(motion), "takes": takes(motion)}
+
+
+def takes(motion):
+    """Every take the file holds (the sequence every verb works on first, then a .trk's or glTF's others)."""
+    return [{"name": take.meta.get("name"), "frames": int(take.frame_times().size), "start_s": take.start,
+             "end_s": take.end} for take in (motion.sequence, *motion.extra_sequences)]
 
 
 def sites(motion):
@@ -72,6 +78,10 @@ def run(args):
     print(f"  {info['frames']} frames from {info['start_s']:.6g} s to {info['end_s']:.6g} s "
           f"({info['duration_s']:.6g} s), {timing}")
     print(f"  {len(info['tracks'])} tracks, {keys} keys (mean {keys / max(len(info['tracks']), 1):.1f} per track)")
+    if len(info["takes"]) > 1:
+        listed = ", ".join(f"{t['name'] or k + 1} ({t['start_s']:.6g}..{t['end_s']:.6g} s)"
+                           for k, t in enumerate(info["takes"]))
+        print(f"  {len(info['takes'])} takes: {listed}; the verbs work on the first")
     extra = [n for n in info["tracks"] if n not in set(info["dofs"])]
     if extra:
         print(f"  scalar tracks: {', '.join(extra)}")
