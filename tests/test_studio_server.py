@@ -60,7 +60,12 @@ def test_the_page_gets_the_session_and_each_edit_answers_with_the_changed_tracks
     assert np.array_equal(np.frombuffer(sent["t"], "<f8"), motion.sequence.times[ch.index])
     assert np.array_equal(np.frombuffer(sent["s"], "<f8"), ch.slopes)
     assert list(update["tracks"]) == [name] and update["reply"] == 1 and update["dirty"]
-    assert np.frombuffer(update["tracks"][name]["v"], "<f8")[2] == 0.75 and update["ms"] >= 0
+    patch = update["tracks"][name]  # the keys around the one that moved (its neighbours' slopes follow it)
+    values = np.frombuffer(patch["v"], "<f8")
+    assert patch["at"] <= 2 < patch["at"] + values.size <= 4 and values[2 - patch["at"]] == 0.75
+    expected = ch.values.copy()
+    expected[patch["at"]:patch["at"] + values.size] = values
+    assert np.flatnonzero(expected != ch.values).tolist() == [2] and update["ms"] >= 0
     assert update["history"] == ["open", "move key"] and update["position"] == 1
     assert error == {"reply": None, "message": "not JSON"}
     assert undone["position"] == 0 and not undone["dirty"] and list(undone["tracks"]) == [name]

@@ -3,7 +3,10 @@
 To the page: ``studio/<type>``, a NUL byte, one msgpack map (the framing of the bus, so the
 page reads both with the viewer's ``wire.js``); key arrays travel as little-endian bins:
 ``t`` and ``v``, ``s`` (float64) and ``m`` (int8 slope modes) per track, ``o`` the original
-samples drawn under a compressed track. From the page: one JSON map per text message.
+samples drawn under a compressed track. A track that kept its number of keys and changed in a
+few of them travels as a patch: ``at`` (the first changed key) and the arrays from there on for
+as many keys as changed, the rest being what the page has. From the page: one JSON map per text
+message.
 """
 
 import json
@@ -38,6 +41,28 @@ def track(sequence, name, originals):
 
 def tracks(sequence, names, originals):
     return {name: track(sequence, name, originals) for name in names}
+
+
+def changes(old, new, names, old_originals, new_originals):
+    """The tracks ``names`` of ``new`` for a page that has ``old``: patches where few keys changed."""
+    return {name: _patch(old, new, name) if name in old.channels and old_originals.get(name) is new_originals.get(name)
+            else track(new, name, new_originals) for name in names}
+
+
+def _patch(old, new, name):
+    a, b = old.channels[name], new.channels[name]
+    if a.index.size != b.index.size:
+        return track(new, name, {})
+    times = new.times[b.index]
+    differs = ((old.times[a.index] != times) | (a.values != b.values) | (a.slopes != b.slopes)
+               | (a.modes != b.modes))
+    changed = np.flatnonzero(differs)
+    first, last = int(changed[0]), int(changed[-1]) + 1
+    if 2 * (last - first) > b.index.size:
+        return track(new, name, {})
+    part = slice(first, last)
+    return {"at": first, "t": _bin(times[part], "f8"), "v": _bin(b.values[part], "f8"),
+            "s": _bin(b.slopes[part], "f8"), "m": _bin(b.modes[part], "i1")}
 
 
 def _same(old, new, name, same_base):

@@ -82,7 +82,8 @@ class Studio:
         history = self.session.history
         after = history.current
         names, removed = protocol.changed(before.sequence, after.sequence, before.originals, after.originals)
-        fields = {**self.state(), "tracks": protocol.tracks(after.sequence, names, after.originals),
+        fields = {**self.state(),
+                  "tracks": protocol.changes(before.sequence, after.sequence, names, before.originals, after.originals),
                   "removed": removed, "order": after.sequence.names, "label": label, "ms": ms}
         for other in self.pages:
             other.send("update", {**fields, "reply": reply if other is page else None})

@@ -16,6 +16,15 @@ function track(name, fields) {
   return out;
 }
 
+/** A track with the keys of a patch (`at`: its first key) in place of its own; the rest is `held`'s. */
+function patched(held, fields) {
+  const part = track(held.name, fields), out = { name: held.name, t: held.t.slice(), v: held.v.slice(),
+    s: held.s.slice(), m: held.m.slice() };
+  for (const key of ["t", "v", "s", "m"]) out[key].set(part[key], fields.at);
+  if (held.o) out.o = held.o;
+  return out;
+}
+
 function sameTimes(a, b) {
   if (a.length !== b.length) return false;
   for (let i = 0; i < a.length; i++) if (a[i] !== b[i]) return false;
@@ -73,7 +82,7 @@ export class Model {
   update(fields) {
     let retimed = fields.removed.length > 0;
     for (const [name, data] of Object.entries(fields.tracks)) {
-      const held = this.tracks.get(name), updated = track(name, data);
+      const held = this.tracks.get(name), updated = data.at === undefined ? track(name, data) : patched(held, data);
       retimed = retimed || !held || !sameTimes(held.t, updated.t);
       this.tracks.set(name, updated);
     }
