@@ -106,6 +106,10 @@ def test_concat_blend_and_euler_equal_the_core(clip, tmp_path):
     apply(session, "euler")
     assert_same_keys(session.sequence, euler_filter(session.history.steps[-2].sequence, session.hierarchy))
     assert session.history.labels() == ["open", "blend absolute", "Euler filter"]
+    session = Session.open(short)
+    apply(session, "blend", file=str(sparse), start=0.5, end=1.25, mode="relative", tolerance=0.05)
+    assert_same_keys(session.sequence, cli("blend", short, sparse, tmp_path / "out-r.trk", "--overlap", "0.5:1.25",
+                                           "--mode", "relative", "--tolerance", "0.05"))
 
 
 def test_key_edits_by_index_equal_the_core_edits_at_that_instant(clip):

@@ -304,20 +304,20 @@ def concatenate(session, sequence, message):
 
 
 def blend_with(session, sequence, message):
-    """``file, start, end, mode, tolerance`` (degrees for rotations, file units for the other tracks, 0.01 as
-    `track blend`): blend into the file's motion over [start, end], as `track blend`."""
+    """``file, start, end, mode, tolerance``: blend into the file's motion over [start, end], as `track blend`
+    (a given tolerance is degrees for rotations and file units for the other tracks; none: the core's)."""
     mode = choice(message, "mode", ("absolute", "relative"), "absolute")
-    tolerance = number(message, "tolerance", 0.01, positive=True)
+    given = number(message, "tolerance", None, positive=True)
     second = _second(session, message)
     h = session.hierarchy
     if message.get("euler_filter", True) is not False:
         sequence, second = euler_filter(sequence, h), euler_filter(second, h)
     rotational = rotational_tracks(h, sequence.names)
+    options = {} if given is None else {"tolerance": {n: math.radians(given) if n in rotational else given
+                                                      for n in set(sequence.names) | set(second.names)}}
     heading = root_heading(h)
     out = blend(sequence, second, number(message, "start"), number(message, "end"), rotational=rotational,
-                tolerance={n: math.radians(tolerance) if n in rotational else tolerance
-                           for n in set(sequence.names) | set(second.names)},
-                mode=mode, tracks=[n for n in heading if n], heading=heading)
+                mode=mode, tracks=[n for n in heading if n], heading=heading, **options)
     return Edit(f"blend {mode}", out, {})
 
 
