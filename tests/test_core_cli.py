@@ -30,7 +30,7 @@ def test_info_json_fields(capsys, bvh_dir):
     info = track_json(capsys, "info", bvh_dir / "walk01_zxy.bvh", "--json")
     motion = bvh.read(bvh_dir / "walk01_zxy.bvh")
     assert set(info) == {"input", "figure", "joints", "dofs", "frames", "rate_hz", "frame_time_s", "start_s",
-                         "end_s", "duration_s", "units", "tracks", "sites"}
+                         "end_s", "duration_s", "units", "tracks", "sites", "takes"}
     assert info["joints"] == motion.hierarchy.joint_names and info["joints"][0] == "Hips"
     assert info["dofs"] == motion.hierarchy.dofs
     assert info["frames"] == 101 and info["rate_hz"] == pytest.approx(1 / 0.0416667)
