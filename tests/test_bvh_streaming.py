@@ -62,16 +62,32 @@ def test_the_shared_files_with_frames_take_the_streaming_path(bvh_dir):
 
 @pytest.mark.parametrize("block", [1, 7, 100, 4096])
 def test_any_block_size_gives_the_same_values(bvh_dir, monkeypatch, block):
-    monkeypatch.setattr(bvh, "_BLOCK", block)
+    monkeypatch.setattr(bvh, "_BLOCK_VALUES", block)
     monkeypatch.setattr(bvh, "_HEAD_START", max(block, 16))
     for name in ("cmu_mixed_line_endings.bvh", "walk01_zxy.bvh", "sinusoidal_4joint.bvh", "bvhio_example.bvh"):
         same_motion(streamed(bvh_dir / name), whole_text(bvh_dir / name))
 
 
 ROWS = "Frames: 2\nFrame Time: 0.5\n1 2 3 10 20 30 40 50 60\n-1 -2 -3 -10 -20 -30 -40 -50 -60\n"
+STREAMED = {
+    "old Mac line ends in the rows": (HEAD + ROWS).replace("\n", "\r")[len(HEAD):],
+    "blank lines and spaces": ROWS.replace("\n", " \n\n\t").replace(" ", "  "),
+    "Windows line ends": ROWS.replace("\n", "\r\n"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STREAMED))
+def test_line_ends_and_blanks_stream_as_they_parse(tmp_path, case):
+    path = tmp_path / "rows.bvh"
+    path.write_bytes((HEAD + STREAMED[case]).encode())
+    motion = streamed(path)
+    assert motion is not None
+    same_motion(motion, whole_text(path))
+
+
 LEFT_TO_PARSE = {
     "wrapped frame": ROWS.replace("10 20 30 40", "10 20\n30 40"),
-    "old Mac line ends": (HEAD + ROWS).replace("\n", "\r")[len(HEAD):],
+    "old Mac line ends": (HEAD + ROWS).replace("\n", "\r"),
     "a lone carriage return in a row": ROWS.replace("10 20 30 40", "10 20\r30 40"),
     "a non-ASCII space": ROWS.replace("10 20", "10\u00a020"),
     "underscores in a number": ROWS.replace(" 20 ", " 2_0 "),
@@ -81,7 +97,8 @@ LEFT_TO_PARSE = {
 @pytest.mark.parametrize("case", sorted(LEFT_TO_PARSE))
 def test_rows_the_streaming_path_does_not_take_are_read_whole(tmp_path, case):
     path = tmp_path / "odd.bvh"
-    path.write_bytes((HEAD + LEFT_TO_PARSE[case]).encode())
+    text = LEFT_TO_PARSE[case]
+    path.write_bytes((text if text.startswith("HIERARCHY") else HEAD + text).encode())
     assert streamed(path) is None
     try:
         expected = whole_text(path)
@@ -117,24 +134,24 @@ def test_broken_rows_get_the_whole_text_parsers_error(tmp_path, case):
 numbers = st.floats(-1e5, 1e5, allow_nan=False).map(lambda x: round(x, 6)) | st.integers(-999, 999)
 spelling = st.sampled_from(["{!r}", "{:.4f}", "{:g}", "{:.3e}", "{:+.2f}"])
 gap = st.sampled_from([" ", "  ", "\t", " \t "])
-line_end = st.sampled_from(["\n", "\r\n", " \n", "\n\n"])
+line_end = st.sampled_from(["\n", "\r\n", " \n", "\n\n", "\r"])
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.lists(st.tuples(numbers, spelling, gap), min_size=9, max_size=9), min_size=1, max_size=6),
-       st.lists(line_end, min_size=6, max_size=6), st.sampled_from([1, 5, 64, 1 << 22]))
+       st.lists(line_end, min_size=6, max_size=6), st.sampled_from([1, 9, 64, 1 << 19]))
 def test_values_are_the_correctly_rounded_doubles_of_their_text(tmp_path_factory, rows, ends, block):
     texts = [[form.format(float(x) if "e" in form or "f" in form else x) for x, form, _ in row] for row in rows]
     body = "".join("".join(t + g for t, (_, _, g) in zip(row, spec)).rstrip() + end
                    for row, spec, end in zip(texts, rows, ends))
     path = tmp_path_factory.mktemp("rows") / "rows.bvh"
     path.write_bytes((HEAD + f"Frames: {len(rows)}\nFrame Time: 0.04\n" + body).encode())
-    original = bvh._BLOCK
-    bvh._BLOCK = block
+    original = bvh._BLOCK_VALUES
+    bvh._BLOCK_VALUES = block
     try:
         motion = streamed(path)
     finally:
-        bvh._BLOCK = original
+        bvh._BLOCK_VALUES = original
     assert motion is not None
     expected = np.array([[float(t) for t in row] for row in texts])
     rotational = motion.hierarchy.rotational

@@ -34,29 +34,67 @@ def _unchangeable(array):
 
 
 def _frozen_rows(columns, dtype):
-    """The columns of a (F, D) array as read-only rows (D, F) of one private copy."""
+    """The columns of a (F, D) array as read-only rows (D, F): the array's own rows when they already are
+    rows no one can change (a reader's frame array), else one private copy."""
+    if columns.dtype == dtype and columns.T.flags.c_contiguous and _unchangeable(columns):
+        return columns.T
     rows = np.array(columns.T, dtype=dtype, order="C")
     rows.flags.writeable = False
     return rows
 
 
+class _CardinalSlopes:
+    """The cardinal slopes of frame rows (D, F) on their time base, resolved for every row at once when
+    first asked for: a motion read only to be sampled at its frames never pays for them."""
+
+    def __init__(self, times, rows):
+        self.times, self.rows, self._slopes = times, rows, None
+
+    def row(self, j):
+        if self._slopes is None:
+            slopes = resolve_slopes(self.times, self.rows.T, SlopeMode.CARDINAL).T
+            slopes.flags.writeable = False
+            self._slopes = slopes
+        return self._slopes[j]
+
+
+class _Deferred:
+    """Row ``j`` of a :class:`_CardinalSlopes`, as a Channel holds it until its slopes are asked for."""
+
+    def __init__(self, table, j):
+        self.table, self.j = table, j
+        self.size = table.rows.shape[1]
+
+
 @dataclass(frozen=True, eq=False)
 class Channel:
-    """The keys of one track, as indices into the sequence's time base; read-only copies of what it is given."""
+    """The keys of one track, as indices into the sequence's time base; read-only copies of what it is given.
+
+    Built as ``Channel(index, values, slopes, modes, tension)``.
+    """
 
     index: np.ndarray
     values: np.ndarray
-    slopes: np.ndarray
+    _slopes: np.ndarray
     modes: np.ndarray
     tension: float = 0.0
 
     def __post_init__(self):
-        for name, dtype in (("index", np.int64), ("values", float), ("slopes", float), ("modes", np.int8)):
+        for name, dtype in (("index", np.int64), ("values", float), ("modes", np.int8)):
             object.__setattr__(self, name, read_only(getattr(self, name), dtype))
+        if not isinstance(self._slopes, _Deferred):
+            object.__setattr__(self, "_slopes", read_only(self._slopes, float))
         object.__setattr__(self, "tension", float(self.tension))
-        if not self.index.size == self.values.size == self.slopes.size == self.modes.size:
+        if not self.index.size == self.values.size == self._slopes.size == self.modes.size:
             raise EditError(f"a channel's key arrays differ in length ({self.index.size} indices, "
-                            f"{self.values.size} values, {self.slopes.size} slopes, {self.modes.size} modes)")
+                            f"{self.values.size} values, {self._slopes.size} slopes, {self.modes.size} modes)")
+
+    @property
+    def slopes(self):
+        """The slope of every key (resolved from the frames on first use for a sequence made of frames)."""
+        if isinstance(self._slopes, _Deferred):
+            object.__setattr__(self, "_slopes", self._slopes.table.row(self._slopes.j))
+        return self._slopes
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,12 +128,16 @@ class Sequence:
         if times.size and np.any(np.diff(times) <= 0):
             raise EditError("the time base must increase strictly")
         channels = dict(channels)
+        checked = set()  # Channels often share one index array: each is checked once
         for name, ch in channels.items():
             if not isinstance(ch, Channel):
                 raise EditError(f"track {name!r}: a {type(ch).__name__} is not a Channel")
+            if id(ch.index) in checked:
+                continue
             if ch.index.size and (ch.index.min() < 0 or ch.index.max() >= times.size
                                   or np.any(np.diff(ch.index) <= 0)):
                 raise EditError(f"track {name!r}: key indices must increase inside the time base")
+            checked.add(id(ch.index))
         state = {"times": times, "_channels": channels, "rate": None if rate is None else check_rate(rate),
                  "meta": frozen_map(meta, "sequence meta", EditError), "_tracks": {}, "_tables": {}}
         self.__dict__.update(state)
@@ -108,19 +150,26 @@ class Sequence:
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_frames(cls, times, names, values, velocities=None, rate=None, meta=None):
-        """Every track keyed at every instant: values (F, D); velocities become FREE slopes."""
-        times = np.asarray(times, dtype=float).reshape(-1)
+        """Every track keyed at every instant: values (F, D); velocities become FREE slopes.
+
+        Without velocities the keys are CARDINAL, their slopes resolved only when asked for.
+        The Channels are rows of one read-only copy of ``values`` (of ``values`` itself when
+        it is the transposed view of rows no one can change).
+        """
+        times = read_only(times, float)
         values = np.asarray(values, dtype=float).reshape(times.size, len(names))
+        rows = _frozen_rows(values, float)
         if velocities is None:
-            modes = np.full(values.shape, SlopeMode.CARDINAL, np.int8)
-            slopes = resolve_slopes(times, values, modes) if times.size else values
+            mode = SlopeMode.CARDINAL
+            table = _CardinalSlopes(times, rows)
+            slopes = [_Deferred(table, j) for j in range(len(names))]
         else:
-            slopes = np.asarray(velocities, dtype=float).reshape(values.shape)
-            modes = np.full(values.shape, SlopeMode.FREE, np.int8)
+            mode = SlopeMode.FREE
+            slopes = _frozen_rows(np.asarray(velocities, dtype=float).reshape(values.shape), float)
+        modes = np.full(times.size, mode, np.int8)
         index = np.arange(times.size)
-        index.flags.writeable = False
-        values, slopes, modes = _frozen_rows(values, float), _frozen_rows(slopes, float), _frozen_rows(modes, np.int8)
-        channels = {name: Channel(index, values[j], slopes[j], modes[j]) for j, name in enumerate(names)}
+        index.flags.writeable = modes.flags.writeable = False
+        channels = {name: Channel(index, rows[j], slopes[j], modes) for j, name in enumerate(names)}
         return cls(times, channels, rate=rate, meta=meta)
 
     @classmethod
@@ -186,10 +235,12 @@ class Sequence:
         if not derivative and self._keyed_everywhere(names) and np.array_equal(times, self.times):
             return np.column_stack([self._channels[n].values for n in names]) if names \
                 else np.empty((times.size, 0))
-        by_index = {}
+        by_index, keys = {}, {}  # tracks keyed at the same instants, found once per distinct index array
         for j, name in enumerate(names):
             ch = self.channel(name)
-            by_index.setdefault((ch.index.size, ch.index.tobytes()), []).append(j)
+            if id(ch.index) not in keys:
+                keys[id(ch.index)] = (ch.index.size, ch.index.tobytes())
+            by_index.setdefault(keys[id(ch.index)], []).append(j)
         out = np.empty((times.size, len(names)))
         for columns in by_index.values():
             key_times, table, last = self._table(tuple(names[j] for j in columns))

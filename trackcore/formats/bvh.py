@@ -7,6 +7,8 @@ first, then rotations in the order listed (intrinsic). Angles are radians inside
 An End Site becomes a NEUTRAL node ``<joint>.end``.
 """
 
+import io
+import itertools
 import math
 import os
 import re
@@ -294,7 +296,7 @@ def _in_radians(values, rotational, scale):
 
 # -- reading as the file streams in ------------------------------------------------------
 
-_BLOCK = 1 << 22  # bytes of MOTION rows parsed at a time
+_BLOCK_VALUES = 1 << 19  # MOTION values parsed at a time (some 4 MiB of text)
 _HEAD_START = 1 << 16  # bytes first read for the header, doubled until it is whole
 _HEAD_BYTES = re.compile((_MOTION + _HEADER).encode(), re.M | re.I)
 
@@ -304,56 +306,52 @@ def _read_streaming(handle, path, scale):
     head = _read_head(handle)
     if head is None:
         return None
-    head_bytes, first = head
-    text = _normalized(_decode(head_bytes))
+    text = _normalized(_decode(head))
     hierarchy, frames, frame_time, header = _parse_head(text, _Lines(text), path, scale)
     if header.end() != len(text):
         return None
     channels = len(hierarchy.dofs)
-    left = len(first) + os.fstat(handle.fileno()).st_size - handle.tell()
-    if not frames or not channels or 2 * frames * channels > left + 1:  # each value takes 2 bytes or more
-        return None
+    if not frames or not channels or 2 * frames * channels > os.fstat(handle.fileno()).st_size - len(head) + 1:
+        return None  # each value takes 2 bytes or more: parse() says how many follow
     check_fits(frames, 8 * channels, f"{path}: Frames: {frames}")
-    values = np.empty((frames, channels))
+    handle.seek(len(head))
+    lines = io.TextIOWrapper(handle, encoding="ascii")  # universal newlines, as parse() reads them
+    columns = np.empty((channels, frames))  # one row per channel: the Sequence keeps it as its tracks' values
     filled = 0
-    for block in _blocks(first, handle):
-        rows = _block_rows(block, channels)
-        if rows is None or filled + rows.shape[0] > frames:
-            return None
-        values[filled:filled + rows.shape[0]] = _in_radians(rows, hierarchy.rotational, scale)
-        filled += rows.shape[0]
-    return _motion(hierarchy, values, frame_time, path) if filled == frames else None
+    try:
+        for block in iter(lambda: list(itertools.islice(lines, max(1, _BLOCK_VALUES // channels))), []):
+            rows = _block_rows(block, channels)
+            if rows is None or filled + rows.shape[0] > frames:
+                return None
+            columns[:, filled:filled + rows.shape[0]] = _in_radians(rows, hierarchy.rotational, scale).T
+            filled += rows.shape[0]
+    except UnicodeDecodeError:
+        return None
+    if filled != frames:
+        return None
+    columns.flags.writeable = False
+    return _motion(hierarchy, columns.T, frame_time, path)
 
 
 def _read_head(handle):
-    """(the bytes up to the end of the ``Frame Time`` value, the bytes read after it), or None."""
+    """The bytes up to the end of the ``Frame Time`` value, or None when there is no such header."""
     data = handle.read(_HEAD_START)
     while True:
         found = _HEAD_BYTES.search(data)
         more = b"" if found is not None and found.end() < len(data) else handle.read(max(len(data), _HEAD_START))
         if found is not None and (found.end() < len(data) or not more):
-            return data[:found.end()], data[found.end():] + more
+            return data[:found.end()]
         if not more:
             return None
         data += more
 
 
-def _blocks(first, handle):
-    """The MOTION text in blocks of whole lines."""
-    block = first + handle.read(_BLOCK) + handle.readline()
-    while block:
-        yield block
-        block = handle.read(_BLOCK) + handle.readline()
-
-
-def _block_rows(block, channels):
-    """The rows of a block of MOTION lines when each is ``channels`` finite numbers, else None."""
-    if not block.isascii() or (b"\r" in block and block.count(b"\r") != block.count(b"\r\n")):
-        return None
-    if block.isspace():
+def _block_rows(lines, channels):
+    """The rows of MOTION lines when each is ``channels`` finite numbers, else None."""
+    if not any(line.strip() for line in lines):
         return np.empty((0, channels))
     try:
-        rows = np.loadtxt(block.decode("ascii").split("\n"), comments=None, ndmin=2)
+        rows = np.loadtxt(lines, comments=None, ndmin=2)
     except ValueError:
         return None
     return rows if rows.shape[1] == channels and np.isfinite(rows).all() else None
