@@ -71,6 +71,7 @@ def test_different_figures_and_bad_tolerances_are_one_line_errors(bvh_dir, capsy
     assert main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"),
                  "--tolerance", "much"]) == 2
     assert capsys.readouterr().err.startswith("track: error:")
-    with pytest.raises(SystemExit) as stopped:
-        main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"), "--top", "-1"])
-    assert stopped.value.code == 2 and "--top" in capsys.readouterr().err
+    assert main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"),
+                 "--top", "-1"]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("track: error:") and "--top" in error and error.count("\n") == 1
