@@ -286,11 +286,15 @@ def test_cli_prints_before_and_after_as_json(tmp_path, capsys, lookahead):
     (["--floor", "0", "--thickness", "-1", "--effectors", "tip"], "thickness"),
     (["--floor", "0", "--lookahead", "-0.1", "--effectors", "tip"], "--lookahead"),
     (["--floor", "0", "--lookahead", "0.001", "--effectors", "tip"], "shorter than a frame"),
+    (["--floor", "0", "--rate", "1e9", "--effectors", "tip"], "frames would take about"),
+    (["--floor", "0", "--plots", "x.trk/pictures", "--effectors", "tip"], "--plots"),
 ])
 def test_cli_user_errors_are_one_line_and_exit_2(tmp_path, capsys, options, message):
     source = write_leg_file(tmp_path)
-    code = main(["correct", str(source), str(tmp_path / "x.trk"), *options])
+    (tmp_path / "x.trk").touch()  # a file where --plots asks for a folder
+    options = [str(tmp_path / o) if o.startswith("x.trk/") else o for o in options]
+    code = main(["correct", str(source), str(tmp_path / "y.trk"), *options])
     err = capsys.readouterr().err
     assert code == 2
     assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "x.trk").exists()
+    assert not (tmp_path / "y.trk").exists()

@@ -87,6 +87,8 @@ def run(args):
     from trackcore import formats
     from trackcore.correct import coach_trainee
     from trackcore.errors import ParameterError
+    from trackcore.formats.budget import NODE_BYTES, TRACK_BYTES, check_fits
+    from trackcore.sequence import frame_count
 
     check_output(args.output, [args.input], args.in_place)
     constraints = constraints_from(args)
@@ -96,7 +98,12 @@ def run(args):
         raise ParameterError(f"--max-step must be positive, not {args.max_step:g}")
     if not (args.lookahead >= 0 and math.isfinite(args.lookahead)):
         raise ParameterError(f"--lookahead must be a number of seconds >= 0, not {args.lookahead:g}")
+    plots = _plots_folder(args.plots) if args.plots else None
     motion = formats.read(args.input)
+    if args.rate is not None:
+        h = motion.hierarchy
+        check_fits(frame_count(motion.sequence.duration, args.rate, "--rate"),
+                   TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes), f"--rate {args.rate:g}")
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
                                None if args.chains is None else _names(args.chains), rate=args.rate,
                                lookahead=args.lookahead, max_step=args.max_step)
@@ -105,8 +112,8 @@ def run(args):
                "units": motion.hierarchy.units, "lookahead_s": args.lookahead, "effectors": correction.effectors,
                "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
-    if args.plots:
-        figures["plots"] = _plots(correction, motion.hierarchy, args.plots)
+    if plots:
+        figures["plots"] = _plots(correction, motion.hierarchy, plots)
     if args.json:
         print_json(figures)
         return 0
@@ -122,6 +129,20 @@ def run(args):
     for path in figures.get("plots", []):
         print(f"wrote {path}")
     return 0
+
+
+def _plots_folder(directory):
+    """The --plots folder, made now so that one that cannot be made is said before the work."""
+    from pathlib import Path
+
+    from trackcore.errors import ParameterError
+
+    folder = Path(directory)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError(f"--plots {directory}: cannot make the folder: {error.strerror or error}") from None
+    return folder
 
 
 def _plots(correction, hierarchy, directory):
