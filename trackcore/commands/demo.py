@@ -51,9 +51,10 @@ def run(args):
     print(f"floor penetration of heels and toes: {report['coach']['deepest_penetration_m'] * 1000:.1f} mm "
           f"before, {report['trainee']['deepest_penetration_m'] * 1000:.1f} mm after the correction")
     jumps = report["correction"]["velocity_jump_per_frame"]
-    print(f"correction anticipating {report['correction']['lookahead_s']:g} s: joint velocities jump by at most "
-          f"{jumps['correction_rad_s']:.2f} rad/s per frame where contacts come or go, "
-          f"{jumps['times_smaller']:.0f}x less than hard switching")
+    print(f"correction anticipating {report['correction']['lookahead_s']:g} s: where contacts come or go it changes "
+          f"the joint velocities (trainee - coach) by at most {jumps['correction_rad_s']:.3f} rad/s per frame, "
+          f"{jumps['times_smaller']:.0f}x less than hard switching; the trainee's own velocity changes there are "
+          f"the coach's ({jumps['trainee_rad_s']:.2f} and {jumps['coach_rad_s']:.2f} rad/s per frame)")
     compression = report["compression"]
     print(f"keys: {compression['keys_before']} before, {compression['keys_after']} after the compression")
     print(f"done in {report['seconds']['total']:.1f} s")
