@@ -90,7 +90,11 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
     go, a row broken is held), joints that went past their limits held within them, and a pull toward the
     last change (a trust region: weakened after a step that kept the rows within a hundred
     tolerances or twice the last step's gaps, strengthened after one that did not), until a step
-    that keeps the rows gains less than a thousandth of the objective."""
+    that keeps the rows gains less than a thousandth of the objective, or for at most
+    :data:`_ITERATIONS` steps. A step taken may raise the objective (its rows' active set changed), so
+    the change returned is the one of least objective among those taken that keep the rows within a
+    hundred tolerances: on a long span the search can go on changing rows far from settling (4000
+    frames of the humanoid's walk at 400 Hz), and its last step is then not its best."""
     frames, dofs = start.shape
     step = float(np.mean(np.diff(times))) if times.size > 1 else 1.0
     smooth = sparse.kron(second_differences(times, first, end), sparse.eye(dofs), format="csr")
@@ -99,17 +103,28 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
     rows = linearize(first, end, change)
     held = rows[3].copy()
     pull = _PULL * program.scale
+    allowed = _ALLOWANCE * tolerance
+    best = change, program.broken(rows, change), program.value(change)
     for _ in range(_ITERATIONS):
         trial, trial_held = program.solve(rows, held, change, pull)
         tried = linearize(first, end, trial)
-        if program.broken(tried, trial) <= max(2 * program.broken(rows, change), _ALLOWANCE * tolerance):
+        broken = program.broken(tried, trial)
+        if broken <= max(2 * program.broken(rows, change), allowed):
             gained = program.value(change) - program.value(trial)
             change, rows, held, pull = trial, tried, trial_held, pull / 4
-            if abs(gained) <= _SETTLED * program.value(change) and program.broken(rows, change) <= tolerance:
+            best = min(best, (change, broken, program.value(change)), key=lambda c: _rank(c, allowed))
+            if abs(gained) <= _SETTLED * program.value(change) and broken <= tolerance:
                 break
         else:
             pull *= 4
-    return change
+    return best[0]
+
+
+def _rank(candidate, allowed):
+    """The order of the changes :func:`smoothest` has taken: those within the allowance by their objective,
+    then the others by how far they break a row."""
+    _, broken, value = candidate
+    return (0, value) if broken <= allowed else (1, broken)
 
 
 class _Program:
