@@ -26,15 +26,14 @@ def add_arguments(parser):
 
 
 def run(args):
-    import asyncio
     import contextlib
-    import signal
     import webbrowser
 
     from trackcore.bus import config as bus_config
     from trackcore.errors import ParameterError
     from trackcore.nodes.lifecycle import event, status
     from trackcore.nodes.viewer.server import serve
+    from trackcore.nodes.viewer.web import run_until_signalled
 
     player = None
     with contextlib.ExitStack() as stack:
@@ -57,19 +56,13 @@ def run(args):
             if args.open:
                 webbrowser.open(url)
 
-        async def main():
-            stopping = asyncio.Event()
-            loop = asyncio.get_running_loop()
-            for number in (signal.SIGINT, signal.SIGTERM):
-                loop.add_signal_handler(number, stopping.set)
-            relay = await serve(config, args.port, stopping, ready, daemon=args.trackball_daemon)
-            if player:
-                player.stop()
-            event(args.json, event="stopped", pages=relay.pages, received=dict(relay.feed.received),
-                  dropped=dict(relay.feed.dropped), input_sent=relay.input_sent,
-                  **({"played": player.sent} if player else {}))
-
-        asyncio.run(main())
+        relay = run_until_signalled(lambda stopping: serve(config, args.port, stopping, ready,
+                                                           daemon=args.trackball_daemon))
+        if player:
+            player.stop()
+        event(args.json, event="stopped", pages=relay.pages, received=dict(relay.feed.received),
+              dropped=dict(relay.feed.dropped), input_sent=relay.input_sent,
+              **({"played": player.sent} if player else {}))
     return 0
 
 
