@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from bus_helpers import json_line
+from bus_helpers import json_line, receive_until
 from conftest import require
 from studio_helpers import assert_same_keys, keys, short_motion, sparse_motion, write
 from trackcore import formats, kinematics
@@ -491,9 +491,14 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
         return page.evaluate("new Promise((done) => requestAnimationFrame((now) => "
                              "done([window.trackStudio.state().time, now / 1000])))")
 
-    (t0, c0), _ = sample(), page.wait_for_timeout(1000)
+    def after(clock, seconds):  # the page's clock past ``clock`` by ``seconds``
+        studio.wait(f"performance.now() / 1000 > {clock + seconds}")
+
+    (t0, c0), _ = sample(), None
+    after(c0, 1.0)
     (t1, c1), _ = sample(), page.select_option("#speed", "2")
-    (t2, c2), _ = sample(), page.wait_for_timeout(700)
+    t2, c2 = sample()
+    after(c2, 0.7)
     t3, c3 = sample()
     assert c1 - c0 > 0.9 and t1 - t0 == pytest.approx(c1 - c0, rel=1e-6)  # real time, from the clock
     assert t3 - t2 == pytest.approx(2 * (c3 - c2), rel=1e-6)  # twice as fast
@@ -501,13 +506,20 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
     page.get_by_test_id("curves").press(" ")
     studio.wait("!window.trackStudio.state().playing")
     held = studio.state()["time"]
-    page.wait_for_timeout(300)
+    page.evaluate(FRAMES, 10)  # ten drawings, each of which would have moved a playing head
     assert studio.state()["time"] == held
     page.locator("body").press("Control+Shift+s")
     page.locator("#file-path").fill("clip-copy.trk")
     page.locator("#file-path").press("Enter")
     studio.wait("window.trackStudio.state().file === 'clip-copy.trk'")
     assert_same_keys(studio.sequence(studio.folder / "clip-copy.trk"), studio.sequence(path))
+
+
+FRAMES = """(count) => new Promise((done) => {
+  let n = 0;
+  const step = () => (++n >= count ? done() : requestAnimationFrame(step));
+  requestAnimationFrame(step);
+})"""
 
 
 def test_the_page_draws_what_the_core_computes(studio):
@@ -593,8 +605,6 @@ def wait_for_live_figure(studio, name):
 
 
 def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live, humanoid):
-    from trackcore.bus import Subscriber
-
     studio, processes, config, folder = live
     runner = processes.start("run", "walking", "--rate", "50", "--record", folder / "published.trk", "--json")
     assert json_line(runner, 30)["event"] == "ready"
@@ -603,14 +613,16 @@ def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live
     record.click()
     studio.wait("/Stop \\((\\d{2,}) frames/.test(document.getElementById('record').textContent) && "
                 "Number(document.getElementById('record').textContent.match(/(\\d+) frames/)[1]) >= 60", 30)
-    with Subscriber(["control/walking"], config) as controls:
+    with listening(studio, ["control/walking"], config) as controls:
         slider = studio.page.locator('#walking-controls input[data-param="rv"]')
         slider.focus()
         for _ in range(5):
             slider.press("ArrowRight")
-        sent = [m for m in controls.messages(1.5) if m.kind == "control"]
-    assert sent and sent[-1]["set"] == {"rv": pytest.approx(float(slider.input_value()))}
-    assert float(slider.input_value()) > 1.0  # the default RV, moved up
+        moved = float(slider.input_value())
+        sent = []
+        assert receive_until(controls, sent, lambda m: m.kind == "control" and m["set"] == {"rv": pytest.approx(moved)},
+                             10), sent
+    assert moved > 1.0  # the default RV, moved up
     record.click()
     studio.wait("window.trackStudio.state().undo.length === 1 && window.trackStudio.state().idle")
     label = studio.state()["undo"][0]
@@ -629,11 +641,12 @@ def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live
     np.testing.assert_allclose(times, published.times[first:first + len(times)] - published.times[first], atol=1e-9)
     assert {m for name in taken for m in taken[name]["m"]} == {4}  # FREE: the published velocities
 
-    with Subscriber(["frame/studio"], config) as frames_seen:
+    with listening(studio, ["frame/studio"], config) as frames_seen:
         at = scrub_dope(studio, 0.5)
-        heard = [m for m in frames_seen.messages(2.0) if m.kind == "frame"]
-    assert heard, "the play head published no frame/studio"
-    last = heard[-1]
+        heard = []
+        assert receive_until(frames_seen, heard, lambda m: m.kind == "frame" and m["t"] == at, 10), \
+            "the play head published no frame/studio at its time"
+    last = [m for m in heard if m.kind == "frame" and m["t"] == at][-1]
     from trackcore.bus import messages
 
     studio.page.locator("body").press("Control+Shift+s")
@@ -719,15 +732,29 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         start = np.linalg.norm(hand() - goal)
         assert wait_until(lambda: np.linalg.norm(hand() - goal) < 0.5 * start, 10), "the IK did not go for the target"
 
-        with Subscriber(["input/trackball"], config) as listener:
-            time.sleep(0.3)
+        with listening(studio, ["input/trackball"], config) as listener:
             box = page.get_by_test_id("view3d").bounding_box()
             centre = (box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
             studio.drag(centre, (centre[0] + 80, centre[1] - 40), modifiers=("Control",))
-            got = [m for m in listener.messages(1.5) if m.kind == "input"]
-        assert got and all(m["device"] == "trackball" for m in got)
+            got = []
+            assert receive_until(listener, got, lambda m: m.kind == "input", 10)
+        assert all(m["device"] == "trackball" for m in got if m.kind == "input")
     finally:
         device.close()
+
+
+def listening(studio, topics, config):
+    """A Subscriber to ``topics`` whose subscriptions have reached the studio's publisher (it heard the studio's
+    heartbeat, subscribed after them on the same socket)."""
+    from urllib.parse import urlsplit
+
+    from trackcore.bus import Subscriber
+
+    node = f"studio-{urlsplit(studio.page.url).port}"
+    subscriber = Subscriber([*topics, f"heartbeat/{node}"], config)
+    heard = []
+    assert receive_until(subscriber, heard, lambda m: m.kind == "heartbeat" and m["node"] == node, 10), heard
+    return subscriber
 
 
 def wait_until(predicate, timeout):

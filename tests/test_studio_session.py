@@ -259,6 +259,20 @@ def test_an_empty_studio_keys_the_humanoid_from_its_rest_pose(humanoid):
         session.save()
 
 
+def test_record_keys_the_dofs_both_figures_have_and_names_both_figures_when_none_match(clip, humanoid):
+    from trackcore.nodes.studio.live import recordable
+    from trackcore.nodes.studio.operations import OperationError
+
+    motion = formats.read(clip[0])
+    with pytest.raises(OperationError) as refused:
+        recordable("walking", humanoid.dofs, "studio", motion.hierarchy.dofs)
+    said = str(refused.value)
+    assert "cannot record walking into studio" in said and humanoid.dofs[0] in said
+    assert motion.hierarchy.dofs[0] in said and f"({len(humanoid.dofs)} DOFs)" in said
+    names, left_out = recordable("ik", ["r_elbow.flexion", "tail.x", "r_hand.x"], "studio", humanoid.dofs)
+    assert names == ["r_elbow.flexion"] and left_out == ["tail.x", "r_hand.x"]
+
+
 # -- requests the page should not have sent -----------------------------------------------------------
 
 def run_requests(session, texts):

@@ -174,12 +174,8 @@ class Live:
             raise OperationError(f"no figure named {repr(figure)[:60]} on the bus")
         return figure
 
-    def _names(self, dofs):
-        """The skeleton's DOFs that are DOFs of the open figure, or an error when there are none."""
-        names = [n for n in dofs if n in set(self.studio.session.hierarchy.dofs)]
-        if not names:
-            raise OperationError("that figure's DOFs are none of this figure's (open a motion of the same figure)")
-        return names
+    def _names(self, figure, dofs):
+        return recordable(figure, dofs, self.studio.figure, self.studio.session.hierarchy.dofs)[0]
 
     async def record(self, page, message):
         """``action: start`` (``figure``, ``at``) or ``stop``: the take becomes keys at ``at``."""
@@ -188,9 +184,11 @@ class Live:
             if self.take is not None:
                 raise OperationError(f"already recording {self.take.figure}")
             figure = self._figure(message)
-            self._names(self.feed.skeletons[figure]["dofs"])
+            dofs = self.feed.skeletons[figure]["dofs"]
+            names, left_out = recordable(figure, dofs, self.studio.figure, self.studio.session.hierarchy.dofs)
             self.take = Take(figure, self.config, number(message, "at", 0.0))
-            page.send("recorded", {"reply": message.get("id"), "recording": figure})
+            page.send("recorded", {"reply": message.get("id"), "recording": figure, "dofs": len(names),
+                                   "left_out": left_out})
             return
         if self.take is None:
             raise OperationError("not recording")
@@ -198,7 +196,7 @@ class Live:
         await asyncio.get_running_loop().run_in_executor(None, take.stop)
         if len(take.frames) < 2:
             raise OperationError(f"recorded {len(take.frames)} frame(s) of {take.figure}: nothing to key")
-        sequence = take.sequence(self._names(take.skeleton["dofs"]))
+        sequence = take.sequence(self._names(take.figure, take.skeleton["dofs"]))
         await self.studio.commit(page, message.get("id"), f"record {take.figure} {take.seconds:.1f} s",
                                  lambda base: operations.splice_take(base, sequence, take.at))
 
@@ -210,7 +208,7 @@ class Live:
             raise OperationError(f"no frame of {figure} yet")
         skeleton = self.feed.skeletons[figure]
         values = dict(zip(skeleton["dofs"], messages.values_of(wire.decode(raw))))
-        names = self._names(skeleton["dofs"])
+        names = self._names(figure, skeleton["dofs"])
         if message.get("dofs") is not None:
             names = [n for n in operations.names_in(message, "dofs", set(names), "track of that figure")]
         at = number(message, "at")
@@ -251,6 +249,23 @@ class Live:
         if self.take is not None:
             self.take.stop()
         self.publisher.close()
+
+
+def recordable(figure, dofs, into, open_dofs):
+    """``(names, left_out)``: the DOFs of bus figure ``figure`` (its skeleton's ``dofs``) the open figure ``into``
+    has too, matched by name, and those it has not; an error naming both figures when none match."""
+    mine = set(open_dofs)
+    names = [n for n in dofs if n in mine]
+    if not names:
+        raise OperationError(f"cannot record {figure} into {into}: no DOF of one is a DOF of the other "
+                             f"({figure}: {_few(dofs)}; {into}: {_few(open_dofs)}); record into a motion of "
+                             f"{figure}'s figure (`track studio` without FILE edits the humanoid, as `track run` does)")
+    return names, [n for n in dofs if n not in mine]
+
+
+def _few(names, count=3):
+    shown = ", ".join(list(names)[:count])
+    return f"{shown}, ... ({len(names)} DOFs)" if len(names) > count else shown or "no DOFs"
 
 
 def _sliders(name, wanted):

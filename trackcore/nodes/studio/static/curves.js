@@ -4,46 +4,29 @@
 
 import { niceStep } from "/static/geometry.js";
 import { keysIn, sample } from "./hermite.js";
-import { Layered } from "./layered.js";
-import { TimeAxis } from "./timeaxis.js";
+import { TimePane } from "./timeaxis.js";
 
 export const COLORS = ["#f4a259", "#5bc0eb", "#9bc53d", "#e55934", "#c77dff", "#fde74c", "#4ecdc4", "#ff8fab"];
 const RULER = 18, LEFT = 56, RIGHT = 10, BOTTOM = 16;
 const KEY = 4, NEAR = 7, HANDLE = 42;
 
-export class CurveEditor {
+export class CurveEditor extends TimePane {
   /** `actions`: the edits and view changes the editor asks for (see main.js). */
   constructor(canvas, model, actions) {
-    this.canvas = canvas;
-    this.layers = new Layered(canvas);
-    this.axis = new TimeAxis(model.view, LEFT, RIGHT, () => this.width);
-    this.model = model;
-    this.actions = actions;
+    super(canvas, model, actions, LEFT, RIGHT);
     this.values = [-1, 1];
     this.showSlopes = false;
     this.box = null;  // box selection being dragged: {x0, y0, x1, y1}
-    this.changed = true;
     this.drawn = 0;
     this.attach();
   }
 
   // -- geometry -------------------------------------------------------------------------------------
-  get width() { return this.canvas.clientWidth; }
-  get height() { return this.canvas.clientHeight; }
-
   plots() {
     const bottom = this.height - BOTTOM;
     if (!this.showSlopes) return { value: [RULER, bottom], slope: null };
     const split = RULER + Math.round((bottom - RULER) * 0.62);
     return { value: [RULER, split - 8], slope: [split + 6, bottom] };
-  }
-
-  x(t) {
-    return this.axis.x(t);
-  }
-
-  timeAt(x) {
-    return this.axis.timeAt(x);
   }
 
   y(v, range = this.values, plot = this.plots().value) {
@@ -119,6 +102,10 @@ export class CurveEditor {
     this.layers.draw(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
     this.changed = false;
     this.drawn++;
+  }
+
+  placeHead(t) {
+    super.placeHead(t, BOTTOM);
   }
 
   drawLayer(g) {
@@ -287,12 +274,6 @@ export class CurveEditor {
   }
 
   drawOverlay(g) {
-    const x = this.x(this.model.time);
-    if (x >= LEFT && x <= this.width - RIGHT) {
-      g.strokeStyle = "#4fc3f7";
-      g.lineWidth = 1.5;
-      g.beginPath(); g.moveTo(x, 0); g.lineTo(x, this.height - BOTTOM); g.stroke();
-    }
     for (const [mark, label] of [[this.model.marks.left, "TL"], [this.model.marks.right, "TR"]]) {
       if (mark === null) continue;
       const mx = this.x(mark);

@@ -3,36 +3,19 @@
 // squeeze-and-stretch between the TL and TR marks when both are set. The server does the retiming.
 
 import { niceStep } from "/static/geometry.js";
-import { Layered } from "./layered.js";
-import { TimeAxis } from "./timeaxis.js";
+import { TimePane } from "./timeaxis.js";
 import { keysIn } from "./hermite.js";
 
 const RULER = 20, LABELS = 170, RIGHT = 10, ROW = 15, NEAR = 6;
 
-export class DopeSheet {
+export class DopeSheet extends TimePane {
   constructor(canvas, model, actions) {
-    this.canvas = canvas;
-    this.layers = new Layered(canvas);
-    this.axis = new TimeAxis(model.view, LABELS, RIGHT, () => this.width);
-    this.model = model;
-    this.actions = actions;
+    super(canvas, model, actions, LABELS, RIGHT);
     this.scroll = 0;
     this.instantsVersion = -1;
     this.instants = { t: new Float64Array(0) };
     this.ghost = null;
-    this.changed = true;
     this.attach();
-  }
-
-  get width() { return this.canvas.clientWidth; }
-  get height() { return this.canvas.clientHeight; }
-
-  x(t) {
-    return this.axis.x(t);
-  }
-
-  timeAt(x) {
-    return this.axis.timeAt(x);
   }
 
   /** Rows: the time base first (dof null), then every track. */
@@ -138,12 +121,6 @@ export class DopeSheet {
 
   drawOverlay(g) {
     const height = this.height;
-    const x = this.x(this.model.time);
-    if (x >= LABELS) {
-      g.strokeStyle = "#4fc3f7";
-      g.lineWidth = 1.5;
-      g.beginPath(); g.moveTo(x, 0); g.lineTo(x, height); g.stroke();
-    }
     for (const [mark, label] of [[this.model.marks.left, "TL"], [this.model.marks.right, "TR"]]) {
       if (mark === null) continue;
       const mx = this.x(mark);

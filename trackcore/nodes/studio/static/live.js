@@ -130,7 +130,11 @@ export class Live {
     } else if (!this.figures.value) {
       this.app.error("no figure on the bus to record");
     } else {
-      await this.app.request({ op: "record", action: "start", figure: this.figures.value, at: this.app.model.time });
+      const reply = await this.app.request({ op: "record", action: "start", figure: this.figures.value,
+        at: this.app.model.time });
+      const left = reply ? reply.left_out : [];
+      this.leftOut = left.length ? ` (${reply.dofs} DOFs; not in this figure, left out: ${left.slice(0, 4).join(", ")}`
+        + `${left.length > 4 ? `, ... ${left.length} in all` : ""})` : "";
     }
   }
 
@@ -158,7 +162,7 @@ export class Live {
     this.state = fields;
     this.record.textContent = fields.recording ? `Stop (${fields.recording.frames} frames)` : "Record";
     this.record.classList.toggle("active", Boolean(fields.recording));
-    this.note.textContent = fields.recording ? `recording ${fields.recording.figure}` : "";
+    this.note.textContent = fields.recording ? `recording ${fields.recording.figure}${this.leftOut || ""}` : "";
   }
 
   /** The play head moved: the server publishes the edited motion there (at most once per drawing). */

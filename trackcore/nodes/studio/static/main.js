@@ -22,7 +22,7 @@ const model = new Model();
 model.view = { t0: 0, t1: 1 };
 const stats = { framesDrawn: 0, curvesDrawn: 0, dragLatencyMs: [], serverEditMs: [], errors: 0, lastError: null,
   connected: false, sessions: 0, openedMs: null, firstDrawMs: null, dragPhasesMs: [],
-  workMs: { pose: 0, view: 0, curves: 0, dope: 0, panels: 0, messages: 0 } };
+  workMs: { pose: 0, view: 0, curves: 0, dope: 0, heads: 0, panels: 0, messages: 0 } };
 
 /** Run `job`, adding its milliseconds to stats.workMs[part] (the benchmark shows where the page's time goes). */
 function timed(part, job) {
@@ -408,11 +408,14 @@ function render() {
   }
   if (selectionChanged) highlight();
   if (timed("view", () => view.draw())) stats.framesDrawn++;
-  if (curves.changed || tracksChanged || selectionChanged || timeChanged) {
-    timed("curves", () => curves.draw());
+  const curvesMoved = curves.changed || tracksChanged || selectionChanged;
+  if (curvesMoved) timed("curves", () => curves.draw());
+  const dopeMoved = dope.changed || tracksChanged || selectionChanged;
+  if (dopeMoved) timed("dope", () => dope.draw());
+  if (curvesMoved || dopeMoved || timeChanged) {
+    timed("heads", () => { curves.placeHead(model.time); dope.placeHead(model.time); });
     stats.curvesDrawn++;
   }
-  if (dope.changed || tracksChanged || selectionChanged || timeChanged) timed("dope", () => dope.draw());
   timed("panels", () => {
     if (tracksChanged || selectionChanged) browser.refresh();
     if (tracksChanged) tools.renderHistory();

@@ -1,5 +1,7 @@
 // The time axis the curve editor and the dope sheet share: the visible range (the model's `view`)
-// between a left and a right margin of a canvas.
+// between a left and a right margin of a canvas; and what both panes are built on (TimePane).
+
+import { Layered } from "./layered.js";
 
 export class TimeAxis {
   /** `view`: {t0, t1} (shared), margins in CSS pixels, `width()`: the canvas's width now. */
@@ -36,5 +38,45 @@ export class TimeAxis {
 
   inside(x) {
     return x >= this.left && x <= this.width() - this.right;
+  }
+}
+
+/** A canvas drawn in layers over the shared time axis: the curve editor's and the dope sheet's common part. */
+export class TimePane {
+  /** `actions`: the edits and view changes the pane asks for (see main.js); margins in CSS pixels. */
+  constructor(canvas, model, actions, left, right) {
+    this.canvas = canvas;
+    this.layers = new Layered(canvas);
+    this.axis = new TimeAxis(model.view, left, right, () => this.width);
+    this.model = model;
+    this.actions = actions;
+    this.changed = true;
+    this.head = Object.assign(document.createElement("div"), { className: "playhead" });
+    this.headAt = "";
+    canvas.after(this.head);
+  }
+
+  /** Put the play head over time `t` (its line ends `bottom` px above the canvas's foot). The line is an
+   * element moved by the compositor, so playing redraws no canvas of the pane. */
+  placeHead(t, bottom = 0) {
+    const x = this.x(t), shown = this.axis.inside(x), canvas = this.canvas;
+    const at = shown ? `${canvas.offsetLeft + x}|${canvas.offsetTop}|${this.height - bottom}` : "";
+    if (at === this.headAt) return;
+    this.headAt = at;
+    this.head.hidden = !shown;
+    if (!shown) return;
+    this.head.style.transform = `translate(${canvas.offsetLeft + x - 0.75}px, ${canvas.offsetTop}px)`;
+    this.head.style.height = `${this.height - bottom}px`;
+  }
+
+  get width() { return this.canvas.clientWidth; }
+  get height() { return this.canvas.clientHeight; }
+
+  x(t) {
+    return this.axis.x(t);
+  }
+
+  timeAt(x) {
+    return this.axis.timeAt(x);
   }
 }
