@@ -1,13 +1,17 @@
-"""Compress a whole motion library (every .bvh and .trk below a directory) on all cores.
+"""Batch work on a motion library: every .bvh and .trk below a folder, one task per file, run on the
+local cores or on a Dask distributed cluster.
 
-Each file is read, compressed and written under the output directory at the same
-relative path; a file that fails is reported with its error and skipped.
+A *job* ``job(source, target) -> figures`` reads one file, transforms it and writes the result
+(atomically: a temporary file renamed into place, as every format writes). Each file's outcome is a
+:class:`FileResult`; a file that fails is reported with its error and the batch goes on. An output
+that exists is whole, so with ``resume`` its file counts as done and is not run again. On a cluster a
+worker lost mid-run has its files run again on another (Dask reschedules a lost worker's tasks); the
+output folder must then be one every worker writes to (a shared file system).
 """
 
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +22,7 @@ EXTENSIONS = (".bvh", ".trk")
 
 @dataclass
 class FileResult:
-    """What became of one file: ``status`` is "ok" or "error"."""
+    """What became of one file: ``status`` is "ok", "error", or "done" (written by an earlier run)."""
 
     input: str
     output: str
@@ -40,61 +44,85 @@ def motion_files(directory):
     return sorted(p for p in directory.rglob("*") if p.is_file() and p.suffix.lower() in EXTENSIONS)
 
 
-def compress_file(source, target, bound, method="refit", metric="position"):
-    """Read, compress and write one file; returns a FileResult (a failure is its ``error``, never raised).
-
-    ``bound(hierarchy, names)`` gives the file's tolerance in :func:`~trackcore.compress.compress`'s
-    units (a module-level function or a partial of one, so that worker processes can receive it).
-    """
-    from trackcore import formats
-    from trackcore.compress import compress_motion
-
+def run_file(job, source, target):
+    """Run ``job`` on one file; a FileResult (a failure is its ``error``, never raised)."""
     started = time.perf_counter()
     try:
-        motion = formats.read(source)
-        tolerance = bound(motion.hierarchy, motion.sequence.names)
-        compressed, report = compress_motion(motion, tolerance, method, metric)
         Path(target).parent.mkdir(parents=True, exist_ok=True)
-        formats.write(target, compressed)
-        return FileResult(str(source), str(target), "ok", None, report.figures(motion.hierarchy),
-                          time.perf_counter() - started)
+        figures = job(source, target)
+        return FileResult(str(source), str(target), "ok", None, figures, time.perf_counter() - started)
     except Exception as error:  # one bad file is reported, never fatal to the batch
-        return FileResult(str(source), str(target), "error", f"{type(error).__name__}: {error}"
-                          if not isinstance(error, TrackError) else str(error), {}, time.perf_counter() - started)
+        message = str(error) if isinstance(error, TrackError) else f"{type(error).__name__}: {error}"
+        return FileResult(str(source), str(target), "error", message, {}, time.perf_counter() - started)
 
 
-def compress_library(source, target, bound, method="refit", metric="position", jobs=None, progress=None):
-    """Compress every motion file below ``source`` into ``target`` as .trk files (a format that holds
-    keys), keeping the folders; a list of FileResult.
+def run_library(job, source, target, suffix=None, jobs=None, scheduler=None, resume=False, progress=None):
+    """Run ``job`` on every motion file below ``source``, writing under ``target`` at the same relative
+    path (with the extension ``suffix``, default each file's own); a list of FileResult in file order.
 
-    ``bound`` as in :func:`compress_file`; ``jobs`` worker processes (default: every core);
-    ``progress(done, total, result)`` is called as each file finishes.
+    ``jobs`` local worker processes (default: every core), or ``scheduler`` the address of a Dask
+    scheduler (``tcp://host:port``) to send the files to; ``resume`` counts a file whose output exists
+    as done; ``progress(done, total, result)`` is called as each file finishes.
     """
-    files = motion_files(source)
     source, target = Path(source), Path(target)
+    files = motion_files(source)
     if target.resolve() == source.resolve():
         raise ParameterError("the output directory must differ from the input directory")
     try:
         target.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ParameterError(f"{target}: cannot make the output folder: {error.strerror or error}") from None
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(files) or 1))
-    tasks = [(f, (target / f.relative_to(source)).with_suffix(".trk")) for f in files]  # .trk holds keys
-    results = []
+    tasks = [(str(f), str((target / f.relative_to(source)).with_suffix(suffix or f.suffix))) for f in files]
+    results = {src: FileResult(src, dst, "done") for src, dst in tasks if resume and Path(dst).is_file()}
+    todo = [(src, dst) for src, dst in tasks if src not in results]
+    finished = 0
+    for result in list(results.values()):
+        finished += 1
+        if progress:
+            progress(finished, len(tasks), result)
+    runner = _on_cluster(job, todo, scheduler) if scheduler else _on_local_cores(job, todo, jobs)
+    for result in runner:
+        results[result.input] = result
+        finished += 1
+        if progress:
+            progress(finished, len(tasks), result)
+    return [results[src] for src, _ in tasks]
+
+
+def _on_local_cores(job, tasks, jobs):
+    """The FileResults of ``tasks`` run on ``jobs`` local processes (in this one when 1), as they finish."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(tasks) or 1))
     if jobs == 1:
-        for k, (src, dst) in enumerate(tasks, 1):
-            results.append(compress_file(src, dst, bound, method, metric))
-            if progress:
-                progress(k, len(tasks), results[-1])
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(compress_file, src, dst, bound, method, metric) for src, dst in tasks]
-            for k, future in enumerate(as_completed(futures), 1):
-                results.append(future.result())
-                if progress:
-                    progress(k, len(tasks), results[-1])
-    order = {str(src): k for k, (src, _) in enumerate(tasks)}
-    return sorted(results, key=lambda r: order[r.input])
+        for src, dst in tasks:
+            yield run_file(job, src, dst)
+        return
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for future in as_completed([pool.submit(run_file, job, src, dst) for src, dst in tasks]):
+            yield future.result()
+
+
+def _on_cluster(job, tasks, address):
+    """The FileResults of ``tasks`` run on the Dask cluster at ``address``, as they finish."""
+    try:
+        from distributed import Client, as_completed as finished
+    except ImportError:
+        raise ParameterError("--scheduler needs Dask distributed: pip install 'trackcore[cluster]'") from None
+    try:
+        client = Client(address, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ParameterError(f"--scheduler {address}: cannot reach a Dask scheduler there ({error})") from None
+    with client:
+        futures = client.map(run_file, [job] * len(tasks), [s for s, _ in tasks], [d for _, d in tasks],
+                             pure=False)
+        task_of = {future.key: task for future, task in zip(futures, tasks)}
+        for future in finished(futures, loop=client.loop):
+            try:
+                yield future.result()
+            except Exception as error:  # the task itself never raises: its workers were lost too often
+                src, dst = task_of[future.key]
+                yield FileResult(src, dst, "error", f"the cluster could not run it: {type(error).__name__}: {error}")
 
 
 class ProgressBar:
@@ -116,23 +144,35 @@ class ProgressBar:
         self.stream.flush()
 
 
-def summary_table(results):
+@dataclass(frozen=True)
+class Column:
+    """A column of the summary table: its title and width, a file's cell from its figures, and the total
+    row's cell from every ok file's figures (blank when None)."""
+
+    title: str
+    width: int
+    cell: object
+    total: object = None
+
+
+def summary_table(results, columns):
     """A text table: one line per file, then the totals."""
-    header = f"{'file':<40} {'keys before':>12} {'keys after':>11} {'kept':>7} {'max pos err':>12}  status"
+    header = f"{'file':<40} " + " ".join(f"{c.title:>{c.width}}" for c in columns) + "  status"
     lines = [header, "-" * len(header)]
-    before = after = 0
+    blank = " ".join(" " * c.width for c in columns)
     for r in results:
         name = Path(r.input).name[:40]
         if r.status == "ok":
-            f = r.figures
-            before, after = before + f["keys_before"], after + f["keys_after"]
-            error = "-" if f.get("max_position_error") is None else f"{f['max_position_error']:.4g}"
-            lines.append(f"{name:<40} {f['keys_before']:>12} {f['keys_after']:>11} {f['kept_ratio']:>7.3f} "
-                         f"{error:>12}  ok")
+            lines.append(f"{name:<40} " + " ".join(f"{c.cell(r.figures):>{c.width}}" for c in columns) + "  ok")
+        elif r.status == "done":
+            lines.append(f"{name:<40} {blank}  done before")
         else:
-            lines.append(f"{name:<40} {'':>12} {'':>11} {'':>7} {'':>12}  error: {r.error}")
-    failed = sum(r.status != "ok" for r in results)
-    ratio = after / before if before else 1.0
+            lines.append(f"{name:<40} {blank}  error: {r.error}")
+    ok = [r.figures for r in results if r.status == "ok"]
+    failed = sum(r.status == "error" for r in results)
+    done = sum(r.status == "done" for r in results)
+    count = f"{len(results)} files, {failed} failed" + (f", {done} done before" if done else "")
+    totals = " ".join(f"{(c.total(ok) if c.total else ''):>{c.width}}" for c in columns)
     lines.append("-" * len(header))
-    lines.append(f"{f'{len(results)} files, {failed} failed':<40} {before:>12} {after:>11} {ratio:>7.3f}")
+    lines.append(f"{count:<40} {totals}".rstrip())
     return "\n".join(lines)

@@ -1,6 +1,8 @@
 """`track compress`: fewer keys within a bound, for one file or a whole library."""
 
+from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
 from trackcore.commands._common import add_json, add_output, check_output, length_units, print_json, write_motion
+from trackcore.library import Column
 
 VERB = "compress"
 HELP = ("compress the tracks of a motion file (or of every .bvh/.trk below a directory) to few keys "
@@ -22,12 +24,36 @@ def add_arguments(parser):
     parser.add_argument("--method", choices=("refit", "track1994"), default="refit",
                         help="refit: split at the worst sample, least-squares slopes (default); "
                              "track1994: the paper's linear subsets and middle splits")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes for a directory (default: all cores)")
+    add_batch_options(parser)
     add_json(parser, "print the figures as JSON")
 
 
+def _kept(done):
+    before = sum(f["keys_before"] for f in done)
+    return f"{sum(f['keys_after'] for f in done) / before if before else 1.0:.3f}"
+
+
+COLUMNS = (Column("keys before", 12, lambda f: f["keys_before"], lambda done: sum(f["keys_before"] for f in done)),
+           Column("keys after", 11, lambda f: f["keys_after"], lambda done: sum(f["keys_after"] for f in done)),
+           Column("kept", 7, lambda f: f"{f['kept_ratio']:.3f}", _kept),
+           Column("max pos err", 12, lambda f: "-" if f.get("max_position_error") is None
+                  else f"{f['max_position_error']:.4g}"))
+
+
+def compress_file(source, target, bound, method="refit", metric="position"):
+    """One file of a folder: read, compress within ``bound(hierarchy, names)`` (in the compression's
+    units: a module-level function or a partial of one, so that workers can receive it), write ``target``;
+    the compression's figures."""
+    from trackcore import formats
+    from trackcore.compress import compress_motion
+
+    motion = formats.read(source)
+    compressed, report = compress_motion(motion, bound(motion.hierarchy, motion.sequence.names), method, metric)
+    formats.write(target, compressed)
+    return report.figures(motion.hierarchy)
+
+
 def run(args):
-    import sys
     import time
     from functools import partial
     from pathlib import Path
@@ -37,28 +63,15 @@ def run(args):
 
     tolerance = args.tolerance or DEFAULT_TOLERANCE[args.metric]
     if Path(args.input).is_dir():
-        from trackcore.library import ProgressBar, compress_library, summary_table
-
-        if args.jobs is not None and args.jobs < 1:
-            raise ParameterError("--jobs must be at least 1")
         if args.in_place or args.precision is not None:
             raise ParameterError("--in-place and --precision apply to one file, not a folder (which is written "
                                  "as .trk files beside each other)")
         parse_tolerance(tolerance, args.metric)  # refused once, not once per file
         bound = partial(resolve_tolerance, spec=tolerance, metric=args.metric)
-        results = compress_library(args.input, args.output, bound, args.method, args.metric,
-                                   args.jobs, None if args.json else ProgressBar(sys.stderr))
-        failed = [r for r in results if r.status != "ok"]
-        for r in failed:
-            print(f"track: skipped {r.input}: {r.error}", file=sys.stderr)
-        if args.json:
-            print_json({"input": args.input, "output": args.output,
-                        "files": [in_degrees(r.as_dict()) for r in results], "count": len(results),
-                        "failed": len(failed)})
-        else:
-            print(summary_table(results))
-        return 1 if failed else 0
+        job = partial(compress_file, bound=bound, method=args.method, metric=args.metric)
+        return run_folder(args, job, ".trk", COLUMNS, in_degrees)  # .trk holds keys
 
+    refuse_batch_options(args)
     from trackcore import formats
     from trackcore.compress import compress_motion
 

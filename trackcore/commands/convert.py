@@ -1,23 +1,32 @@
 """`track convert`: between .bvh, .trk, .csv, .glb/.gltf (and to .usd*), chosen by extension."""
 
+from argparse import Namespace
+from functools import partial
 from pathlib import Path
 
+from trackcore import formats
+from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
 from trackcore.commands._common import (add_json, add_output, check_output, positive, print_json, read_motion,
                                         write_motion)
 from trackcore.errors import ParameterError
+from trackcore.library import Column
 from trackcore.formats.budget import TRACK_BYTES, check_fits
 from trackcore.sequence import Sequence, frame_count
 
 VERB = "convert"
 HELP = ("convert a motion file (.bvh, .trk, .csv, .glb, .gltf; written only: .usda, .usdc, .usd; by extension); "
         "--rate resamples it (every track keyed at every frame)")
-EXAMPLE = "track convert walk.bvh walk.trk   (or: track convert walk.bvh walk.usda --scale 0.01 --up z)"
+EXAMPLE = ("track convert walk.bvh walk.trk   (or: track convert walk.bvh walk.usda --scale 0.01 --up z; "
+           "a folder: track convert mocap/ converted/ --to .trk --scheduler tcp://10.0.0.5:8786)")
 MESH_FORMATS = (".glb", ".gltf", ".usd", ".usda", ".usdc")
 
 
 def add_arguments(parser):
-    parser.add_argument("input", help="a .bvh, .trk, .glb or .gltf file")
-    add_output(parser, help="a .bvh, .trk, .csv, .glb, .gltf, .usda, .usdc or .usd file")
+    parser.add_argument("input", help="a .bvh, .trk, .glb or .gltf file, or a folder of .bvh and .trk files")
+    add_output(parser, help="a .bvh, .trk, .csv, .glb, .gltf, .usda, .usdc or .usd file, or a folder")
+    parser.add_argument("--to", metavar=".EXT",
+                        help="a folder: the outputs' format by extension (.trk, .bvh, .csv, .glb...; "
+                             "default: each file's own)")
     parser.add_argument("--rate", type=positive, metavar="HZ",
                         help="resample at this rate in Hz, whatever the output (and sample glTF rotations at it); "
                              "default: the nominal rate, and a .trk keeps its keys")
@@ -30,7 +39,13 @@ def add_arguments(parser):
     parser.add_argument("--up", choices=("y", "z"), default="y",
                         help="the written file's up axis: z turns the world as Blender does, (x, y, z) -> "
                              "(x, -z, y) (default y; glTF is always Y up)")
+    add_batch_options(parser)
     add_json(parser)
+
+
+COLUMNS = (Column("frames", 8, lambda f: f["frames"], lambda done: sum(f["frames"] for f in done)),
+           Column("rate Hz", 8, lambda f: "-" if f["rate_hz"] is None else f"{f['rate_hz']:.4g}"),
+           Column("keys", 10, lambda f: f["keys"], lambda done: sum(f["keys"] for f in done)))
 
 
 def bound_mesh(hierarchy, mesh):
@@ -53,27 +68,44 @@ def resample(sequence, rate):
                                 sequence.sample(times, names, derivative=True), rate=rate, meta=sequence.meta)
 
 
-def run(args):
+def convert_file(source, target, scale=1.0, up="y", rate=None, mesh=None, precision=None):
+    """Convert one file as `track convert` does (options as its flags); the figures: frames, rate_hz, keys."""
     from trackcore.reorient import reoriented
 
-    inputs = [args.input] + ([args.mesh] if args.mesh and args.mesh != "capsule" else [])
-    check_output(args.output, inputs, args.in_place)
-    if args.mesh and Path(args.output).suffix.lower() not in MESH_FORMATS:
+    if mesh and Path(target).suffix.lower() not in MESH_FORMATS:
         raise ParameterError(f"--mesh goes with glTF or USD output ({', '.join(MESH_FORMATS)})")
-    motion = read_motion(args.input, args.scale)
-    motion = reoriented(motion, args.up, 1.0 if args.input.lower().endswith(".bvh") else args.scale)
+    motion = read_motion(source, scale)
+    motion = reoriented(motion, up, 1.0 if str(source).lower().endswith(".bvh") else scale)
     options = {}
-    if args.rate:
+    if rate:
         meta = {k: v for k, v in motion.meta.items() if k != "frame_time"}
-        motion = motion.replace(sequence=resample(motion.sequence, args.rate), meta=meta)
-        if not args.output.lower().endswith(".trk"):
-            options["rate"] = args.rate
-    if args.mesh:
-        options["skin"] = bound_mesh(motion.hierarchy, args.mesh)
-    write_motion(args, motion, **options)
+        motion = motion.replace(sequence=resample(motion.sequence, rate), meta=meta)
+        if not str(target).lower().endswith(".trk"):
+            options["rate"] = rate
+    if mesh:
+        options["skin"] = bound_mesh(motion.hierarchy, mesh)
+    write_motion(Namespace(output=str(target), precision=precision), motion, **options)
     sequence = motion.sequence
-    summary = {"input": args.input, "output": args.output, "frames": int(sequence.frame_times().size),
-               "rate_hz": sequence.rate, "keys": sequence.key_count()}
+    return {"frames": int(sequence.frame_times().size), "rate_hz": sequence.rate, "keys": sequence.key_count()}
+
+
+def run(args):
+    options = {"scale": args.scale, "up": args.up, "rate": args.rate, "mesh": args.mesh, "precision": args.precision}
+    if Path(args.input).is_dir():
+        if args.in_place:
+            raise ParameterError("--in-place applies to one file, not a folder")
+        suffix = None if args.to is None else args.to if args.to.startswith(".") else f".{args.to}"
+        if suffix is not None and not hasattr(formats.format_for(f"output{suffix}"), "write"):
+            raise ParameterError(f"--to {args.to}: files of that kind can be read, not written")
+        if args.mesh and (suffix or "").lower() not in MESH_FORMATS:
+            raise ParameterError(f"--mesh goes with glTF or USD output: --to one of {', '.join(MESH_FORMATS)}")
+        return run_folder(args, partial(convert_file, **options), suffix, COLUMNS)
+    refuse_batch_options(args)
+    if args.to is not None:
+        raise ParameterError("--to applies to a folder: one file's output names its format")
+    check_output(args.output, [args.input] + ([args.mesh] if args.mesh and args.mesh != "capsule" else []),
+                 args.in_place)
+    summary = {"input": args.input, "output": args.output, **convert_file(args.input, args.output, **options)}
     if args.json:
         print_json(summary)
     else:
