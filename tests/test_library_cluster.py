@@ -21,7 +21,9 @@ except ImportError:  # the cluster extra; under CI its absence is a failure
 
 FILES = ["walk01_zxy.bvh", "simple_2joint.bvh", "sinusoidal_4joint.bvh", "bvhio_example.bvh", "cmu_rest_1frame.bvh",
          "cmu_mixed_line_endings.bvh", "zero_frames.bvh"]
-VERBS = {"compress": ["--tolerance", "1%"], "convert": ["--to", ".trk"]}
+FEET = "LeftFoot,RightFoot,LeftFoot.end,RightFoot.end"
+VERBS = {"compress": ["--tolerance", "1%"], "convert": ["--to", ".trk"],
+         "correct": ["--floor", "0.5", "--effectors", FEET]}
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +73,9 @@ def test_a_cluster_writes_what_local_processes_write(library, cluster, tmp_path,
     assert per_file(local_report, local) == per_file(remote_report, remote)
     assert remote_report["count"] == len(FILES) + 1
     failed = {os.path.basename(k) for k, v in per_file(remote_report, remote).items() if v["status"] != "ok"}
-    assert failed == {"broken.bvh"}
+    # correct needs the feet: only walk01_zxy and bvhio_example name all four; a missing one fails that file alone
+    assert failed == ({"broken.bvh"} if verb != "correct" else {"broken.bvh", *FILES} - {"walk01_zxy.bvh",
+                                                                                          "bvhio_example.bvh"})
     statuses = {os.path.basename(k): v["status"] for k, v in per_file(remote_report, remote).items()}
     assert outputs(local) == outputs(remote) and len(outputs(remote)) == sum(s == "ok" for s in statuses.values())
 
@@ -91,26 +95,33 @@ def test_resume_runs_only_what_is_not_done(library, cluster, tmp_path, capsys):
     assert outputs(out) == written
 
 
-def test_a_lost_workers_files_run_again_on_another(library, tmp_path):
+def test_a_lost_workers_files_run_again_on_another(library, bvh_dir, tmp_path):
     from trackcore.commands.compress import compress_file
     from trackcore.library import run_library
 
+    many = tmp_path / "library"  # enough work that a worker still holds files when the first one is done
+    for k in range(6):
+        (many / f"copy{k}").mkdir(parents=True)
+        (many / f"copy{k}" / "cmu.bvh").write_bytes((bvh_dir / "cmu_mixed_line_endings.bvh").read_bytes())
+    for path in library.rglob("*.bvh"):
+        (many / path.relative_to(library)).parent.mkdir(parents=True, exist_ok=True)
+        (many / path.relative_to(library)).write_bytes(path.read_bytes())
     job = partial(compress_file, bound=partial(resolve_tolerance, spec="1%", metric="position"))
-    expected = {r.input: r.status for r in run_library(job, library, tmp_path / "local", ".trk", jobs=1)}
+    expected = {r.input: (r.status, r.error) for r in run_library(job, many, tmp_path / "local", ".trk", jobs=1)}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
             Client(cluster, set_as_default=False) as client:
         client.wait_for_workers(2)
         pids = client.run(os.getpid)
         killed = []
 
-        def kill_the_busiest_worker(done, total, result):
-            if not killed:
-                busiest = max(client.processing().items(), key=lambda item: len(item[1]))
-                killed.append(busiest)
-                os.kill(pids[busiest[0]], signal.SIGKILL)
+        def kill_a_busy_worker(done, total, result):
+            busy = [(worker, held) for worker, held in client.processing().items() if held]
+            if not killed and busy:
+                killed.append(max(busy, key=lambda item: len(item[1])))
+                os.kill(pids[killed[0][0]], signal.SIGKILL)
 
-        results = run_library(job, library, tmp_path / "remote", ".trk", scheduler=cluster.scheduler_address,
-                              progress=kill_the_busiest_worker)
-    assert killed and killed[0][1], "the killed worker held files still to run"
-    assert {r.input: r.status for r in results} == expected
+        results = run_library(job, many, tmp_path / "remote", ".trk", scheduler=cluster.scheduler_address,
+                              progress=kill_a_busy_worker)
+    assert killed, "a worker was killed while it held files still to run"
+    assert {r.input: (r.status, r.error) for r in results} == expected
     assert outputs(tmp_path / "local") == outputs(tmp_path / "remote")

@@ -1,6 +1,10 @@
 """`track correct`: Coach-Trainee correction of a motion against half-space constraints."""
 
+from argparse import Namespace
+
+from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
 from trackcore.commands._common import add_output, check_output, print_json, write_motion
+from trackcore.library import Column
 
 VERB = "correct"
 HELP = ("correct a motion so chosen end effectors respect half-space constraints (a floor, planes, "
@@ -11,8 +15,8 @@ EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 2 --look
 
 
 def add_arguments(parser):
-    parser.add_argument("input", help="the motion to correct (.bvh, .trk)")
-    add_output(parser, help="where to write the corrected motion (any motion format)")
+    parser.add_argument("input", help="the motion to correct (.bvh, .trk), or a folder of them")
+    add_output(parser, help="where to write the corrected motion (any motion format), or a folder")
     parser.add_argument("--floor", type=float, action="append", default=[], metavar="Y",
                         help="keep the effectors above the floor y = Y (file units)")
     parser.add_argument("--plane", action="append", default=[], metavar="PX,PY,PZ,NX,NY,NZ",
@@ -37,7 +41,15 @@ def add_arguments(parser):
                              "(default 0.25; the coach's own motion is never limited)")
     parser.add_argument("--plots", default=None, metavar="DIR",
                         help="write coach/trainee track plots and foot paths (PNG) into DIR")
+    add_batch_options(parser)
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+COLUMNS = (Column("violating before", 16, lambda f: f["before"]["violating_frames"],
+                  lambda done: sum(f["before"]["violating_frames"] for f in done)),
+           Column("violating after", 15, lambda f: f["after"]["violating_frames"],
+                  lambda done: sum(f["after"]["violating_frames"] for f in done)),
+           Column("deepest after", 13, lambda f: f"{f['after']['deepest_penetration_units']:.4g}"))
 
 
 def _numbers(text, option, counts):
@@ -81,16 +93,40 @@ def _names(text):
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
-def run(args):
-    import math
-
+def _correct(source, target, constraints, effectors, chains, precision, options):
+    """Correct one file and write the trainee's motion: (the motion read, the Correction, its figures)."""
     from trackcore import formats
     from trackcore.correct import coach_trainee
-    from trackcore.errors import ParameterError
     from trackcore.formats.budget import NODE_BYTES, TRACK_BYTES, check_fits
     from trackcore.sequence import frame_count
 
-    check_output(args.output, [args.input], args.in_place)
+    motion = formats.read(source)
+    if options["rate"] is not None:  # refused before the work, saying how big
+        h = motion.hierarchy
+        check_fits(frame_count(motion.sequence.duration, options["rate"], "--rate"),
+                   TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes), f"--rate {options['rate']:g}")
+    correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, effectors, chains, **options)
+    write_motion(Namespace(output=str(target), precision=precision), motion.replace(sequence=correction.sequence))
+    figures = {"frames": int(correction.times.size), "units": motion.hierarchy.units,
+               "lookahead_s": options["lookahead"], "effectors": correction.effectors, "chains": correction.chains,
+               "constraints": [c.describe() for c in constraints], **correction.summary()}
+    return motion, correction, figures
+
+
+def correct_file(source, target, constraints, effectors, chains=None, precision=None, **options):
+    """One file of a folder, corrected as `track correct` does (``options``: rate, lookahead, max_step); its figures."""
+    return _correct(source, target, constraints, effectors, chains, precision, options)[2]
+
+
+def run(args):
+    import math
+    from functools import partial
+    from pathlib import Path
+
+    from trackcore.errors import ParameterError
+
+    if not Path(args.input).is_dir():
+        check_output(args.output, [args.input], args.in_place)
     constraints = constraints_from(args)
     if args.rate is not None and not args.rate > 0:
         raise ParameterError(f"--rate must be positive, not {args.rate:g}")
@@ -98,20 +134,19 @@ def run(args):
         raise ParameterError(f"--max-step must be positive, not {args.max_step:g}")
     if not (args.lookahead >= 0 and math.isfinite(args.lookahead)):
         raise ParameterError(f"--lookahead must be a number of seconds >= 0, not {args.lookahead:g}")
+    options = {"rate": args.rate, "lookahead": args.lookahead, "max_step": args.max_step}
+    chains = None if args.chains is None else _names(args.chains)
+    if Path(args.input).is_dir():
+        if args.in_place or args.plots:
+            raise ParameterError("--in-place and --plots apply to one file, not a folder")
+        job = partial(correct_file, constraints=constraints, effectors=_names(args.effectors), chains=chains,
+                      precision=args.precision, **options)
+        return run_folder(args, job, None, COLUMNS)
+    refuse_batch_options(args)
     plots = _plots_folder(args.plots) if args.plots else None
-    motion = formats.read(args.input)
-    if args.rate is not None:
-        h = motion.hierarchy
-        check_fits(frame_count(motion.sequence.duration, args.rate, "--rate"),
-                   TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes), f"--rate {args.rate:g}")
-    correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, _names(args.effectors),
-                               None if args.chains is None else _names(args.chains), rate=args.rate,
-                               lookahead=args.lookahead, max_step=args.max_step)
-    write_motion(args, motion.replace(sequence=correction.sequence))
-    figures = {"input": args.input, "output": args.output, "frames": int(correction.times.size),
-               "units": motion.hierarchy.units, "lookahead_s": args.lookahead, "effectors": correction.effectors,
-               "chains": correction.chains,
-               "constraints": [c.describe() for c in constraints], **correction.summary()}
+    motion, correction, figures = _correct(args.input, args.output, constraints, _names(args.effectors), chains,
+                                           args.precision, options)
+    figures = {"input": args.input, "output": args.output, **figures}
     if plots:
         figures["plots"] = _plots(correction, motion.hierarchy, plots)
     if args.json:
