@@ -9,43 +9,19 @@ from hypothesis import strategies as st
 
 from trackcore_generators import walking_model as model
 from trackcore_generators.walking import Walking
+from trackcore_generators.walking_measure import FEET, slip_per_support, supports
 from trackcore import cli
 from trackcore.errors import ParameterError
 from trackcore.kinematics import forward, positions
 from trackcore.sequence import record
 
 RATE = 100.0
-FEET = ("r_heel", "r_toe_tip", "l_heel", "l_toe_tip")
 
 
 def walk(figure, duration, **params):
     generator = Walking(figure, **params)
     times, values = record(generator, duration, RATE).frames()
     return generator, times, values
-
-
-def supports(figure, values, side="r"):
-    """Frames [start, end) of each support phase of one foot: its heel or toe tip on the floor."""
-    feet = positions(figure, values, [f"{side}_heel", f"{side}_toe_tip"])
-    down = feet[:, :, 1].min(axis=1) < 1e-3
-    starts = np.flatnonzero(down[1:] & ~down[:-1]) + 1
-    ends = np.flatnonzero(~down[1:] & down[:-1]) + 1
-    return [(s, ends[ends > s][0]) for s in starts if np.any(ends > s)], feet
-
-
-def slip_per_support(figure, values, side):
-    """For each complete support phase, how far the heel and the toe tip slid while on the floor (m)."""
-    phases, feet = supports(figure, values, side)
-    slips = []
-    for start, end in phases:
-        worst = 0.0
-        for k in range(2):
-            down = feet[start:end, k, 1] < 1e-3
-            if down.any():
-                points = feet[start:end, k][down][:, [0, 2]]
-                worst = max(worst, float(np.linalg.norm(points - points[0], axis=1).max()))
-        slips.append(worst)
-    return slips
 
 
 @pytest.fixture(scope="module")

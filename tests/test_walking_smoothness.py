@@ -11,6 +11,7 @@ import pytest
 
 from trackcore_generators import walking_model as model
 from trackcore_generators.walking import Walking
+from trackcore_generators.walking_measure import largest_velocity_jump
 from trackcore.sequence import record
 
 RATES = (100.0, 200.0, 400.0)
@@ -24,12 +25,6 @@ def _walk(figure, rv, feet, rate):
     duration = 1.2 * model.timing(rv).cycle  # every phase event of both legs at least once
     times, values = record(Walking(figure, rv=rv, feet=feet), duration, rate).frames()
     return times, values
-
-
-def largest_velocity_jump(times, values):
-    """The largest change of any joint's sampled velocity between two frames (rad/s, m/s)."""
-    velocities = np.gradient(values, times, axis=0)
-    return float(np.abs(np.diff(velocities, axis=0)).max())
 
 
 def largest_frame_change(values):
