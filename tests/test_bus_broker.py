@@ -148,6 +148,9 @@ def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, 
                         "[queues]\nbroker_hwm = 500\n")
     bus = processes.start("bus", "--json", env={"TRACK_BUS_CONFIG": str(settings)})
     json_line(bus)
+    count, dofs = 3000, 180
+    fast = [Subscriber(["frame/walker"], bus_config) for _ in range(2)]
+    subscribed(fast, synthetic_skeleton("walker", dofs), bus_config)
     context = zmq.Context.instance()
     slow = context.socket(zmq.SUB)
     slow.setsockopt(zmq.RCVHWM, 10)
@@ -155,8 +158,6 @@ def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, 
     slow.setsockopt(zmq.LINGER, 0)
     slow.setsockopt(zmq.SUBSCRIBE, b"frame/")
     slow.connect(bus_config.sub)
-    count, dofs = 3000, 180
-    fast = [Subscriber(["frame/walker"], bus_config) for _ in range(2)]
     publisher = subprocess.Popen([sys.executable, str(ROOT / "tests" / "bus_helpers.py"), "walker",
                                   str(count), "1000", str(dofs)], stdout=subprocess.PIPE, cwd=ROOT)
     try:
@@ -183,6 +184,20 @@ def test_a_slow_subscriber_slows_neither_the_publisher_nor_the_others(tmp_path, 
         for subscriber in fast:
             subscriber.close()
         slow.close()
+
+
+def subscribed(subscribers, skeleton, config, timeout=20):
+    """Return once the broker forwards ``skeleton``'s topic to every one of ``subscribers``: their
+    frame subscriptions, made with it, are then in place too (the publisher, started next, waits
+    for a subscriber of its frames, which the slow one alone would satisfy)."""
+    figure, heard = skeleton["figure"], set()
+    with Publisher("probe", config) as probe:
+        def everyone():
+            probe.send(f"skeleton/{figure}", skeleton)
+            heard.update(i for i, s in enumerate(subscribers) if any(m.kind == "skeleton" for m in s.messages(0.05)))
+            return len(heard) == len(subscribers)
+
+        assert wait_until(everyone, timeout), f"{len(heard)} of {len(subscribers)} subscribers heard the broker"
 
 
 def test_binding_off_loopback_without_keys_is_refused_in_one_line(processes):
