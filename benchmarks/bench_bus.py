@@ -9,6 +9,13 @@ Frames carry 60 joints (180 float64 DOFs). Targets (issue 6): latency p99 within
 the baseline's, throughput at least 50 % of the baseline's, at 1 kHz no frame lost and the
 broker under 35 % of one core, a late subscriber holding the skeleton within 2 ms, and
 the deformer keeping up with 100 Hz frames for a 10,000-vertex mesh.
+
+The bars are wall-clock figures, so on a machine whose load exceeds its cores they measure the
+scheduler as much as the bus. The report therefore gives the load average before and after, and
+beside the wall-clock figures what the load does not change: the CPU time the whole pipeline
+spends per frame (trackcore against the baseline) and the deformer's CPU time per mesh (it keeps
+up at 100 Hz on one core of its own if that is under 10 ms). A bar missed under load is still
+reported missed (exit status 1), with that said beside it.
 """
 
 import argparse
@@ -193,7 +200,7 @@ def run(kind, rate, seconds, subscribers):
     broker_cpu = cpu_seconds(broker.pid) - cpu_before
     outcome = [results.get(timeout=60) for _ in readers]
     everything = broker_cpu + spent.get(timeout=60) + sum(r["cpu"] for r in outcome)
-    cpu = {"broker": broker_cpu / elapsed, "all": everything / elapsed}
+    cpu = {"broker": broker_cpu / elapsed, "all": everything / elapsed, "seconds": everything}
     for reader in readers:
         reader.join()
     broker.terminate()
@@ -242,7 +249,7 @@ def late_join(samples=20):
 def deformer_rate(seconds):
     """A `track deform` process on a 60-bone figure with a 10,080-vertex capsule skin, fed at 100 Hz.
 
-    Returns (frames sent, meshes received, deformer CPU share, vertices).
+    Returns (frames sent, meshes received, deformer CPU share, deformer CPU seconds, vertices).
     """
     import subprocess
 
@@ -275,12 +282,13 @@ def deformer_rate(seconds):
                                                              poses[sent % 100]))
             sent += 1
         received += sum(1 for m in viewer.messages(0.5) if m.kind == "mesh")
-        cpu = (cpu_seconds(deformer.pid) - cpu_before) / (time.monotonic() - start)
+        spent = cpu_seconds(deformer.pid) - cpu_before
+        cpu = spent / (time.monotonic() - start)
     deformer.terminate()
     deformer.wait()
     broker.terminate()
     broker.join()
-    return sent, received, cpu, vertices
+    return sent, received, cpu, spent, vertices
 
 
 def measure(kind, seconds):
@@ -288,8 +296,9 @@ def measure(kind, seconds):
     figures = {}
     outcome, _ = run(kind, 120, seconds, 3)
     figures["p99_ms_120hz"] = latency_p99(outcome)
-    outcome, _ = run(kind, 0, seconds / 2, 1)
+    outcome, cpu = run(kind, 0, seconds / 2, 1)
     figures["frames_per_s"] = throughput(outcome)
+    figures["cpu_us_per_frame"] = cpu["seconds"] / len(outcome[0]["numbers"]) * 1e6
     outcome, cpu = run(kind, 1000, seconds, 3)
     expected = max(max(n for _, n in r["numbers"]) for r in outcome) + 1
     figures["1khz_missing"] = sum(expected - len(r["numbers"]) for r in outcome)
@@ -307,6 +316,8 @@ def main():
                         help="rounds of bare and trackcore runs, interleaved; medians are reported (default 5)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args()
+    cores = len(os.sched_getaffinity(0))
+    load_before = os.getloadavg()[0]
     rounds = {"bare": [], "trackcore": []}
     for _ in range(args.rounds):
         for kind in rounds:
@@ -317,13 +328,17 @@ def main():
             values = [r[key] for r in results]
             report[f"{kind}_{key}"] = max(values) if key.endswith(("missing", "gaps")) else float(np.median(values))
     joins = late_join()
-    sent, meshes, deform_cpu, vertices = deformer_rate(args.seconds)
-    report.update(deform_frames=sent, deform_meshes=meshes, deform_cpu=deform_cpu, deform_vertices=vertices)
+    sent, meshes, deform_cpu, deform_seconds, vertices = deformer_rate(args.seconds)
+    report.update(deform_frames=sent, deform_meshes=meshes, deform_cpu=deform_cpu, deform_vertices=vertices,
+                  deform_cpu_ms_per_mesh=deform_seconds / max(meshes, 1) * 1000)
+    report.update(cores=cores, load_before=load_before, load_after=os.getloadavg()[0])
+    loaded = max(report["load_before"], report["load_after"]) > cores
     report["late_join_ms_median"] = float(np.median(joins))
     report["late_join_ms_p90"] = float(np.percentile(joins, 90))
     report["late_join_ms_max"] = float(max(joins))
     report["latency_p99_ratio"] = report["trackcore_p99_ms_120hz"] / report["bare_p99_ms_120hz"]
     report["throughput_ratio"] = report["trackcore_frames_per_s"] / report["bare_frames_per_s"]
+    report["cpu_per_frame_ratio"] = report["trackcore_cpu_us_per_frame"] / report["bare_cpu_us_per_frame"]
     met = {
         "latency": report["latency_p99_ratio"] <= 1.5,
         "throughput": report["throughput_ratio"] >= 0.5,
@@ -332,14 +347,18 @@ def main():
         "deformer": meshes >= 0.9 * sent,
     }
     report["bars_met"] = met
+    report["loaded"] = loaded
     if args.json:
         print(json.dumps(report))
         return all(met.values())
-    print(f"medians of {args.rounds} interleaved rounds ({args.seconds:g} s runs); losses are the worst round")
+    print(f"medians of {args.rounds} interleaved rounds ({args.seconds:g} s runs); losses are the worst round; "
+          f"load average {report['load_before']:.1f} before, {report['load_after']:.1f} after, on {cores} cores")
     print(f"latency p99 at 120 Hz, 3 subscribers: {report['trackcore_p99_ms_120hz']:.3f} ms vs bare "
           f"{report['bare_p99_ms_120hz']:.3f} ms -> ratio {report['latency_p99_ratio']:.2f} (target <= 1.5)")
     print(f"throughput, 60-joint frames:          {report['trackcore_frames_per_s']:.0f}/s vs bare "
-          f"{report['bare_frames_per_s']:.0f}/s -> ratio {report['throughput_ratio']:.2f} (target >= 0.5)")
+          f"{report['bare_frames_per_s']:.0f}/s -> ratio {report['throughput_ratio']:.2f} (target >= 0.5); "
+          f"CPU per frame, all processes: {report['trackcore_cpu_us_per_frame']:.0f} us vs bare "
+          f"{report['bare_cpu_us_per_frame']:.0f} us -> ratio {report['cpu_per_frame_ratio']:.2f}")
     print(f"1 kHz, 3 subscribers:                 {report['trackcore_1khz_missing']} frames missing "
           f"({report['trackcore_1khz_seq_gaps']} seq gaps), broker {report['trackcore_1khz_broker_cpu']:.1%} "
           f"of a core, all 5 processes {report['trackcore_1khz_all_cpu']:.1%} (bare: "
@@ -349,9 +368,13 @@ def main():
           f"p90 {report['late_join_ms_p90']:.2f} ms, max {report['late_join_ms_max']:.2f} ms "
           f"over 20 joins (target <= 2 ms)")
     print(f"deformer, {vertices} vertices at 100 Hz:   {meshes} meshes for {sent} frames, "
-          f"{deform_cpu:.0%} of a core (target: keeps up, at least 90 % of the frames meshed)")
+          f"{deform_cpu:.0%} of a core, {report['deform_cpu_ms_per_mesh']:.1f} ms of CPU per mesh "
+          f"(target: keeps up, at least 90 % of the frames meshed; on a core of its own it does while under 10 ms)")
     missed = [name for name, ok in met.items() if not ok]
     print("all bars met" if not missed else f"bars missed: {', '.join(missed)}")
+    if loaded and missed:
+        print(f"the machine was loaded (load average above its {cores} cores): the wall-clock bars measure the "
+              "scheduler as much as the bus here; the CPU figures above do not depend on the load")
     return not missed
 
 
