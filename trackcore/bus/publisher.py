@@ -73,7 +73,7 @@ class Publisher:
         subscriptions that just arrived, so a frame sent right after a subscriber joined
         reaches it. A node that sends nothing for a while calls :meth:`beat`.
         """
-        while self._socket.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+        while security.readable(self._socket):
             subscription = self._socket.recv()
             wanted = subscription[1:]
             if subscription[:1] == b"\x00":

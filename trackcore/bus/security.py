@@ -128,6 +128,14 @@ def connect(socket, endpoint, keys):
         raise BusError(f"cannot connect to {endpoint}: {error}") from None
 
 
+_EVENTS, _POLLIN = int(zmq.EVENTS), int(zmq.POLLIN)  # plain ints: pyzmq's flag enums cost a microsecond a test
+
+
+def readable(socket):
+    """True if ``socket`` holds a message to read now (no system call; asked before every send)."""
+    return bool(socket.getsockopt(_EVENTS) & _POLLIN)
+
+
 _WATCHED = zmq.EVENT_HANDSHAKE_SUCCEEDED | zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL \
     | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_FAILED_AUTH
 
@@ -154,7 +162,7 @@ class Handshake:
 
     def pending(self):
         """True if the monitor holds events not read yet (cheap: no system call)."""
-        return bool(self.monitor.getsockopt(zmq.EVENTS) & zmq.POLLIN)
+        return readable(self.monitor)
 
     def check(self):
         """Read the monitor's events; return the handshakes that succeeded so far, or raise BusError."""
