@@ -119,6 +119,10 @@ class PostureIK(Generator):
         velocities = (self.theta - before) / dt if dt > 0 else np.zeros_like(self.theta)
         return self.theta.copy(), velocities
 
+    def targets(self):
+        """What the runner publishes with each frame: the target (a 4x4 world transform) by name."""
+        return {"target": self.target}
+
     def error(self):
         """The distance from the end node to the target, now."""
         pose = self.chain.pose(self.theta, *self.base)

@@ -141,3 +141,18 @@ def test_a_replayed_message_is_the_frame_under_its_envelope():
     for bad in (b"replay/a/b/../x\0" + _body(**GOOD_FRAME), b"replay/../frame/walker\0" + _body(**GOOD_FRAME)):
         with pytest.raises(wire.WireError):
             wire.decode(bad)
+
+
+def test_a_frame_carries_its_generator_s_targets_as_4x4_transforms_and_bad_ones_are_refused():
+    target = np.arange(16.0).reshape(4, 4)
+    fields = {**common(), **messages.frame("walker", "abc", 1, 0.01, [1.0, 2.0], targets={"target": target})}
+    message = wire.decode(wire.encode("frame/walker", fields))
+    assert np.frombuffer(message["targets"]["target"], "<f8").reshape(4, 4).tolist() == target.tolist()
+    nan = np.frombuffer(fields["targets"]["target"], "<f8").copy()
+    nan[5] = np.nan
+    for targets, reason in (({"target": b"\0" * 120}, "bad_length"), ({"target": nan.tobytes()}, "non_finite"),
+                            ({"a/b": bytes(128)}, "bad_field"), ({"target": [0.0] * 16}, "bad_field"),
+                            ({f"t{k}": bytes(128) for k in range(wire.MAX_TARGETS + 1)}, "bad_field")):
+        with pytest.raises(wire.WireError) as error:
+            wire.decode(b"frame/walker\0" + _body(**{**GOOD_FRAME, "targets": targets}))
+        assert error.value.reason == reason, targets

@@ -2,7 +2,8 @@
 
 A generator has a ``name``, a ``params`` :class:`~trackcore.params.Schema`, ``reset(hierarchy,
 **params)``, ``step(t, dt, inputs)`` returning values (or values and velocities) in ``dofs``
-order, and ``set(**params)`` for a change while it runs. Subclassing :class:`Generator` is
+order, and ``set(**params)`` for a change while it runs; optionally ``targets()``, the goals it
+reaches for (name -> 4x4 world transform, the IK target), which the runner publishes with each frame. Subclassing :class:`Generator` is
 optional: any class with those members registers through the ``trackcore_generators`` hook.
 """
 

@@ -12,10 +12,11 @@ def skeleton(figure, hierarchy, rate):
             "hierarchy": hierarchy.to_dict(), "rate": float(rate)}
 
 
-def frame(figure, layout_hash, n, t, values, velocities=None, keyed=None):
+def frame(figure, layout_hash, n, t, values, velocities=None, keyed=None, targets=None):
     """Fields of ``frame/<figure>``: one pose, values little-endian float64 in ``dofs`` order.
 
-    ``keyed`` (optional) flags, one per DOF, the DOFs whose track has a key at ``t``.
+    ``keyed`` (optional) flags, one per DOF, the DOFs whose track has a key at ``t``; ``targets``
+    (optional) maps names to 4x4 world transforms the generator reaches for (the IK target).
     """
     fields = {"figure": figure, "layout": layout_hash, "n": int(n), "t": float(t),
               "values": np.ascontiguousarray(values, dtype="<f8").tobytes()}
@@ -23,6 +24,9 @@ def frame(figure, layout_hash, n, t, values, velocities=None, keyed=None):
         fields["velocities"] = np.ascontiguousarray(velocities, dtype="<f8").tobytes()
     if keyed is not None:
         fields["keyed"] = np.asarray(keyed, dtype=np.uint8).tobytes()
+    if targets is not None:
+        fields["targets"] = {name: np.ascontiguousarray(np.reshape(m, (4, 4)), dtype="<f8").tobytes()
+                             for name, m in targets.items()}
     return fields
 
 

@@ -10,6 +10,7 @@ message (sent to one subscriber only) is the same frame under ``replay/<token>/`
 import functools
 import math
 import re
+import struct
 
 import msgpack
 
@@ -22,6 +23,7 @@ MAX_MESSAGE = 16 * 1024 * 1024
 TRANSPORT_LIMIT = 4 * MAX_MESSAGE
 MAX_TOPIC = 255
 MAX_NAME = 64
+MAX_TARGETS = 16  # the targets one frame may carry
 NAME_RULE = f"1 to {MAX_NAME} characters of A-Z a-z 0-9 _ - . starting with a letter, digit or _"
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 REPLAY = "replay"
@@ -52,7 +54,7 @@ _FIELDS = {
     "control": {"set": dict},
     "heartbeat": {"node": str, "pid": int, "uptime": _NUMBER, "state": str},
 }
-_OPTIONAL = {"frame": {"velocities": bytes, "keyed": bytes}, "heartbeat": {"stats": dict},
+_OPTIONAL = {"frame": {"velocities": bytes, "keyed": bytes, "targets": dict}, "heartbeat": {"stats": dict},
              "input": {"motion": list, "info": dict}}
 
 
@@ -209,6 +211,19 @@ def _check_topic(topic):
         raise WireError("bad_name", f"{name!r} in {topic!r} is not {NAME_RULE}")
 
 
+def _check_targets(targets):
+    """A frame's ``targets``: at most MAX_TARGETS names, each a 4x4 transform of finite float64 (128 bytes)."""
+    if len(targets) > MAX_TARGETS:
+        raise WireError("bad_field", f"frame.targets holds {len(targets)} targets (at most {MAX_TARGETS})")
+    for name, matrix in targets.items():
+        if not isinstance(name, str) or not valid_name(name) or type(matrix) is not bytes:
+            raise WireError("bad_field", f"frame.targets[{str(name)[:40]!r}]")
+        if len(matrix) != 128:
+            raise WireError("bad_length", f"frame.targets[{name!r}] is not 16 float64")
+        if not all(map(math.isfinite, struct.unpack("<16d", matrix))):
+            raise WireError("non_finite", f"frame.targets[{name!r}]")
+
+
 def _check_fields(kind, fields):
     get = fields.get
     for key, types in _CHECKS[kind]:
@@ -225,5 +240,7 @@ def _check_fields(kind, fields):
             raise WireError("bad_length", "values/velocities not float64 of one length")
         if not math.isfinite(fields["t"]):
             raise WireError("non_finite", f"frame time {fields['t']!r}")
+        if "targets" in fields:
+            _check_targets(fields["targets"])
     if kind == "mesh" and len(fields["vertices"]) % 12:
         raise WireError("bad_length", "vertices not float32 triples")

@@ -158,8 +158,9 @@ class Runner:
         if velocities is not None:
             rates = np.zeros_like(pose)
             rates[self.columns] = velocities
-        self.publisher.send(f"frame/{self.figure}",
-                            messages.frame(self.figure, self.skeleton["layout"], n, t, pose, rates))
+        targets = getattr(self.generator, "targets", None)
+        self.publisher.send(f"frame/{self.figure}", messages.frame(self.figure, self.skeleton["layout"], n, t, pose,
+                                                                   rates, targets=targets() if targets else None))
         self.pose = pose  # a DOF the generator no longer drives holds its last value
         self.publisher.beat("running", frame=n, refused=self.refused, late=self.late)
         if self.kept is not None:
