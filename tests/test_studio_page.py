@@ -10,7 +10,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -676,7 +675,7 @@ def spaceball_motion(tx):
     return b"D" + escape(struct.pack(">h6h", 16, tx, 0, 0, 0, 0, 0)) + b"\r"
 
 
-def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid):
+def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid, bvh_dir):
     from devices_helpers import emulators
     from trackcore.bus import Subscriber
 
@@ -704,15 +703,34 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         page.locator("#ik-send").click()
         studio.settled()
 
-        def hand():
-            drawn = page.evaluate("window.trackStudio.live('ik')")
-            return np.array(drawn["positions"][drawn["names"].index("r_hand")])
+        def drawn():  # the IK figure as the page last drew it: its right hand, its target (4x4), its frame number
+            shown = page.evaluate("window.trackStudio.live('ik')")
+            target = np.array(shown["targets"]["target"]).reshape(4, 4) if "target" in shown["targets"] else None
+            return np.array(shown["positions"][shown["names"].index("r_hand")]), target, shown["n"]
 
-        rest = hand()
+        def hand():
+            return drawn()[0]
+
+        def target():
+            return drawn()[1]
+
+        assert wait_until(lambda: target() is not None and np.allclose(target()[:3, 3], hand(), atol=1e-9), 10), \
+            "the new chain's target is not drawn on its end node"
+        rest, rest_target = hand(), target()
         device.write(spaceball_motion(4000))  # half deflection along +x
         assert wait_until(lambda: hand()[0] - rest[0] > 0.08, 10), "the IK hand did not follow the Spaceball"
+        following, moved, _ = drawn()  # the target drawn where the Spaceball took it: +x, unturned, ahead
+        assert moved[0, 3] - rest_target[0, 3] > 0.08 and np.allclose(moved[1:3, 3], rest_target[1:3, 3], atol=1e-9)
+        assert np.allclose(moved[:3, :3], rest_target[:3, :3], atol=1e-12) and moved[0, 3] >= following[0] - 1e-3
         device.write(spaceball_motion(0))
-        time.sleep(0.5)
+        last = {}
+
+        def target_still():  # the same target in two frames drawn one after the other: the Spaceball let go
+            _, now, n = drawn()
+            before, last["seen"] = last.get("seen"), (n, now)
+            return before is not None and before[0] != n and np.array_equal(before[1], now)
+
+        assert wait_until(target_still, 10), "the IK target still moves after the Spaceball let go"
         studio.page.locator("#key-pose").click()
         studio.wait("window.trackStudio.state().undo[0] === 'key pose of ik' && window.trackStudio.state().idle")
         keyed = page.evaluate("window.trackStudio.tracks()")
@@ -731,6 +749,7 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         goal = kinematics.positions(humanoid, pose[None], ["r_hip"])[0, 0]
         start = np.linalg.norm(hand() - goal)
         assert wait_until(lambda: np.linalg.norm(hand() - goal) < 0.5 * start, 10), "the IK did not go for the target"
+        np.testing.assert_allclose(target()[:3, 3], goal, atol=1e-6)  # the target drawn where it was placed
 
         with listening(studio, ["input/trackball"], config) as listener:
             box = page.get_by_test_id("view3d").bounding_box()
@@ -739,6 +758,16 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
             got = []
             assert receive_until(listener, got, lambda m: m.kind == "input", 10)
         assert all(m["device"] == "trackball" for m in got if m.kind == "input")
+
+        write(folder / "cmu.trk", short_motion(bvh_dir, 30))  # Record into a figure of other DOFs: said, not done
+        page.locator("body").press("Control+o")
+        page.locator("#file-path").fill("cmu.trk")
+        page.locator("#file-path").press("Enter")  # (the unsaved pose: the page asks, the test answers yes)
+        studio.wait("window.trackStudio.state().file === 'cmu.trk' && window.trackStudio.state().idle")
+        page.get_by_test_id("record").click()
+        studio.wait("/cannot record ik into studio/.test(document.getElementById('message').textContent)")
+        assert "Hips" in page.inner_text("#message") and "pelvis.tx" in page.inner_text("#message")
+        assert studio.state()["undo"] == [] and "Stop" not in page.inner_text("#record")
     finally:
         device.close()
 

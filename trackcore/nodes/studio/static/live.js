@@ -89,13 +89,10 @@ export class Live {
       this.app.pick("ik target", (node, floorPoint) => {
         const point = node ? this.app.worldOf(node) : floorPoint;
         if (!point) return true;
-        this.goal = point;
-        this.app.view.changed = true;
         this.control(this.ikNode.value, "ik", { goal: point });
         return false;
       }, () => place.classList.remove("active"));
     });
-    this.goal = null;
     this.app.view.markers = () => this.markers();
     const rows = [element("div", { class: "row" }), element("div", { class: "row" })];
     rows[0].append(element("b", {}, "IK"), this.ikNode, send, place);
@@ -109,10 +106,10 @@ export class Live {
     return this.chain || [];
   }
 
-  /** The IK target placed last (white) and the live IK figure's end node (cyan), which follows the target. */
+  /** The live IK figure's end node (cyan), which follows the target (drawn white with its axes, as the IK
+   * generator publishes it with each frame). */
   markers() {
     const out = [];
-    if (this.goal) out.push({ position: this.goal, color: [1, 1, 1] });
     const figure = this.app.view.live.get(this.ikNode.value), end = this.end.value || "r_hand";
     if (figure && figure.drawn && figure.node(end) >= 0) out.push({ position: figure.position(figure.node(end)), color: [0.3, 0.9, 1] });
     return out;

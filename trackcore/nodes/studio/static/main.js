@@ -490,12 +490,13 @@ window.trackStudio = {
     return track ? times.map((t) => evaluate(track, t, derivative)) : null;
   },
   worldPositions: () => (view.figure ? view.figure.model.names.map((_, i) => view.figure.position(i)) : null),
-  /** A live figure of the bus as last drawn: {names, positions, n} (null until it has been drawn). */
+  /** A live figure of the bus as last drawn: {names, positions, n, targets: {name: 4x4 row-major}} (null until
+   * it has been drawn). */
   live: (name) => {
     const figure = view.live.get(name);
     if (!figure || !figure.drawn) return null;
     return { names: [...figure.model.names], positions: figure.model.names.map((_, i) => figure.position(i)),
-      n: figure.frame ? figure.frame.n : null };
+      n: figure.frame ? figure.frame.n : null, targets: Object.fromEntries([...figure.targets].map(([k, m]) => [k, [...m]])) };
   },
   stats,
 };

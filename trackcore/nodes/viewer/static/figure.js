@@ -55,6 +55,11 @@ class History {
   }
 }
 
+/** A frame's `targets` (name -> 16 float64, a 4x4 world transform row by row) as a Map. */
+function targetsOf(targets) {
+  return new Map(Object.entries(targets || {}).map(([name, bin]) => [name, float64s(bin)]));
+}
+
 export class Figure {
   /** From the fields of a `skeleton/<figure>` message. */
   constructor(skeleton) {
@@ -96,6 +101,7 @@ export class Figure {
     this.received = 0;
     this.drawn = 0;
     this.skin = null;
+    this.targets = new Map();  // the goals its generator reaches for, as drawn: name -> 4x4 row-major
   }
 
   /** The largest extent of the figure in its current pose (its scale for drawing). */
@@ -122,7 +128,7 @@ export class Figure {
     this.history.push(fields.t, values, slopes, fields.keyed || null);
     this.lastN = fields.n;
     this.received++;
-    this.frame = { n: fields.n, t: fields.t, stamp: fields.stamp, values };
+    this.frame = { n: fields.n, t: fields.t, stamp: fields.stamp, values, targets: targetsOf(fields.targets) };
     this.pending = true;
     return true;
   }
@@ -139,6 +145,7 @@ export class Figure {
   update() {
     if (!this.pending) return false;
     this.values = this.frame.values;
+    this.targets = this.frame.targets;
     pose(this.model, this.values, this.world);
     this.pending = false;
     this.drawn++;

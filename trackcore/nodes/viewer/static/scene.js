@@ -6,7 +6,7 @@ import { INSTANCE } from "./renderer.js";
 
 const PALETTE = [[0.78, 0.82, 0.88], [0.95, 0.75, 0.55], [0.62, 0.86, 0.68], [0.85, 0.68, 0.9]];
 const JOINT = [0.98, 0.72, 0.25], FOOT = [1.0, 0.42, 0.2], EFFECTOR = [0.35, 0.8, 0.85], SKIN = [0.76, 0.66, 0.6];
-const HIGHLIGHT = [0.55, 1.0, 0.45];
+const HIGHLIGHT = [0.55, 1.0, 0.45], TARGET = [1, 1, 1];
 const NONE = new Set();
 const WORLD = fromRigid([1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0]);
 
@@ -64,8 +64,24 @@ function axes(figure, lines) {
   }
 }
 
+/** Each of a figure's targets (the IK target): a white marker with its three axes. */
+function targets(figure, joints, lines) {
+  const length = 0.08 * figure.size;
+  for (const m of figure.targets.values()) {
+    const p = [m[3], m[7], m[11]];
+    joints.push(new Float32Array([...p, 0, 0, 0, 0.018 * figure.size, ...TARGET]));
+    for (let k = 0; k < 3; k++) {
+      const color = [0, 0, 0];
+      color[k] = 1;
+      lines.push(new Float32Array([...p, ...color, p[0] + length * m[k], p[1] + length * m[4 + k],
+        p[2] + length * m[8 + k], ...color]));
+    }
+  }
+}
+
 /** The scene of `figures` (posed), the floor grid under `centre`; `show` = {skeleton, mesh}.
- * A figure's `highlight` (a Set of node indices) draws those joints larger and in green; `extra` adds
+ * A figure's `highlight` (a Set of node indices) draws those joints larger and in green, its `targets` (the
+ * goals its generator publishes, the IK target) as white markers with their axes; `extra` adds
  * instance arrays of `joints` and `lines` (the studio's constraints and targets). */
 export function buildScene(figures, centre, show, extra = { joints: [], lines: [] }) {
   const joints = [...extra.joints], bones = [], meshes = [], lines = [...extra.lines];
@@ -73,6 +89,7 @@ export function buildScene(figures, centre, show, extra = { joints: [], lines: [
   for (const figure of figures.values()) {
     if (show.skeleton) skeleton(figure, joints, bones);
     axes(figure, lines);
+    targets(figure, joints, lines);
     for (const part of figure.rigid) {
       meshes.push({ mesh: part.mesh, model: fromRigid(figure.world, 12 * part.node), color: figure.color });
     }
