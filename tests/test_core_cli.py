@@ -109,6 +109,34 @@ def test_user_errors_print_one_line_and_exit_2(bvh_dir, args, message):
     assert "Traceback" not in done.stderr
 
 
+def _limited_memory():
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))  # a missed check fails fast, not the machine
+
+
+def test_every_sampling_too_big_for_memory_is_refused_saying_how_big(bvh_dir, tmp_path):
+    """Each verb that samples at a rate the user gives refuses, before allocating, a rate whose frames would
+    not fit in memory, saying how many frames and how big (processes with their address space limited, so a
+    missed check is a MemoryError, whose message says nothing of the size)."""
+    walk = str(bvh_dir / "walk01_zxy.bvh")
+    cases = [["positions", walk, "--rate", "1e9"], ["convert", walk, "o.trk", "--rate", "1e9"],
+             ["convert", walk, "o.csv", "--rate", "1e12"], ["diff", walk, walk, "--rate", "1e9"],
+             ["correct", walk, "o.trk", "--floor", "0", "--effectors", "LeftFoot", "--rate", "1e9"],
+             ["render", walk, "--out", "o.mp4", "--fps", "1e7"], ["render", walk, "--out", "o.mp4", "--fps", "1e300"],
+             ["walk", "o.trk", "--rate", "1e9"], ["walk", "o.trk", "--duration", "1e12"],
+             ["sample", "walking", "o.trk", "--rate", "1e9"], ["demo", "--out", "d", "--rate", "1e9"]]
+    started = [(argv, subprocess.Popen([sys.executable, "-m", "trackcore.cli", *argv], cwd=tmp_path, text=True,
+                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_limited_memory))
+               for argv in cases]
+    for argv, process in started:
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == 2 and err.count("\n") == 1, (argv, err)
+        assert re.search(r"track: error: .*: [\d,.e+]+ frames would take about [\d.e+]+ [KMGTP]i?B of memory", err), \
+            (argv, err)
+    assert not list(tmp_path.iterdir())
+
+
 def test_demo_writes_the_reach_and_wave(tmp_path):
     done = subprocess.run([sys.executable, "-m", "trackcore.cli", "demo", "--out", str(tmp_path / "d")],
                           capture_output=True, text=True, timeout=300)
@@ -186,6 +214,20 @@ def _writing_verbs(source, other, output):
     }
 
 
+# Verbs writing something else than a motion (or a motion from another input): the output's suffix, and
+# whether the verb offers --in-place.
+OTHER_OUTPUTS = {
+    "convert to glTF": (["convert", "{source}", "{output}"], ".glb", True),
+    "convert to USD": (["convert", "{source}", "{output}"], ".usda", True),
+    "convert --mesh": (["convert", "{bvh}", "{output}", "--mesh", "{source}"], ".glb", True),
+    "render": (["render", "{source}", "--out", "{output}"], ".png", False),
+    "render --mesh": (["render", "{bvh}", "--out", "{output}", "--mesh", "{source}"], ".png", False),
+    "plot": (["plot", "{source}", "--out", "{output}"], ".png", False),
+    "walk --params": (["walk", "{output}", "--duration", "0.2", "--params", "{source}"], ".trk", True),
+    "sample --params": (["sample", "walking", "{output}", "--duration", "0.2", "--params", "{source}"], ".trk", True),
+}
+
+
 @pytest.mark.parametrize("spelling", ["relative", "symlink", "hardlink"])
 @pytest.mark.parametrize("verb", sorted(_writing_verbs("", "", "")))
 def test_no_writing_verb_replaces_its_input(bvh_dir, tmp_path, monkeypatch, capsys, verb, spelling):
@@ -203,6 +245,32 @@ def test_no_writing_verb_replaces_its_input(bvh_dir, tmp_path, monkeypatch, caps
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("track: error: ") and "--in-place" in err[0]
     assert (tmp_path / "a.trk").read_bytes() == before
+
+
+@pytest.mark.parametrize("spelling", ["symlink", "hardlink"])
+@pytest.mark.parametrize("case", sorted(OTHER_OUTPUTS))
+def test_no_output_of_another_kind_replaces_an_input_through_a_link(bvh_dir, tmp_path, capsys, case, spelling):
+    """An output named like a picture, a glTF or a USD file that is a link to an input (a motion, a mesh,
+    a parameters file) is refused too, and the input keeps its bytes."""
+    argv, suffix, offers_in_place = OTHER_OUTPUTS[case]
+    source = {"convert --mesh": "mesh.obj", "render --mesh": "mesh.obj", "walk --params": "params.toml",
+              "sample --params": "params.toml"}.get(case, "a.trk")
+    if source == "a.trk":
+        native.write(tmp_path / source, bvh.read(bvh_dir / "simple_2joint.bvh"))
+    else:
+        (tmp_path / source).write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n" if source == "mesh.obj" else "rv = 1.2\n")
+    output = tmp_path / f"out{suffix}"
+    if spelling == "symlink":
+        output.symlink_to(tmp_path / source)
+    else:
+        os.link(tmp_path / source, output)
+    before = (tmp_path / source).read_bytes()
+    argv = [a.format(source=tmp_path / source, output=output, bvh=bvh_dir / "simple_2joint.bvh") for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("track: error: ") and "is the input" in err[0], err
+    assert ("--in-place" in err[0]) == offers_in_place
+    assert (tmp_path / source).read_bytes() == before
 
 
 def test_in_place_replaces_the_input_atomically_keeping_its_permissions(bvh_dir, tmp_path, capsys):
@@ -228,6 +296,66 @@ def test_what_bvh_cannot_hold_is_refused_naming_the_limit(bvh_dir, tmp_path, cap
     assert main(["retime", source, str(tmp_path / "late.trk"), "--mode", "shift", "--at", "0", "--to", "1",
                  "--side", "after"]) == 0
     assert native.read(tmp_path / "late.trk").sequence.start == pytest.approx(1.0)
+
+
+def test_glTF_and_USD_refuse_keys_and_formats_without_scalar_tracks_say_they_leave_them_out(bvh_dir, tmp_path,
+                                                                                             capsys):
+    from trackcore.sequence import Sequence
+
+    source = str(bvh_dir / "simple_2joint.bvh")
+    for suffix in (".glb", ".gltf", ".usda", ".bvh", ".csv"):
+        assert main(["compress", source, str(tmp_path / f"c{suffix}")]) == 2
+        err = capsys.readouterr().err
+        assert "not keys" in err and ".trk" in err and not (tmp_path / f"c{suffix}").exists()
+    motion = bvh.read(source)
+    times, values = motion.sequence.frames()
+    weighted = Sequence.from_frames(times, [*motion.sequence.names, "weight"], np.c_[values, np.ones(len(times))],
+                                    rate=motion.sequence.rate)
+    native.write(tmp_path / "w.trk", motion.replace(sequence=weighted))
+    for suffix, kept in ((".bvh", False), (".glb", False), (".usda", False), (".csv", True), (".trk", True)):
+        assert main(["convert", str(tmp_path / "w.trk"), str(tmp_path / f"out{suffix}")]) == 0
+        err = capsys.readouterr().err
+        assert ("scalar track weight: not written" in err and ".trk" in err) != kept, (suffix, err)
+    assert "weight" in (tmp_path / "out.csv").read_text().splitlines()[0]
+
+
+FLAT = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Leg
+  {
+    OFFSET 1 0 0
+    CHANNELS 0
+    JOINT Foot
+    {
+      OFFSET 1 0 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {
+        OFFSET 1 0 0
+      }
+    }
+  }
+}
+MOTION
+Frames: 4
+Frame Time: 0.1
+0 0 0 0 0 0 0 0 0
+1 0 0 0 10 0 5 0 0
+2 0 0 0 20 0 9 0 0
+3 0 0 0 25 0 12 0 0
+"""
+
+
+def test_a_figure_without_height_compresses_within_a_share_of_its_extent(tmp_path, capsys):
+    """A chain lying flat (no height at rest, a joint without channels): 1% is a share of its largest
+    extent (2 units from Hips to Foot), not of a zero height (once a ZeroDivisionError)."""
+    (tmp_path / "flat.bvh").write_text(FLAT)
+    report = track_json(capsys, "compress", tmp_path / "flat.bvh", tmp_path / "flat.trk", "--json")
+    assert report["tolerance"] == pytest.approx(0.02) and report["max_position_error"] <= 0.02
+    assert native.read(tmp_path / "flat.trk").sequence.key_count() == report["keys_after"]
 
 
 def test_convert_rate_resamples_a_trk_too(bvh_dir, tmp_path, capsys):
@@ -285,7 +413,8 @@ def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bv
 
     simple = str(bvh_dir / "simple_2joint.bvh")
     writers = [["convert", simple, "{out}.bvh"], ["convert", simple, "{out}.trk"], ["convert", simple, "{out}.csv"],
-               ["convert", simple, "{out}.glb"], ["convert", simple, "{out}.usda"], ["compress", simple, "{out}.trk"],
+               ["convert", simple, "{out}.glb"], ["convert", simple, "{out}.usda"],
+               ["compress", simple, "{out}.trk", "--tolerance", "0.1"],
                ["edit", simple, "{out}.trk", "--at", "0", "--value", "1"], ["walk", "{out}.bvh", "--duration", "0.1"],
                ["plot", simple, "--out", "{out}.png"], ["render", simple, "--out", "{out}.png"],
                ["trim", simple, "{out}.trk", "--from", "0"], ["mirror", simple, "{out}.bvh"],

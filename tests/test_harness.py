@@ -311,9 +311,14 @@ VERBS = {"info": _info, "positions": _positions, "convert": _convert, "edit": _e
 STATUS = {"diff": (0, 1)}  # diff: 1 when the motions differ
 
 
+def _allowed(verb, argv):
+    """The statuses besides 2 a run may end with: compress of a folder is 1 when a file of it failed."""
+    return (0, 1) if verb == "compress" and Path(argv[1]).is_dir() else STATUS.get(verb, (0,))
+
+
 @pytest.mark.parametrize("verb", sorted(VERBS))
 def test_every_verb_answers_bad_input_with_one_error_line_and_changes_no_input(valid, tmp_path_factory, verb):
-    build, allowed = VERBS[verb], STATUS.get(verb, (0,))
+    build = VERBS[verb]
     root = tmp_path_factory.mktemp(verb)
     before = Snapshot(valid)
 
@@ -324,7 +329,7 @@ def test_every_verb_answers_bad_input_with_one_error_line_and_changes_no_input(v
         argv = build(Inputs(valid, folder, data.draw))
         mutated = Snapshot(*[a for a in argv if a.startswith(str(folder)) and Path(a).is_file()])
         outcome = run(argv)
-        check(outcome, allowed)
+        check(outcome, _allowed(verb, argv))
         before.assert_unchanged(outcome)
         mutated.assert_unchanged(outcome)
 

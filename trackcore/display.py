@@ -1,7 +1,7 @@
 """Figures as people write and read them, for the verbs and the studio (the tools take and give track units).
 
 A tolerance is written as a length in file units or as a percentage of the body height
-(``1%``), and for the value metrics in degrees for rotations; the compression's errors
+(``1%``; of its largest extent for a figure without height), and for the value metrics in degrees for rotations; the compression's errors
 over rotations are read in degrees.
 """
 
@@ -11,6 +11,7 @@ import numpy as np
 
 from trackcore.compress import body_height
 from trackcore.errors import ParameterError
+from trackcore.kinematics import positions
 
 
 def parse_tolerance(spec, metric="position"):
@@ -36,8 +37,22 @@ def resolve_tolerance(hierarchy, names, spec, metric="position"):
     """
     number, percent = parse_tolerance(spec, metric)
     if metric == "position":
-        return number / 100.0 * body_height(hierarchy) if percent else number
+        return number / 100.0 * reference_length(hierarchy, spec) if percent else number
     return {n: math.radians(number) if hierarchy.is_rotational(n) else number for n in names}
+
+
+def reference_length(hierarchy, spec="1%"):
+    """The length a percentage tolerance ``spec`` is a share of: the body height at the rest pose, or, for a
+    figure without height there (every joint at one level), the largest extent of its joints."""
+    height = body_height(hierarchy)
+    if height > 0:
+        return height
+    rest = positions(hierarchy, hierarchy.rest_pose[None])[0]
+    extent = float(np.ptp(rest, axis=0).max()) if len(rest) else 0.0
+    if not extent > 0:
+        raise ParameterError(f"tolerance {spec}: the figure has no size at its rest pose (every joint at one "
+                             "point), so a percentage of it is no length; give the tolerance in file units")
+    return extent
 
 
 def in_degrees(figures):

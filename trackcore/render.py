@@ -18,7 +18,8 @@ import numpy as np
 
 from trackcore.errors import ParameterError
 from trackcore.kinematics import forward
-from trackcore.sequence import Motion, Sequence, dof_values
+from trackcore.formats.budget import check_fits
+from trackcore.sequence import Motion, Sequence, dof_values, frame_count
 
 CAMERAS = ("side", "front", "orbit")
 FORMATS = (".png", ".gif", ".mp4")
@@ -46,8 +47,10 @@ class View:
         return np.array([math.cos(a), 0.0, -math.sin(a)]), np.array([math.sin(a), 0.0, math.cos(a)])
 
 
-def sample_times(sequence: Sequence, fps: float, frames: np.ndarray | None = None) -> np.ndarray:
-    """Output frame times at ``fps`` over the motion, or over its frame numbers ``frames`` (at its rate)."""
+def sample_times(sequence: Sequence, fps: float, frames: np.ndarray | None = None,
+                 bytes_per_frame: int = 0) -> np.ndarray:
+    """Output frame times at ``fps`` over the motion, or over its frame numbers ``frames`` (at its rate);
+    refused before they are made when that many frames of ``bytes_per_frame`` would not fit in memory."""
     times = sequence.frame_times()
     if not times.size:
         raise ParameterError("the motion has no frames to draw")
@@ -57,7 +60,8 @@ def sample_times(sequence: Sequence, fps: float, frames: np.ndarray | None = Non
         times = times[frames]
     if times.size == 1:
         return times
-    count = int(math.floor((times[-1] - times[0]) * fps + 1e-6)) + 1
+    count = frame_count(times[-1] - times[0], fps, "--fps")
+    check_fits(count, bytes_per_frame + times.itemsize, f"--fps {fps:g}")
     return times[0] + np.arange(count) / fps
 
 

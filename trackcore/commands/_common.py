@@ -124,8 +124,8 @@ def read_pair(args):
 
 def check_output(output, inputs, in_place=False, keys=False):
     """Refuse an output that is a folder, or the same file as an input however it is spelled
-    (relative path, symbolic or hard link), unless ``in_place``; with ``keys``, one whose format
-    cannot hold keys. Call it before the work."""
+    (relative path, symbolic or hard link), unless ``in_place`` (None: the verb has no --in-place);
+    with ``keys``, one whose format cannot hold keys. Call it before the work."""
     output = Path(output)
     if output.is_dir():
         raise ParameterError(f"{output}: is a folder; give a file name to write")
@@ -140,8 +140,8 @@ def check_output(output, inputs, in_place=False, keys=False):
         except OSError:
             continue
         if same:
-            raise ParameterError(f"{output}: is the input {given}; give another output, or --in-place "
-                                 "to replace the input")
+            offer = "" if in_place is None else ", or --in-place to replace the input"
+            raise ParameterError(f"{output}: is the input {given}; give another output{offer}")
 
 
 def write_motion(args, motion, output=None, keys=False, timing=True, **options):
@@ -149,7 +149,7 @@ def write_motion(args, motion, output=None, keys=False, timing=True, **options):
 
     ``keys``: the result's keys are the point (compression), so a format that samples frames is refused;
     ``timing``: a start time the format cannot hold is refused (False: the verb documents that it starts
-    such a file at 0 s).
+    such a file at 0 s). Scalar tracks or further takes the format does not hold are named in a warning.
     """
     output = args.output if output is None else output
     fmt = formats.format_for(output)
@@ -162,6 +162,9 @@ def write_motion(args, motion, output=None, keys=False, timing=True, **options):
             raise ParameterError(f"{output}: --precision applies to text formats (.bvh, .csv); "
                                  f"{fmt.name} keeps every number exactly")
         options["precision"] = precision
+    dropped = formats.left_out(fmt, motion)
+    if dropped:
+        print(f"track: warning: {output}: {dropped}", file=sys.stderr)
     formats.write(output, motion, **options)
 
 
@@ -179,6 +182,16 @@ def length_units(hierarchy, angle=None):
 
 
 # -- frames ---------------------------------------------------------------------------------------
+
+def check_sampling(sequence, rate, bytes_per_frame, option="--rate"):
+    """Refuse, saying how big it would be, sampling ``sequence`` at ``rate`` Hz when its frames of
+    ``bytes_per_frame`` each would not fit in memory (before anything is allocated)."""
+    from trackcore.formats.budget import check_fits
+    from trackcore.sequence import frame_count
+
+    if rate is not None and sequence.times.size:
+        check_fits(frame_count(sequence.duration, rate, option), bytes_per_frame, f"{option} {rate:g}")
+
 
 def frame_range(text, count):
     """Frame numbers selected by ``A:B`` (B excluded, either omitted) or a single ``A``."""

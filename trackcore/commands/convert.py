@@ -6,12 +6,12 @@ from pathlib import Path
 
 from trackcore import formats
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
-from trackcore.commands._common import (add_json, add_output, check_output, positive, print_json, read_motion,
-                                        write_motion)
+from trackcore.commands._common import (add_json, add_output, check_output, check_sampling, positive, print_json,
+                                        read_motion, write_motion)
 from trackcore.errors import ParameterError
 from trackcore.library import Column
-from trackcore.formats.budget import TRACK_BYTES, check_fits
-from trackcore.sequence import Sequence, frame_count
+from trackcore.formats.budget import TRACK_BYTES
+from trackcore.sequence import Sequence
 
 VERB = "convert"
 HELP = ("convert a motion file (.bvh, .trk, .csv, .glb, .gltf; written only: .usda, .usdc, .usd; by extension); "
@@ -60,8 +60,7 @@ def resample(sequence, rate):
     """Every track keyed at every frame at ``rate``, with the curves' values and slopes there."""
     if not sequence.times.size:
         return sequence
-    check_fits(frame_count(sequence.duration, rate, "--rate"), TRACK_BYTES * (len(sequence.names) + 1),
-               f"--rate {rate:g}")
+    check_sampling(sequence, rate, TRACK_BYTES * (len(sequence.names) + 1))
     times = sequence.frame_times(rate)
     names = sequence.names
     return Sequence.from_frames(times, names, sequence.sample(times, names),

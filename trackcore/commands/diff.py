@@ -10,28 +10,27 @@ DEFAULT_TOLERANCE = "1e-6%"
 
 
 def add_arguments(parser):
-    from trackcore.commands._common import count
+    from trackcore.commands._common import count, positive
 
     parser.add_argument("first", help="a motion file")
     parser.add_argument("second", help="a motion file of the same figure")
     parser.add_argument("--tolerance", default=DEFAULT_TOLERANCE,
                         help="largest joint distance still 'the same': file units, or a percentage of the "
                              f"first figure's height (default {DEFAULT_TOLERANCE.replace('%', '%%')})")
-    parser.add_argument("--rate", type=float, metavar="HZ",
+    parser.add_argument("--rate", type=positive, metavar="HZ",
                         help="compare at this rate (default: the first motion's frames)")
     parser.add_argument("--top", type=count, default=5, metavar="N", help="joints and DOFs listed (default 5)")
     parser.add_argument("--json", action="store_true", help="every figure as JSON")
 
 
 def run(args):
-    from trackcore.commands._common import length_units, print_json, read_motion
+    from trackcore.commands._common import check_sampling, length_units, print_json, read_motion
     from trackcore.display import resolve_tolerance
     from trackcore.diff import diff
-    from trackcore.errors import ParameterError
+    from trackcore.formats.budget import NODE_BYTES
 
-    if args.rate is not None and not args.rate > 0:
-        raise ParameterError(f"--rate must be positive, not {args.rate:g}")
     first, second = read_motion(args.first), read_motion(args.second)
+    check_sampling(first.sequence, args.rate, NODE_BYTES * (len(first.hierarchy) + len(second.hierarchy)))
     tolerance = resolve_tolerance(first.hierarchy, [], args.tolerance, "position")
     result = diff(first, second, args.rate)
     same = result.max_distance <= tolerance

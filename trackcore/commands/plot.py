@@ -35,7 +35,7 @@ def run(args):
     if args.map and not args.compare:
         raise ParameterError("--map goes with --compare")
     inputs = [args.input] + ([args.compare] if args.compare else [])
-    check_output(args.out, inputs)
+    check_output(args.out, inputs, None)
     first = read_motion(args.input)
     motions = {Path(args.input).name: first}
     if args.compare:

@@ -5,13 +5,13 @@ import sys
 import numpy as np
 
 from trackcore import kinematics
-from trackcore.commands._common import (add_json, add_scale, frame_range, length_units, positive, print_json,
-                                        read_motion)
+from trackcore.commands._common import (add_json, add_scale, check_sampling, frame_range, length_units, positive,
+                                        print_json, read_motion)
 from trackcore.formats.budget import NODE_BYTES, check_fits
 from trackcore.formats.bvh import number_format
 from trackcore.formats.csv import header
 from trackcore.hierarchy import NodeType
-from trackcore.sequence import dof_values, frame_count
+from trackcore.sequence import dof_values
 
 VERB = "positions"
 HELP = "print the world position of every joint at every frame (file units)"
@@ -33,8 +33,7 @@ def add_arguments(parser):
 def joint_positions(motion, rate=None, frames=None):
     """(frame numbers, times, positions (F, J, 3)) of every joint, sampled at ``rate``."""
     h, seq = motion.hierarchy, motion.sequence
-    if rate is not None and seq.times.size:
-        check_fits(frame_count(seq.duration, rate, "--rate"), NODE_BYTES * len(h), f"--rate {rate:g}")
+    check_sampling(seq, rate, NODE_BYTES * len(h))
     times = seq.frame_times(rate)
     numbers = frame_range(frames, times.size)
     times = times[numbers]

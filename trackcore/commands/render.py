@@ -36,12 +36,14 @@ def add_arguments(parser):
 def run(args):
     from pathlib import Path
 
-    from trackcore.commands._common import frame_range, print_json, read_motion
+    from trackcore.commands._common import check_output, frame_range, print_json, read_motion
     from trackcore.commands.convert import bound_mesh
     from trackcore.errors import ParameterError
+    from trackcore.formats.budget import NODE_BYTES
     from trackcore.nodes.lifecycle import status
     from trackcore.render import render, sample_times
 
+    check_output(args.out, [args.file] + ([args.mesh] if args.mesh and args.mesh != "capsule" else []), None)
     suffix = Path(args.out).suffix.lower()
     if suffix == ".mp4" and (args.size[0] % 2 or args.size[1] % 2):
         raise ParameterError(f"--size {args.size[0]}x{args.size[1]}: MP4 needs an even width and height")
@@ -50,8 +52,9 @@ def run(args):
                              "slow shorter frame delays down to 10 a second); write .mp4 for more")
     motion = read_motion(args.file, args.scale)
     frames = frame_range(args.frames, motion.sequence.frame_times().size) if args.frames else None
-    times = sample_times(motion.sequence, args.fps, frames)
     skin = bound_mesh(motion.hierarchy, args.mesh) if args.mesh else None
+    vertices = len(skin.vertices) if skin is not None else 0
+    times = sample_times(motion.sequence, args.fps, frames, NODE_BYTES * len(motion.hierarchy) + 48 * vertices)
 
     def progress(done, total):
         bar = "#" * (30 * done // total)

@@ -13,6 +13,7 @@ if TYPE_CHECKING:
     from trackcore.sequence import Motion
 
 START_TOLERANCE = 1e-9  # seconds: a start closer to 0 than this is 0
+EVERYTHING = frozenset({"keys", "start", "scalars", "takes"})
 
 
 def read_bytes(path):
@@ -83,10 +84,11 @@ def cannot_hold(fmt, sequence=None, keys=False):
     """What the format ``fmt`` would lose, said as a sentence (None when nothing).
 
     A format class may declare ``holds``, a set among ``"keys"`` (key times and slopes, not
-    just frames at a rate) and ``"start"`` (a start time other than 0); one that does not
-    declare it is taken to hold both. ``keys``: the keys themselves are the result.
+    just frames at a rate), ``"start"`` (a start time other than 0), ``"scalars"`` (tracks that
+    are no DOF of the figure) and ``"takes"`` (further sequences); one that does not declare it
+    is taken to hold them all. ``keys``: the keys themselves are the result.
     """
-    holds = getattr(fmt, "holds", {"keys", "start"})
+    holds = getattr(fmt, "holds", EVERYTHING)
     if keys and "keys" not in holds:
         return (f"{fmt.name} files hold frames at a fixed rate, not keys, so the keys would be sampled back "
                 "to every frame; write .trk to keep them")
@@ -95,3 +97,17 @@ def cannot_hold(fmt, sequence=None, keys=False):
                 f"keep its timing (or shift it to 0 first: track retime --mode shift --at {sequence.start:g} "
                 "--to 0 --side after)")
     return None
+
+
+def left_out(fmt, motion):
+    """What of ``motion`` the format ``fmt`` leaves out when it writes the rest (scalar tracks, further
+    takes), said as a sentence (None when nothing)."""
+    holds = getattr(fmt, "holds", EVERYTHING)
+    dofs = set(motion.hierarchy.dofs) if motion.hierarchy is not None else set()
+    scalars = [] if "scalars" in holds else [n for n in motion.sequence.names if n not in dofs]
+    takes = 0 if "takes" in holds else len(motion.extra_sequences)
+    if not (scalars or takes):
+        return None
+    lost = ([f"the scalar track{'s' if len(scalars) > 1 else ''} {', '.join(scalars)}"] if scalars else []) + \
+           ([f"{takes} further take{'s' if takes > 1 else ''}"] if takes else [])
+    return f"{fmt.name} files do not hold {' or '.join(lost)}: not written (write .trk to keep them)"

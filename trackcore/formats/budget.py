@@ -23,10 +23,13 @@ def check_fits(frames, bytes_per_frame, what):
     need = frames * bytes_per_frame
     limit = available_bytes()
     if need > limit:
-        raise ParameterError(f"{what}: {frames:,} frames would take about {_size(need)} of memory, "
+        counted = f"{frames:,}" if frames < 10 ** 15 else f"{float(frames):.3g}"
+        raise ParameterError(f"{what}: {counted} frames would take about {_size(need)} of memory, "
                              f"more than the {_size(limit)} available")
 
 
 def _size(count):
     exponent = min(int(math.log(max(count, 1), 1024)), 5)
-    return f"{count / 1024 ** exponent:.1f} {('bytes', 'KiB', 'MiB', 'GiB', 'TiB', 'PiB')[exponent]}"
+    scaled = count / 1024 ** exponent
+    return f"{scaled:.1f} {('bytes', 'KiB', 'MiB', 'GiB', 'TiB', 'PiB')[exponent]}" if scaled < 1e4 else \
+        f"{scaled:.3g} PiB"

@@ -7,7 +7,7 @@ from trackcore.plugins import hookimpl
 class BVHFormat:
     name = "bvh"
     extensions = (".bvh",)
-    holds = frozenset()  # frames at a fixed rate from 0 s
+    holds = frozenset()  # the figure's channels at a fixed rate from 0 s, one take
     text = True
     read = staticmethod(bvh.read)
     write = staticmethod(bvh.write)
@@ -16,7 +16,7 @@ class BVHFormat:
 class NativeFormat:
     name = "trk"
     extensions = (".trk",)
-    holds = frozenset({"keys", "start"})
+    holds = frozenset({"keys", "start", "scalars", "takes"})
     read = staticmethod(native.read)
     write = staticmethod(native.write)
 
@@ -24,7 +24,7 @@ class NativeFormat:
 class CSVFormat:
     name = "csv"
     extensions = (".csv",)
-    holds = frozenset({"start"})  # a time column, frames at a fixed rate
+    holds = frozenset({"start", "scalars"})  # a time column, frames at a fixed rate, one take
     text = True
     write = staticmethod(csv.write)
 
@@ -32,6 +32,7 @@ class CSVFormat:
 class GLTFFormat:
     name = "gltf"
     extensions = (".glb", ".gltf")
+    holds = frozenset({"start", "takes"})  # the figure's nodes; rotations at every frame, translations keyed
     read = staticmethod(gltf_read.read)
     write = staticmethod(gltf.write)
 
@@ -39,6 +40,7 @@ class GLTFFormat:
 class USDFormat:
     name = "usd"
     extensions = (".usd", ".usda", ".usdc")
+    holds = frozenset({"start"})  # the figure's transforms at every frame from the start time code, one take
     write = staticmethod(usd.write)
 
 
