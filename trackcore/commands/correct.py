@@ -3,7 +3,7 @@
 from argparse import Namespace
 
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
-from trackcore.commands._common import add_output, check_output, print_json, write_motion
+from trackcore.commands._common import add_output, check_output, length_units, print_json, write_motion
 from trackcore.library import Column
 
 VERB = "correct"
@@ -107,7 +107,7 @@ def _correct(source, target, constraints, effectors, chains, precision, options)
                    TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes), f"--rate {options['rate']:g}")
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, effectors, chains, **options)
     write_motion(Namespace(output=str(target), precision=precision), motion.replace(sequence=correction.sequence))
-    figures = {"frames": int(correction.times.size), "units": motion.hierarchy.units,
+    figures = {"frames": int(correction.times.size), "units": length_units(motion.hierarchy),
                "lookahead_s": options["lookahead"], "effectors": correction.effectors, "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
     return motion, correction, figures
