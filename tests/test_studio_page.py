@@ -539,19 +539,28 @@ def test_the_page_draws_what_the_core_computes(studio):
     np.testing.assert_allclose(drawn, expected, atol=1e-6 * np.abs(expected).max())
 
 
-def test_leaving_with_unsaved_changes_asks_first(studio):
-    """Closing the tab or reloading it asks (beforeunload); this Chromium shows the prompt on a reload, not on
-    Playwright's close(run_before_unload=True), so the test leaves by reloading."""
+def test_closing_with_unsaved_changes_asks_first(studio):
+    """Closing the tab (the browser's close, which runs beforeunload) asks when there are unsaved changes, and
+    only then: the person may stay; once they leave, the server still holds the edit. (The page is one of a
+    context of its own: Playwright closes a page of browser.new_page() with its context, without asking.)"""
     studio.open_copy("sparse")
-    page = studio.page.context.browser.new_page()
-    asked = []
-    answer = {"stay": True}
-    page.on("dialog", lambda dialog: (asked.append(dialog.type), dialog.dismiss() if answer["stay"] else dialog.accept()))
-    page.goto(studio.page.url)
-    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().file !== null")
-    page.reload()  # nothing unsaved: no question
-    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().file !== null")
+    asked, answer = [], {"stay": True}
+    context = studio.page.context.browser.new_context()
+
+    def opened():
+        page = context.new_page()
+        page.on("dialog", lambda dialog: (asked.append(dialog.type),
+                                          dialog.dismiss() if answer["stay"] else dialog.accept()))
+        page.goto(studio.page.url)
+        page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().file !== null")
+        page.get_by_test_id("track-search").click()  # Chromium asks only on a page a person has used
+        return page
+
+    page = opened()
+    with page.expect_event("close", timeout=10_000):
+        page.close(run_before_unload=True)  # nothing unsaved: it closes without a question
     assert asked == []
+    page = opened()
     page.get_by_test_id("track-search").fill("leftleg.x")
     page.get_by_test_id("track-search").press("Enter")
     page.wait_for_function("(window.trackStudio.keyAt('LeftLeg.Xrotation', 2) || {}).x")
@@ -559,14 +568,14 @@ def test_leaving_with_unsaved_changes_asks_first(studio):
     page.mouse.click(key["x"], key["y"])
     page.get_by_test_id("curves").press("Delete")
     page.wait_for_function("window.trackStudio.state().dirty")
-    with pytest.raises(Exception):
-        page.reload(timeout=2000)  # the person chose to stay
-    assert asked == ["beforeunload"] and page.evaluate("window.trackStudio.state().dirty")
+    with page.expect_event("dialog", timeout=10_000):
+        page.close(run_before_unload=True)
+    assert asked == ["beforeunload"] and page.evaluate("window.trackStudio.state().dirty")  # the person stayed
     answer["stay"] = False
-    page.reload()
-    assert asked == ["beforeunload"] * 2
-    page.wait_for_function("window.trackStudio.state().connected && window.trackStudio.state().dirty")
-    page.close()
+    with page.expect_event("close", timeout=10_000):
+        page.close(run_before_unload=True)
+    assert asked == ["beforeunload"] * 2 and page.is_closed()
+    context.close()
     studio.wait("window.trackStudio.state().dirty")  # the first page sees the same unsaved edit
 
 
@@ -764,6 +773,7 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         page.locator("#file-path").fill("cmu.trk")
         page.locator("#file-path").press("Enter")  # (the unsaved pose: the page asks, the test answers yes)
         studio.wait("window.trackStudio.state().file === 'cmu.trk' && window.trackStudio.state().idle")
+        assert studio.dialogs[-1] == ("confirm", "Discard the unsaved changes?")
         page.get_by_test_id("record").click()
         studio.wait("/cannot record ik into studio/.test(document.getElementById('message').textContent)")
         assert "Hips" in page.inner_text("#message") and "pelvis.tx" in page.inner_text("#message")
