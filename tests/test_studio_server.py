@@ -15,18 +15,35 @@ import pytest
 from bus_helpers import ROOT, Processes, json_line
 from studio_helpers import sparse_motion, write
 from trackcore import formats
+from trackcore.cli import main
 
 
-@pytest.fixture
-def studio(bvh_dir, tmp_path):
-    """A `track studio` process on a copy of a short compressed clip; yields (process, url, file)."""
-    opened = write(tmp_path / "walk.trk", sparse_motion(bvh_dir))
+def started(folder, motion):
+    """A `track studio` process on ``motion`` written to ``folder``; yields (process, url, file)."""
+    opened = write(folder / "walk.trk", motion)
     processes = Processes({"PYTHONUNBUFFERED": "1", "PATH": "/usr/bin:/bin"})
     process = processes.start("studio", opened, "--port", "0", "--no-browser", "--json")
     ready = json_line(process, timeout=30)
     assert ready["event"] == "ready" and ready["input"] == str(opened) and ready["url"].startswith("http://127.0.0.1:")
     yield process, ready["url"], opened
     processes.cleanup()
+
+
+@pytest.fixture(scope="module")
+def sparse(bvh_dir):
+    return sparse_motion(bvh_dir)
+
+
+@pytest.fixture(scope="module")
+def studio(sparse, tmp_path_factory):
+    """One `track studio` process on a copy of a short compressed clip for the tests that leave it running."""
+    yield from started(tmp_path_factory.mktemp("studio-server"), sparse)
+
+
+@pytest.fixture
+def own_studio(sparse, tmp_path):
+    """A `track studio` process of the test's own (it stops it)."""
+    yield from started(tmp_path, sparse)
 
 
 def decode(data):
@@ -98,8 +115,8 @@ def test_only_pages_of_this_machine_are_answered(studio):
         asyncio.run(exchange(url, [], headers={"Origin": "http://evil.example"}))
 
 
-def test_stopping_keeps_unsaved_changes_in_a_file_of_their_own(studio):
-    process, url, opened = studio
+def test_stopping_keeps_unsaved_changes_in_a_file_of_their_own(own_studio):
+    process, url, opened = own_studio
     asyncio.run(exchange(url, [{"op": "remove", "keys": [{"dof": "Hips.Xrotation", "index": 1}]}]))
     before = opened.read_bytes()
     process.send_signal(signal.SIGTERM)
@@ -117,21 +134,25 @@ def run_track(*args):
                           text=True, cwd=ROOT, timeout=60)
 
 
-def test_user_errors_are_one_line(tmp_path):
+def test_user_errors_are_one_line(tmp_path, capsys):
+    """One `track studio` process shows the exit code and the line; the other mistakes go through the same
+    `trackcore.cli.main` in this process (the studio never starts serving for any of them)."""
     result = run_track("studio", tmp_path / "missing.bvh", "--no-browser")
     assert result.returncode == 2 and result.stderr.strip() == f"track: error: {tmp_path / 'missing.bvh'}: No such file"
     (tmp_path / "broken.bvh").write_text("HIERARCHY\nROOT x\n{\nOFFSET 0 0\n")
-    for args, words in ((["studio", tmp_path / "broken.bvh"], "broken.bvh"), (["studio", "--port", "70000"], "--port"),
-                        (["studio", "--figure", "a/b"], "--figure"), (["studio", tmp_path / "notes.txt"], "notes.txt"),
-                        (["studio", "--trackball-daemon", "devices"], "--trackball-daemon goes with --bus")):
-        result = run_track(*args, "--no-browser")
-        assert result.returncode == 2 and words in result.stderr, (args, result.stderr)
-        assert result.stderr.strip().splitlines()[-1].startswith("track: error:") and "Traceback" not in result.stderr
+    (tmp_path / "notes.txt").write_text("not motion\n")
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
-        result = run_track("studio", "--no-browser", "--port", taken.getsockname()[1])
-    assert result.returncode == 2 and "cannot serve on 127.0.0.1" in result.stderr
-    assert "Traceback" not in result.stderr
-    help_text = run_track("studio", "--help").stdout
+        for args, words in ((["studio", tmp_path / "broken.bvh"], "broken.bvh"), (["studio", "--port", "70000"], "--port"),
+                            (["studio", "--figure", "a/b"], "--figure"), (["studio", tmp_path / "notes.txt"], "notes.txt"),
+                            (["studio", "--trackball-daemon", "devices"], "--trackball-daemon goes with --bus"),
+                            (["studio", "--port", taken.getsockname()[1]], "cannot serve on 127.0.0.1")):
+            assert main([*map(str, args), "--no-browser"]) == 2, args
+            said = capsys.readouterr().err.strip().splitlines()
+            assert len(said) == 1 and said[0].startswith("track: error:") and words in said[0], (args, said)
+    with pytest.raises(SystemExit) as exited:
+        main(["studio", "--help"])
+    help_text = capsys.readouterr().out
+    assert exited.value.code == 0
     assert "example: track studio" in help_text and "--bus" in help_text and "--no-browser" in help_text

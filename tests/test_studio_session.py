@@ -34,6 +34,12 @@ def clip(bvh_dir, tmp_path_factory):
     return write(folder / "short.trk", short_motion(bvh_dir)), write(folder / "sparse.trk", sparse_motion(bvh_dir))
 
 
+@pytest.fixture(scope="module")
+def sparse_read(clip):
+    """The compressed clip's path and its motion, read once."""
+    return clip[1], formats.read(clip[1])
+
+
 def cli(*args):
     """What `track ARGS` writes (its output is the argument named out*.trk)."""
     assert main([str(a) for a in args]) == 0
@@ -337,8 +343,8 @@ json_values = st.recursive(st.none() | st.booleans() | st.integers(-10, 10**6) |
                                       optional={k: json_values for k in ("keys", "dof", "index", "value", "at",
                                                                          "to", "mode", "dofs", "slope", "side")}),
                 min_size=1, max_size=4))
-def test_random_requests_never_crash_the_server(clip, requests):
-    session = Session.open(clip[1])
+def test_random_requests_never_crash_the_server(sparse_read, requests):
+    session = Session(sparse_read[1], sparse_read[0])  # a fresh history on the motion read once (it is immutable)
     _, replies = run_requests(session, [json.dumps(r) for r in requests])
     assert len(replies) >= len(requests)
     for topic, fields in replies:
