@@ -6,7 +6,9 @@ Three figures, each against the issue's bar:
 - a key drag: from each pointer event to the drawing of the curve and figure it caused, p95 at
   most 50 ms, with the server's edit time at most 5 ms median;
 - playback with the curve editor open: at least 30 frames drawn per second, printed beside the
-  page's idle frame rate (paints per second with nothing to draw) measured in the same run.
+  page's idle frame rate (paints per second with nothing to draw) measured in the same run, and
+  the browser's CPU time per frame drawn (its processes' user and system time, read from /proc:
+  what a frame costs, whatever else the machine is doing).
 """
 
 import json
@@ -37,6 +39,33 @@ PAINTS = """(seconds) => new Promise((done) => {
     else done(paints / ((performance.now() - start) / 1000)); };
   requestAnimationFrame(step);
 })"""
+
+
+def browser_cpu():
+    """CPU seconds used so far by the browser's processes (this process's descendants), by kind."""
+    parents, kinds = {}, {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            command = (entry / "cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rfind(")") + 2:].split()
+        parents.setdefault(int(fields[1]), []).append(int(entry.name))
+        kind = "GPU process" if "--type=gpu-process" in command else "renderer" if "--type=renderer" in command \
+            else "browser" if "chrom" in command else None
+        if kind:
+            kinds[int(entry.name)] = (kind, (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"))
+    used, todo = {}, [os.getpid()]
+    while todo:
+        for child in parents.get(todo.pop(), []):
+            todo.append(child)
+            if child in kinds:
+                kind, seconds = kinds[child]
+                used[kind] = used.get(kind, 0.0) + seconds
+    return used
 
 
 def start_studio():
@@ -96,21 +125,26 @@ def drag_a_key(page):
 
 
 def playback(page):
-    """Frames drawn per second while playing with the curve editor open, and the idle paint rate."""
+    """Frames drawn per second while playing with the curve editor open, the play heads placed per second,
+    the idle paint rate, and the browser's CPU milliseconds per frame drawn (by process kind)."""
     page.keyboard.press("Escape")
     idle = page.evaluate(PAINTS, PLAY_SECONDS / 2)
     page.get_by_test_id("curves").press("Home")
     before = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.curvesDrawn]")
     page.evaluate("for (const k in window.trackStudio.stats.workMs) window.trackStudio.stats.workMs[k] = 0")
+    cpu_before = browser_cpu()
     started = time.perf_counter()
     page.get_by_test_id("play").click()
     time.sleep(PLAY_SECONDS)
     after = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.curvesDrawn]")
     elapsed = time.perf_counter() - started
+    cpu = {kind: seconds - cpu_before.get(kind, 0.0) for kind, seconds in browser_cpu().items()}
     work = page.evaluate("window.trackStudio.stats.workMs")
     print("page work per second of playback (ms):", {k: round(v / elapsed) for k, v in work.items()})
     page.get_by_test_id("play").click()
-    return (after[0] - before[0]) / elapsed, (after[1] - before[1]) / elapsed, idle
+    frames = after[0] - before[0]
+    per_frame = {kind: 1000 * seconds / max(frames, 1) for kind, seconds in cpu.items()}
+    return frames / elapsed, (after[1] - before[1]) / elapsed, idle, per_frame
 
 
 def main():
@@ -127,7 +161,7 @@ def main():
                 page.close()
             page, _ = open_page(browser, url)
             latency, server = drag_a_key(page)
-            drawn, curves, idle = playback(page)
+            drawn, heads, idle, per_frame = playback(page)
             browser.close()
     finally:
         process.terminate()
@@ -137,7 +171,9 @@ def main():
           f"{opened:.2f} s of {OPENS} ({', '.join(f'{s:.2f}' for s in opens)})")
     print(f"key drag: {latency.size} pointer events, latency median {np.median(latency):.1f} ms, p95 "
           f"{np.percentile(latency, 95):.1f} ms; server edit median {np.median(server):.2f} ms over {server.size} edits")
-    print(f"playback: {drawn:.1f} frames drawn/s (curves {curves:.1f}/s), idle page {idle:.1f} paints/s")
+    print(f"playback: {drawn:.1f} frames drawn/s (play heads placed {heads:.1f}/s), idle page {idle:.1f} paints/s; "
+          f"browser CPU per frame drawn {sum(per_frame.values()):.1f} ms ("
+          + ", ".join(f"{kind} {ms:.1f}" for kind, ms in sorted(per_frame.items())) + ")")
     ok = report("open to first drawn figure and curves / 2 s", opened / 2.0, 1.0, higher_is_better=False)
     ok &= report("key drag p95 latency / 50 ms", np.percentile(latency, 95) / 50.0, 1.0, higher_is_better=False)
     ok &= report("server edit median / 5 ms", np.median(server) / 5.0, 1.0, higher_is_better=False)

@@ -507,6 +507,9 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
     held = studio.state()["time"]
     page.evaluate(FRAMES, 10)  # ten drawings, each of which would have moved a playing head
     assert studio.state()["time"] == held
+    for pane, where in (("curves-pane", "curvesX"), ("dope-pane", "dopeX")):  # the play heads drawn at its time
+        head = page.locator(f"#{pane} .playhead").bounding_box()
+        assert abs(head["x"] + head["width"] / 2 - page.evaluate(f"window.trackStudio.{where}({held})")) < 1.0, pane
     page.locator("body").press("Control+Shift+s")
     page.locator("#file-path").fill("clip-copy.trk")
     page.locator("#file-path").press("Enter")

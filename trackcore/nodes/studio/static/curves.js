@@ -99,7 +99,7 @@ export class CurveEditor extends TimePane {
   draw() {
     const key = [this.model.version, this.model.selection, this.model.view.t0, this.model.view.t1, ...this.values,
       this.showSlopes, this.model.key && `${this.model.key.dof}#${this.model.key.index}`].join("|");
-    this.layers.draw(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
+    this.drawLayers(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
     this.changed = false;
     this.drawn++;
   }

@@ -56,14 +56,9 @@ export class DopeSheet extends TimePane {
     return { t: keys.t[index], x: box.left + x, y: box.top + y };
   }
 
-  /** Page x of time `t` (on the ruler). */
-  pageX(t) {
-    return this.canvas.getBoundingClientRect().left + this.x(t);
-  }
-
   draw() {
     const key = [this.model.timing, this.model.selection, this.model.view.t0, this.model.view.t1, this.scroll].join("|");
-    this.layers.draw(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
+    this.drawLayers(key, (g) => this.drawLayer(g), (g) => this.drawOverlay(g));
     this.changed = false;
   }
 

@@ -193,7 +193,9 @@ const dope = new DopeSheet($("dopesheet"), model, actions);
 const graph = new HierarchyGraph($("hierarchy"), (node, event) => pickFrom(node, null, event.ctrlKey || event.shiftKey));
 const browser = new TrackBrowser($("track-search"), $("track-list"), model, select);
 const tools = new Tools(app);
-attachSplitters(document.body, () => { curves.changed = dope.changed = view.changed = true; });
+const resized = () => { curves.changed = dope.changed = view.changed = true; };
+attachSplitters(document.body, resized);
+window.addEventListener("resize", resized);
 
 /** A node clicked in the 3D view (`joint`: a whole joint) or the hierarchy: a tool's pick, or a selection. */
 function pickFrom(node, floorPoint, additive, joint = false) {
@@ -484,6 +486,7 @@ window.trackStudio = {
   jointAt: (name) => view.jointAt(name),
   dopeKeyAt: (dof, index) => dope.keyAt(dof, index),
   dopeX: (t) => dope.pageX(t),
+  curvesX: (t) => curves.pageX(t),
   /** The page's own evaluation of a track at `times` (what it draws), for comparing with the core's. */
   evaluate: (dof, times, derivative = false) => {
     const track = model.tracks.get(dof);

@@ -47,26 +47,40 @@ export class TimePane {
   constructor(canvas, model, actions, left, right) {
     this.canvas = canvas;
     this.layers = new Layered(canvas);
-    this.axis = new TimeAxis(model.view, left, right, () => this.width);
+    this.axis = new TimeAxis(model.view, left, right, () => this.place.width);
     this.model = model;
     this.actions = actions;
     this.changed = true;
     this.head = Object.assign(document.createElement("div"), { className: "playhead" });
     this.headAt = "";
+    this.measure();
     canvas.after(this.head);
   }
 
+  /** Note where the canvas lies in its pane and its size: the time axis and the play head use these, as
+   * drawn (so placing the play head reads no layout). */
+  measure() {
+    const canvas = this.canvas;
+    this.place = { left: canvas.offsetLeft, top: canvas.offsetTop, width: canvas.clientWidth, height: this.height };
+  }
+
+  /** Draw the canvas's layers (see Layered) at its size now. */
+  drawLayers(key, under, over) {
+    this.measure();
+    this.layers.draw(key, under, over);
+  }
+
   /** Put the play head over time `t` (its line ends `bottom` px above the canvas's foot). The line is an
-   * element moved by the compositor, so playing redraws no canvas of the pane. */
+   * element moved by the compositor, so playing redraws no canvas of the pane and reads no layout. */
   placeHead(t, bottom = 0) {
-    const x = this.x(t), shown = this.axis.inside(x), canvas = this.canvas;
-    const at = shown ? `${canvas.offsetLeft + x}|${canvas.offsetTop}|${this.height - bottom}` : "";
+    const x = this.x(t), shown = this.axis.inside(x), { left, top, height } = this.place;
+    const at = shown ? `${left + x}|${top}|${height - bottom}` : "";
     if (at === this.headAt) return;
     this.headAt = at;
     this.head.hidden = !shown;
     if (!shown) return;
-    this.head.style.transform = `translate(${canvas.offsetLeft + x - 0.75}px, ${canvas.offsetTop}px)`;
-    this.head.style.height = `${this.height - bottom}px`;
+    this.head.style.transform = `translate(${left + x - 0.75}px, ${top}px)`;
+    this.head.style.height = `${height - bottom}px`;
   }
 
   get width() { return this.canvas.clientWidth; }
@@ -78,5 +92,10 @@ export class TimePane {
 
   timeAt(x) {
     return this.axis.timeAt(x);
+  }
+
+  /** Page x of time `t` (on the ruler). */
+  pageX(t) {
+    return this.canvas.getBoundingClientRect().left + this.x(t);
   }
 }
