@@ -12,9 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trackcore.cli import main
-from trackcore.errors import EditError, FormatError, ParameterError
+from trackcore.errors import EditError, FormatError, HierarchyError, ParameterError
 from trackcore.figure import humanoid
 from trackcore.formats import native
+from trackcore.hierarchy import ROTATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.sequence import Channel, Motion, Sequence, dof_values, frame_count, frame_times
 from trackcore.track import SlopeMode, Track
 
@@ -80,6 +81,8 @@ def test_a_sequence_refuses_every_change_in_place():
         sequence.channels["b"] = sequence.channels["a"]
     with pytest.raises(AttributeError, match="read-only"):
         sequence.rate = 100.0
+    with pytest.raises(AttributeError, match="read-only"):
+        del sequence.times
     with pytest.raises(TypeError, match="read-only"):
         sequence.meta["take"] = 3
     with pytest.raises(TypeError, match="read-only"):
@@ -182,3 +185,76 @@ def test_a_dof_without_a_track_holds_its_rest_value():
     assert np.allclose(values[:, knee], [0.2, 0.3, 0.4]) and np.allclose(velocities[:, knee], 0.2)
     assert np.array_equal(values[:, others], np.tile(figure.rest_pose[others], (3, 1)))
     assert np.array_equal(velocities[:, others], np.zeros((3, others.size)))
+
+
+def _skeleton():
+    transform = np.eye(4)
+    transform[:3, 3] = (0.0, 0.1, 0.0)
+    mesh = {"vertices": np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float), "faces": np.array([[0, 1, 2]])}
+    nodes = [Node("hips", offset=[0.0, 1.0, 0.0]), Node("hips.y", NodeType.JOINT, "hips", axis=np.array([0, 1, 0]),
+                                                         kind=ROTATIONAL, limits=[-1, 1]),
+             Node("prop", NodeType.FREE, "hips.y", transform=transform),
+             Node("skin", NodeType.FIGURE, "hips.y", mesh=mesh),
+             Node("eye", NodeType.CAMERA, "hips.y", camera={"projection": "perspective", "fov": 60})]
+    group = Group("hips", [0, 1], 1, {"channels": ["Yrotation"]})
+    return Hierarchy(nodes, [group], name="skeleton"), transform, mesh
+
+
+def test_the_skeleton_keeps_copies_of_the_callers_arrays():
+    figure, transform, mesh = _skeleton()
+    rest = figure.rest.copy()
+    transform[:3, 3], mesh["vertices"][:] = 5.0, 7.0
+    assert np.array_equal(figure.node("prop").transform[:3, 3], [0.0, 0.1, 0.0])
+    assert figure.node("skin").mesh["vertices"].max() == 1.0 and np.array_equal(figure.rest, rest)
+    hips, joint = figure.node("hips"), figure.node("hips.y")
+    assert hips.offset == (0.0, 1.0, 0.0) and joint.axis == (0.0, 1.0, 0.0) and joint.limits == (-1.0, 1.0)
+    assert all(type(x) is float for x in (*hips.offset, *joint.axis, *joint.limits))
+
+
+def test_the_skeleton_refuses_every_change_in_place():
+    figure, _, _ = _skeleton()
+    node, group = figure.node("hips.y"), figure.group("hips")
+    for thing, name in ((node, "offset"), (node, "limits"), (group, "frame"), (group, "nodes")):
+        with pytest.raises(FrozenInstanceError):
+            setattr(thing, name, None)
+    for array in (figure.node("prop").transform, figure.node("skin").mesh["vertices"]):
+        with pytest.raises(ValueError):
+            array[0, 0] = 3.0
+    for mapping, key in ((figure.node("skin").mesh, "faces"), (figure.node("eye").camera, "fov"),
+                         (group.meta, "channels")):
+        with pytest.raises(TypeError, match="read-only"):
+            mapping[key] = None
+    with pytest.raises(TypeError, match="read-only"):
+        group.meta["channels"].append("Xrotation")
+    assert group.nodes == (0, 1)
+    for name in ("name", "nodes", "dof_position", "parent"):
+        with pytest.raises(AttributeError, match="read-only"):
+            setattr(figure, name, None)
+    with pytest.raises(AttributeError, match="read-only"):
+        del figure.units
+
+
+def test_a_changed_node_is_a_new_node_and_the_old_one_is_left_as_it_was():
+    figure, _, _ = _skeleton()
+    joint = figure.node("hips.y")
+    wider = joint.replace(limits=(-2, 2))
+    assert wider.limits == (-2.0, 2.0) and joint.limits == (-1.0, 1.0) and wider.axis == joint.axis
+    nodes = [wider if n.name == "hips.y" else n for n in figure.nodes]
+    again = Hierarchy(nodes, [figure.group("hips").replace(meta={})], name="skeleton")
+    assert again.limits.tolist() == [[-2.0, 2.0]] and figure.limits.tolist() == [[-1.0, 1.0]]
+    assert again.group("hips").meta == {} and figure.group("hips").meta == {"channels": ["Yrotation"]}
+    with pytest.raises(HierarchyError, match="offset must be 3 numbers"):
+        joint.replace(offset=(1.0, 2.0))
+    with pytest.raises(HierarchyError, match=r"CAMERA 'eye'\['lens'\]: a object is not plain data"):
+        figure.node("eye").replace(camera={"lens": object()})
+    with pytest.raises(HierarchyError, match=r"group 'hips' meta\['x'\]"):
+        Group("hips", [0, 1], 1, {"x": object()})
+
+
+def test_a_skeleton_pickles_to_the_same_skeleton():
+    figure = humanoid()
+    again = pickle.loads(pickle.dumps(figure))
+    assert again.layout() == figure.layout() and again.joint_names == figure.joint_names
+    assert again.meta == figure.meta and again.group("l_knee").nodes == figure.group("l_knee").nodes
+    with pytest.raises(AttributeError, match="read-only"):
+        again.name = "copy"

@@ -10,17 +10,19 @@ a NEUTRAL carrying the offset followed by its chain of JOINTs. Its ``frame`` nod
 chain's last node) gives the joint's position and orientation to its children.
 """
 
+import functools
 import hashlib
 import json
 import operator
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 from types import MappingProxyType
 
 import numpy as np
 
 from trackcore.errors import HierarchyError
-from trackcore.metadata import FrozenList, frozen_map
+from trackcore.metadata import FrozenDict, FrozenList, frozen_map
 from trackcore.rotations import cardinal_axes
 
 
@@ -36,9 +38,13 @@ ROTATIONAL = "rotational"
 TRANSLATIONAL = "translational"
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Node:
-    """One node_3D; ``parent`` is a node name (None for a top-level node)."""
+    """One node_3D; ``parent`` is a node name (None for a top-level node).
+
+    A Node never changes: it keeps its numbers as tuples of floats and read-only copies of
+    the arrays it is given (``transform``, the ``mesh`` arrays); :meth:`replace` makes a new one.
+    """
 
     name: str
     type: NodeType = NodeType.NEUTRAL
@@ -48,18 +54,62 @@ class Node:
     kind: str | None = None  # JOINT: ROTATIONAL or TRANSLATIONAL
     limits: tuple | None = None  # JOINT: (low, high) in radians or length units
     transform: np.ndarray | None = None  # FREE: rest transform (4x4) after the offset
-    mesh: dict | None = None  # FIGURE: {"vertices": (V,3), "faces": (T,3), "weights": optional}
-    camera: dict | None = None  # CAMERA: {"projection": "perspective"|"parallel", ...}
+    mesh: Mapping | None = None  # FIGURE: {"vertices": (V,3), "faces": (T,3), "weights": optional}
+    camera: Mapping | None = None  # CAMERA: {"projection": "perspective"|"parallel", ...}
+
+    def __post_init__(self):
+        keep = functools.partial(object.__setattr__, self)
+        keep("type", NodeType(self.type))
+        keep("offset", _numbers(self.offset, 3, self.name, "offset"))
+        keep("axis", _numbers(self.axis, 3, self.name, "axis"))
+        if self.limits is not None:
+            keep("limits", _numbers(self.limits, 2, self.name, "limits"))
+        if self.transform is not None:
+            keep("transform", _read_only(self.transform, float))
+        if self.mesh is not None:
+            keep("mesh", FrozenDict({key: _read_only(value) for key, value in dict(self.mesh).items()}))
+        if self.camera is not None:
+            keep("camera", frozen_map(dict(self.camera), f"CAMERA {self.name!r}", HierarchyError))
+
+    def replace(self, **changes):
+        """A new Node with some fields replaced (``offset=...``, ``limits=...``)."""
+        return replace(self, **changes)
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Group:
     """The nodes of one joint as a person names it; ``frame`` is the index of its last node."""
 
     name: str
-    nodes: list
+    nodes: tuple
     frame: int
-    meta: dict = field(default_factory=dict)
+    meta: Mapping = field(default_factory=FrozenDict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "nodes", tuple(operator.index(i) for i in self.nodes))
+        object.__setattr__(self, "frame", operator.index(self.frame))
+        object.__setattr__(self, "meta", frozen_map(self.meta, f"group {self.name!r} meta", HierarchyError))
+
+    def replace(self, **changes):
+        """A new Group with some fields replaced (``meta=...``)."""
+        return replace(self, **changes)
+
+
+def _numbers(values, count, name, what):
+    """``values`` as a tuple of ``count`` floats, or a HierarchyError naming the node."""
+    try:
+        numbers = tuple(float(x) for x in values)
+    except (TypeError, ValueError):
+        numbers = ()
+    if len(numbers) != count:
+        raise HierarchyError(f"node {name!r}: {what} must be {count} numbers, not {values!r}")
+    return numbers
+
+
+def _read_only(array, dtype=None):
+    out = np.array(array, dtype=dtype)
+    out.flags.writeable = False
+    return out
 
 
 def _unit(axis, name):
@@ -73,8 +123,10 @@ def _unit(axis, name):
 class Hierarchy:
     """A figure's node tree, with its arrays (``parent``, ``type``, ``axis``, ``offset``...).
 
-    Nodes are kept in topological order (a parent before its children). ``dofs`` lists
-    the JOINT names in value order: the column order of every values array. Compiled once:
+    A Hierarchy never changes: its nodes and groups are frozen, its lists and arrays are
+    read-only and its attributes refuse to be set. Nodes are kept in topological order (a
+    parent before its children). ``dofs`` lists the JOINT names in value order: the column
+    order of every values array. Compiled once:
     ``dof_position`` (DOF name -> column), ``rotational`` (D,) (which columns are angles),
     ``rest_pose`` (D,) (every DOF at 0, the pose of the rest matrices: what a DOF without a
     track holds) and, per node, whether its axis is a signed x, y or z (``cardinal``,
@@ -105,6 +157,20 @@ class Hierarchy:
                       self.rest, self.limits, self.node_of_dof, self.rotational, self.rest_pose, self.cardinal,
                       self.axis_index, self.axis_sign, self.depth):
             array.flags.writeable = False
+        self._index, self._group_index = MappingProxyType(self._index), MappingProxyType(self._group_index)
+        self._sealed = True
+
+    def __setattr__(self, name, value):
+        if self.__dict__.get("_sealed"):
+            raise AttributeError(f"a Hierarchy is read-only (cannot set {name!r}): build a new one")
+        super().__setattr__(name, value)
+
+    def __delattr__(self, name):
+        raise AttributeError(f"a Hierarchy is read-only (cannot delete {name!r}): build a new one")
+
+    def __reduce__(self):
+        return Hierarchy, (list(self.nodes), list(self.groups), list(self.dofs), self.name, self.units,
+                           dict(self.meta))
 
     def _compile(self):
         n = len(self.nodes)

@@ -145,7 +145,8 @@ class Sequence:
     def __setattr__(self, name, value):
         raise AttributeError(f"a Sequence is read-only (cannot set {name!r}): edits return a new one")
 
-    __delattr__ = __setattr__
+    def __delattr__(self, name):
+        raise AttributeError(f"a Sequence is read-only (cannot delete {name!r}): edits return a new one")
 
     # -- construction ---------------------------------------------------------------
     @classmethod
