@@ -23,7 +23,7 @@ import numpy as np
 
 from trackcore.edit import all_keys, assemble, keys_of
 from trackcore.errors import EditError, HierarchyError
-from trackcore.hierarchy import Group, Hierarchy, Node, NodeType
+from trackcore.hierarchy import Hierarchy, NodeType
 from trackcore.params import read_values
 from trackcore.sequence import Motion
 
@@ -128,14 +128,13 @@ def mirror(motion: Motion, axis: str = "x", pairs: Mapping[str, str] | None = No
         if (node.parent is None) != (source.parent is None) or \
                 (node.parent is not None and nodes_of[source.parent] != node.parent):
             raise EditError(f"mirror: {node.name!r} and {source.name!r} hang from joints that do not pair")
-        mirrored_node = _reflected(node, source, flip)
+        limits = None
         if node.type == NodeType.JOINT:
             signs[node.name] = _sign(node, source, flip)
             if source.limits is not None:
-                mirrored_node.limits = tuple(float(x) for x in sorted(signs[node.name] * np.asarray(source.limits, float)))
-        nodes.append(mirrored_node)
-    groups = [Group(g.name, list(g.nodes), g.frame, _group_meta(g, h.group(joints[g.name]), flip))
-              for g in h.groups]
+                limits = tuple(sorted(signs[node.name] * np.asarray(source.limits, float)))
+        nodes.append(_reflected(node, source, flip, limits))
+    groups = [g.replace(meta=_group_meta(g, h.group(joints[g.name]), flip)) for g in h.groups]
     try:
         mirrored = Hierarchy(nodes, groups, dofs=h.dofs, name=h.name, units=h.units, meta=h.meta)
     except HierarchyError as error:
@@ -154,19 +153,16 @@ def _sign(node, source, flip):
     return float(np.sign(sign))
 
 
-def _reflected(node, source, flip):
-    """``node`` with the reflected rest offset (and transform, mesh) of its partner ``source``."""
+def _reflected(node, source, flip, limits):
+    """``node`` with the reflected rest offset (and transform, mesh) of its partner ``source``, and ``limits``."""
     reflect = np.diag(np.r_[flip, 1.0])
-    out = Node(node.name, node.type, node.parent, tuple(flip * np.asarray(source.offset, float)), node.axis,
-               node.kind, None, None, None, source.camera)
+    transform = mesh = None
     if source.transform is not None:
-        out.transform = reflect @ np.asarray(source.transform, float) @ reflect
+        transform = reflect @ source.transform @ reflect
     if source.mesh is not None:
-        mesh = {k: np.asarray(v) for k, v in source.mesh.items()}
-        mesh["vertices"] = mesh["vertices"] * flip
-        mesh["faces"] = mesh["faces"][:, ::-1]
-        out.mesh = mesh
-    return out
+        mesh = dict(source.mesh, vertices=source.mesh["vertices"] * flip, faces=source.mesh["faces"][:, ::-1])
+    return node.replace(offset=flip * np.asarray(source.offset), limits=limits, transform=transform, mesh=mesh,
+                        camera=source.camera)
 
 
 def _group_meta(group, source, flip):

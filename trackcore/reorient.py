@@ -12,7 +12,7 @@ import numpy as np
 
 from trackcore.edit import all_keys, assemble
 from trackcore.errors import ParameterError
-from trackcore.hierarchy import Group, Hierarchy, Node, NodeType
+from trackcore.hierarchy import Hierarchy, NodeType
 from trackcore.sequence import Motion
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -31,7 +31,7 @@ def reoriented(motion: Motion, up: str = "y", scale: float = 1.0) -> Motion:
     h = motion.hierarchy
     renamed, signs = _channel_names(h, turn)
     nodes = [_node(node, turn, scale, renamed, signs) for node in h.nodes]
-    groups = [Group(g.name, list(g.nodes), g.frame, _group_meta(g, h, turn, scale, renamed)) for g in h.groups]
+    groups = [g.replace(meta=_group_meta(g, h, turn, scale, renamed)) for g in h.groups]
     meta = {**h.meta, "up": up} if up == "z" else dict(h.meta)
     hierarchy = Hierarchy(nodes, groups, dofs=[renamed.get(d, d) for d in h.dofs], name=h.name,
                           units=_units(h.units, scale), meta=meta)
@@ -64,23 +64,22 @@ def _channel_names(h, turn):
 
 
 def _node(node, turn, scale, renamed, signs):
-    out = Node(renamed.get(node.name, node.name), node.type, renamed.get(node.parent, node.parent),
-               tuple(turn @ np.asarray(node.offset, float) * scale), node.axis, node.kind, None, None, None,
-               node.camera)
+    changes = {"name": renamed.get(node.name, node.name), "parent": renamed.get(node.parent, node.parent),
+               "offset": turn @ np.asarray(node.offset) * scale}
     if node.type == NodeType.JOINT:
         sign = signs.get(node.name, 1.0)  # a renamed DOF's axis lands on +X, +Y or +Z, its values negated
-        out.axis = tuple(turn @ np.asarray(node.axis, float) * sign)
+        changes["axis"] = turn @ np.asarray(node.axis) * sign
         if node.limits is not None:
             factor = sign * (scale if node.kind == "translational" else 1.0)
-            out.limits = tuple(sorted(float(x) * factor for x in node.limits))
+            changes["limits"] = tuple(sorted(x * factor for x in node.limits))
     if node.transform is not None:
-        transform = np.array(node.transform, float)
+        transform = np.array(node.transform)
         transform[:3, :3] = turn @ transform[:3, :3] @ turn.T
         transform[:3, 3] = turn @ transform[:3, 3] * scale
-        out.transform = transform
+        changes["transform"] = transform
     if node.mesh is not None:
-        out.mesh = {**node.mesh, "vertices": np.asarray(node.mesh["vertices"], float) @ turn.T * scale}
-    return out
+        changes["mesh"] = dict(node.mesh, vertices=node.mesh["vertices"] @ turn.T * scale)
+    return node.replace(**changes)
 
 
 def _group_meta(group, h, turn, scale, renamed):

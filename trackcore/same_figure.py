@@ -10,7 +10,7 @@ tracks and sites.
 import numpy as np
 
 from trackcore.errors import HierarchyError, ParameterError
-from trackcore.hierarchy import Group, Hierarchy, Node, NodeType
+from trackcore.hierarchy import Hierarchy, NodeType
 from trackcore.params import read_values
 from trackcore.sequence import Motion, Sequence
 
@@ -99,9 +99,9 @@ def renamed(motion, mapping):
                 return new + name[len(old):]
         return name
 
-    nodes = [Node(new_name(n.name), n.type, None if n.parent is None else new_name(n.parent), n.offset, n.axis,
-                  n.kind, n.limits, n.transform, n.mesh, n.camera) for n in h.nodes]
-    groups = [Group(new_name(g.name), list(g.nodes), g.frame, dict(g.meta)) for g in h.groups]
+    nodes = [n.replace(name=new_name(n.name), parent=None if n.parent is None else new_name(n.parent))
+             for n in h.nodes]
+    groups = [g.replace(name=new_name(g.name)) for g in h.groups]
     try:
         hierarchy = Hierarchy(nodes, groups, dofs=[new_name(d) for d in h.dofs], name=h.name, units=h.units,
                               meta=h.meta)
