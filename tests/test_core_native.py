@@ -91,17 +91,17 @@ def test_foreign_and_broken_files_are_refused(tmp_path, content, message):
         native.read(path)
 
 
-def test_a_failed_write_leaves_the_previous_file_intact(tmp_path):
+def test_a_failed_write_leaves_the_previous_file_intact(tmp_path, monkeypatch):
     path = tmp_path / "m.trk"
     path.write_bytes(b"previous")
 
-    class Unstorable:
-        pass
+    def packing_fails(*args, **kwargs):  # the model holds plain data only, so fail the packing itself
+        raise MemoryError("packing failed inside the write")
 
+    monkeypatch.setattr(native.msgpack, "packb", packing_fails)
     sequence = Sequence.from_frames([0.0], ["a"], [[1.0]], rate=1)
-    camera = {"projection": "perspective", "bad": Unstorable()}  # fails only when packed, inside the write
-    with pytest.raises(TypeError):
-        native.write(path, Motion(Hierarchy([Node("eye", NodeType.CAMERA, camera=camera)]), sequence))
+    with pytest.raises(MemoryError):
+        native.write(path, Motion(Hierarchy([Node("eye", NodeType.CAMERA)]), sequence))
     assert path.read_bytes() == b"previous"
     assert [p.name for p in tmp_path.iterdir()] == ["m.trk"]
 
