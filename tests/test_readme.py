@@ -3,13 +3,14 @@ its test command verbatim in a fresh virtual environment."""
 
 import ast
 import importlib.metadata
+import json
+import os
 import re
-import shlex
+import subprocess
 import sys
 import tomllib
 from pathlib import Path
 
-from harness import run
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -22,18 +23,27 @@ def blocks(after):
     return re.findall(r"```\n(.*?)```", section, re.S)
 
 
-def test_every_line_of_the_tour_runs_as_it_stands_in_an_empty_folder(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_every_line_of_the_tour_runs_as_it_stands_in_an_empty_folder(tmp_path):
+    """Each line goes to a shell as written (comments and all), in order, in an empty folder, with this
+    environment's `track` first on PATH, as a user pastes it after the README's install command."""
     lines = [line for line in blocks("## A tour")[0].splitlines() if line.strip()]
-    assert len(lines) >= 15
+    assert len(lines) >= 15 and all(line.startswith("track ") for line in lines)
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    printed = {}
     for line in lines:
-        argv = shlex.split(line, comments=True)
-        assert argv[0] == "track", line
-        outcome = run(argv[1:])
-        assert outcome.code == 0, outcome
+        done = subprocess.run(["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=600)
+        assert done.returncode == 0 and "Traceback" not in done.stderr, (line, done.stdout[-2000:], done.stderr)
+        printed[line.split("#")[0].strip()] = done.stdout
     for made in ("walk.bvh", "walk.trk", "fixed.trk", "small.trk", "slow.trk", "ab.trk", "knee.png", "step.bvh",
                  "mirrored.bvh", "walk.glb", "walk.usda", "walk.gif"):
         assert (tmp_path / made).stat().st_size > 0, made
+    info = json.loads(printed["track info walk.bvh --json"])
+    assert {"l_heel", "l_toe_tip", "r_heel", "r_toe_tip"} <= {site["name"] for site in info["sites"]}
+    corrected = json.loads(next(out for line, out in printed.items() if line.startswith("track correct")))
+    assert corrected["output"] == "fixed.trk" and corrected["after"]["violating_frames"] == 0
+    small = json.loads(next(out for line, out in printed.items() if line.startswith("track compress")))
+    assert small["keys_after"] < small["keys_before"]
 
 
 def test_ci_runs_the_readmes_test_command_verbatim_in_a_fresh_venv():
