@@ -42,7 +42,7 @@ def test_the_file_plays_once_a_page_opens_with_the_files_own_values(processes, b
     source = bvh_dir / "sinusoidal_4joint.bvh"
     viewer = processes.start("view", source, "--port", "0", "--json")
     ready = json_line(viewer, timeout=30)
-    assert ready["event"] == "ready" and ready["figure"] == "sinusoidal_4joint"
+    assert ready["event"] == "ready" and ready["figure"] == "sinusoidal_4joint" and ready["input"] == str(source)
     assert ready["sub"].startswith("ipc://") and ready["pub"].startswith("ipc://")
     folder = Path(ready["sub"][len("ipc://"):]).parent
     url = ready["url"]

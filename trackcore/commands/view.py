@@ -49,7 +49,7 @@ def run(args):
 
         def ready(url):
             event(args.json, event="ready", url=url, sub=config.sub, pub=config.pub,
-                  **({"file": args.file, "figure": player.figure} if player else {}))
+                  **({"input": args.file, "figure": player.figure} if player else {}))
             status(f"view: {url} ({f'playing {args.file}' if player else f'bus {config.sub}'}; Ctrl-C stops)")
             if player:
                 player.start(url)
