@@ -87,7 +87,7 @@ def test_demo_json_reports_files_and_figures(tmp_path, capsys):
     assert cli.main(["demo", "--out", str(tmp_path), "--duration", "1.5", "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed["report"]["walk"]["frames"] == 151
-    assert all(str(tmp_path) in path for path in printed["files"].values())
+    assert printed["output"] == str(tmp_path) and all(str(tmp_path) in path for path in printed["files"].values())
 
 
 def test_the_gif_shows_coach_and_trainee_walking_side_by_side(demo):

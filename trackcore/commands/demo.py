@@ -16,7 +16,7 @@ def add_arguments(parser):
     parser.add_argument("--speed", type=positive, default=1.2, help="walking speed in m/s (default: 1.2)")
     parser.add_argument("--duration", type=positive, default=4.0, help="seconds of walking (default: 4)")
     parser.add_argument("--rate", type=positive, default=100.0, help="frames per second (default: 100)")
-    parser.add_argument("--json", action="store_true", help="print the report and the files as JSON")
+    parser.add_argument("--json", action="store_true", help="print the folder (output), the files and the report as JSON")
 
 
 def run(args):
@@ -42,7 +42,7 @@ def run(args):
 
     result = demo.run(args.out, speed=args.speed, duration=args.duration, rate=args.rate, progress=progress)
     if args.json:
-        print_json({"files": result.files, "report": result.report})
+        print_json({"output": str(args.out), "files": result.files, "report": result.report})
         return 0
     width = max(len(role) for role in result.files)
     for role, path in result.files.items():
