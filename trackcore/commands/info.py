@@ -82,7 +82,8 @@ def run(args):
         listed = ", ".join(f"{t['name'] or k + 1} ({t['start_s']:.6g}..{t['end_s']:.6g} s)"
                            for k, t in enumerate(info["takes"]))
         print(f"  {len(info['takes'])} takes: {listed}; the verbs work on the first")
-    extra = [n for n in info["tracks"] if n not in set(info["dofs"])]
+    dofs = set(info["dofs"])
+    extra = [n for n in info["tracks"] if n not in dofs]
     if extra:
         print(f"  scalar tracks: {', '.join(extra)}")
     if info["sites"]:
