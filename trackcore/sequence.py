@@ -233,9 +233,11 @@ class Sequence:
         """
         names = self.names if names is None else list(names)
         times = np.asarray(times, dtype=float).reshape(-1)
-        if not derivative and self._keyed_everywhere(names) and np.array_equal(times, self.times):
-            return np.column_stack([self._channels[n].values for n in names]) if names \
-                else np.empty((times.size, 0))
+        if not derivative and self._keyed_everywhere(names):
+            at = self._key_instants(times)
+            if at is not None:  # every time is a key's: its values, no curve needed
+                return np.column_stack([self._channels[n].values[at] for n in names]) if names \
+                    else np.empty((times.size, 0))
         by_index, keys = {}, {}  # tracks keyed at the same instants, found once per distinct index array
         for j, name in enumerate(names):
             ch = self.channel(name)
@@ -268,11 +270,21 @@ class Sequence:
         return self._tables[group]
 
     def _slopes(self, channel):
-        """The channel's slopes as its modes make them (as a Track resolves them), stored ones if all FREE."""
-        if np.all(channel.modes == SlopeMode.FREE):
+        """The channel's slopes as its modes make them (as a Track resolves them): stored ones if all FREE,
+        the frames' cardinal slopes (resolved for every track at once) for a sequence made of frames."""
+        if isinstance(channel._slopes, _Deferred) or np.all(channel.modes == SlopeMode.FREE):
             return channel.slopes
         return resolve_slopes(self.times[channel.index], channel.values, channel.modes, channel.slopes,
                               channel.tension)
+
+    def _key_instants(self, times):
+        """The indices of ``times`` in the time base when each is exactly one of its instants, else None."""
+        if times.size == self.times.size and np.array_equal(times, self.times):
+            return slice(None)
+        at = np.searchsorted(self.times, times)
+        if np.any(at >= self.times.size):
+            return None
+        return at if np.array_equal(self.times[at], times) else None
 
     def _keyed_everywhere(self, names):
         return all(n in self._channels and self._channels[n].index.size == self.times.size for n in names)
