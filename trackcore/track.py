@@ -17,7 +17,6 @@ outside the keyed range (derivative zero there).
 from enum import IntEnum
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from trackcore.errors import EditError, ParameterError
 
@@ -171,6 +170,8 @@ def evaluate_table(times, table, last_values, query, derivative=False):
             out[last:] = last_values
         return out.reshape(query.shape)
     if table.ndim == 3:  # many columns on one time base: scipy's compiled piecewise polynomial
+        from scipy.interpolate import PPoly  # imported here: reading or listing a file never needs scipy
+
         spline = PPoly(table[:, :0:-1].transpose(1, 0, 2), times, extrapolate=True)
         out = spline(flat, nu=1 if derivative else 0)
     else:

@@ -1,7 +1,5 @@
 """`track bus`: the broker every node talks through."""
 
-from trackcore.bus import config as bus_config
-
 VERB = "bus"
 HELP = ("run the message broker: publishers connect to --pub, subscribers to --sub; "
         "the newest skeleton/* and meshdef/* are replayed to every new subscriber")
@@ -20,6 +18,7 @@ def add_arguments(parser):
 def run(args):
     from dataclasses import replace
 
+    from trackcore.bus import config as bus_config  # zmq is imported by the verbs that talk on the bus only
     from trackcore.bus.broker import Broker
     from trackcore.nodes.lifecycle import event, status, stop_on_signals
 

@@ -52,9 +52,15 @@ def plain(value):
 
 
 def format_for(path):
-    """The registered format of a path, by its extension."""
+    """The registered format of a path, by its extension: a built-in one without loading the plugins (whose
+    generators import scipy), so that reading or writing a file starts quickly; any other among the plugins'."""
     from trackcore import plugins
+    from trackcore.formats.plugin import trackcore_formats as built_in
+
     suffix = Path(path).suffix.lower()
+    for fmt in built_in():
+        if suffix in fmt.extensions:
+            return fmt
     for fmt in plugins.formats().values():
         if suffix in fmt.extensions:
             return fmt

@@ -1,7 +1,21 @@
-"""The built-in file formats, registered through the ``trackcore_formats`` hook like any plugin's."""
+"""The built-in file formats, registered through the ``trackcore_formats`` hook like any plugin's.
 
-from trackcore.formats import bvh, csv, gltf, gltf_read, native, usd
+glTF and USD go through scipy's rotations: their modules are imported when such a file is read or
+written, so that a verb on BVH or .trk files never imports scipy.
+"""
+
+import importlib
+
+from trackcore.formats import bvh, csv, native
 from trackcore.plugins import hookimpl
+
+
+def _deferred(module, function):
+    """``function`` of ``trackcore.formats.<module>``, imported on its first call."""
+    def call(*args, **options):
+        return getattr(importlib.import_module(f"trackcore.formats.{module}"), function)(*args, **options)
+    call.__name__ = call.__qualname__ = f"{module}.{function}"
+    return staticmethod(call)
 
 
 class BVHFormat:
@@ -33,15 +47,15 @@ class GLTFFormat:
     name = "gltf"
     extensions = (".glb", ".gltf")
     holds = frozenset({"start", "takes"})  # the figure's nodes; rotations at every frame, translations keyed
-    read = staticmethod(gltf_read.read)
-    write = staticmethod(gltf.write)
+    read = _deferred("gltf_read", "read")
+    write = _deferred("gltf", "write")
 
 
 class USDFormat:
     name = "usd"
     extensions = (".usd", ".usda", ".usdc")
     holds = frozenset({"start"})  # the figure's transforms at every frame from the start time code, one take
-    write = staticmethod(usd.write)
+    write = _deferred("usd", "write")
 
 
 @hookimpl
