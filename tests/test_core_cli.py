@@ -381,7 +381,7 @@ def test_bvh_written_by_convert_is_exact_or_has_the_precision_asked(bvh_dir, tmp
     assert (tmp_path / "small.bvh").stat().st_size < (tmp_path / "exact.bvh").stat().st_size
 
 
-@pytest.mark.parametrize("verb", ["concat", "blend", "plot"])
+@pytest.mark.parametrize("verb", ["concat", "blend", "plot", "diff"])
 def test_motions_of_different_figures_are_refused_unless_a_map_renames_them(bvh_dir, tmp_path, capsys, verb):
     source = bvh_dir / "walk01_zxy.bvh"
     renamed = tmp_path / "renamed.bvh"
@@ -392,7 +392,8 @@ def test_motions_of_different_figures_are_refused_unless_a_map_renames_them(bvh_
         return [str(a) for a in {
             "concat": ["concat", source, second, tmp_path / "out.trk"],
             "blend": ["blend", source, second, tmp_path / "out.trk", "--overlap", "1:2"],
-            "plot": ["plot", source, "--compare", second, "--out", tmp_path / "out.png"]}[verb]]
+            "plot": ["plot", source, "--compare", second, "--out", tmp_path / "out.png"],
+            "diff": ["diff", source, second]}[verb]]
 
     assert main(argv(renamed)) == 2
     err = capsys.readouterr().err

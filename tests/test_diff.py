@@ -67,7 +67,7 @@ def test_the_exit_status_follows_the_tolerance(bvh_dir, tmp_path, capsys):
 
 def test_different_figures_and_bad_tolerances_are_one_line_errors(bvh_dir, capsys):
     assert main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "simple_2joint.bvh")]) == 2
-    assert "share no joint" in capsys.readouterr().err
+    assert "not the same figure" in capsys.readouterr().err
     assert main(["diff", str(bvh_dir / "walk01_zxy.bvh"), str(bvh_dir / "walk01_zxy.bvh"),
                  "--tolerance", "much"]) == 2
     assert capsys.readouterr().err.startswith("track: error:")

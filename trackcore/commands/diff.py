@@ -3,14 +3,15 @@
 VERB = "diff"
 HELP = ("compare two motions of one figure frame by frame: the largest and mean joint-position distance per "
         "joint and overall, the largest value difference per DOF (rotations modulo 2 pi); exit status 1 when "
-        "the largest distance is above --tolerance, 0 otherwise")
+        "the largest distance is above --tolerance, 0 otherwise; motions of different figures are refused "
+        "unless --map renames the second's joints")
 EXAMPLE = "track diff take1.bvh take2.bvh --tolerance 0.5% --json"
 
 DEFAULT_TOLERANCE = "1e-6%"
 
 
 def add_arguments(parser):
-    from trackcore.commands._common import count, positive
+    from trackcore.commands._common import add_map, count, positive
 
     parser.add_argument("first", help="a motion file")
     parser.add_argument("second", help="a motion file of the same figure")
@@ -20,22 +21,24 @@ def add_arguments(parser):
     parser.add_argument("--rate", type=positive, metavar="HZ",
                         help="compare at this rate (default: the first motion's frames)")
     parser.add_argument("--top", type=count, default=5, metavar="N", help="joints and DOFs listed (default 5)")
+    add_map(parser)
     parser.add_argument("--json", action="store_true", help="every figure as JSON")
 
 
 def run(args):
-    from trackcore.commands._common import check_sampling, length_units, print_json, read_motion
+    from trackcore.commands._common import check_sampling, length_units, print_json, read_pair
     from trackcore.display import resolve_tolerance
     from trackcore.diff import diff
     from trackcore.formats.budget import NODE_BYTES
 
-    first, second = read_motion(args.first), read_motion(args.second)
+    first, second = read_pair(args)
     check_sampling(first.sequence, args.rate, NODE_BYTES * (len(first.hierarchy) + len(second.hierarchy)))
     tolerance = resolve_tolerance(first.hierarchy, [], args.tolerance, "position")
     result = diff(first, second, args.rate)
     same = result.max_distance <= tolerance
     if args.json:
-        print_json({"input": [args.first, args.second], **result.as_dict(), "tolerance": tolerance, "same": same,
+        figures = {k: v for k, v in result.as_dict().items() if not k.startswith("only_in_")}  # one figure
+        print_json({"input": [args.first, args.second], **figures, "tolerance": tolerance, "same": same,
                     "units": length_units(first.hierarchy, "rad")})
         return 0 if same else 1
     print(f"{result.frames} frames, {result.start:g}..{result.end:g} s: joint distance max "
@@ -46,7 +49,4 @@ def run(args):
         print(f"  joint {name}: max {figures['max']:.6g}, mean {figures['mean']:.6g}")
     for name, gap in sorted(result.dofs.items(), key=lambda item: -item[1])[:args.top]:
         print(f"  dof {name}: max {gap:.6g}")
-    for label, names in (("only in the first", result.only_in_first), ("only in the second", result.only_in_second)):
-        if names:
-            print(f"  joints {label}: {', '.join(names)}")
     return 0 if same else 1
