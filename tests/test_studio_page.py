@@ -152,8 +152,28 @@ def studio(browser, bvh_dir, tmp_path_factory):
         process.wait(10)
 
 
+def decode_png(data):
+    import io
+
+    from matplotlib import image
+
+    return image.imread(io.BytesIO(data), format="png")[..., :3]
+
+
+STATE = {"file", "figure", "dofs", "selected", "key", "keys", "time", "playing", "undo", "redo", "dirty"}
+TEST_IDS = ["track-search", "hierarchy", "curves", "dopesheet", "view3d", "undo", "redo", "save", "play", "compress",
+            "compress-tolerance", "apply", "correct"]  # and "record" with --bus
+
+
 def test_a_track_is_selected_by_search_by_the_hierarchy_and_by_picking_its_joint(studio):
     studio.open_copy("sparse")
+    state = studio.state()
+    assert STATE <= state.keys() and state["figure"] == "studio" and state["key"] is None
+    assert state["dofs"] == formats.read(studio.sources["sparse"]).hierarchy.dofs
+    assert all(studio.page.get_by_test_id(name).count() == 1 for name in TEST_IDS)
+    nodes = studio.page.locator("#hierarchy .node")  # the node_3D tree, a glyph per node type
+    assert nodes.and_(studio.page.locator(".type-NEUTRAL")).count() > 0
+    assert nodes.and_(studio.page.locator(".type-JOINT")).count() == len(state["dofs"])
     studio.search("leftleg.x")
     assert studio.state()["selected"] == [KNEE]
     studio.search("rightupleg")
@@ -166,6 +186,14 @@ def test_a_track_is_selected_by_search_by_the_hierarchy_and_by_picking_its_joint
     studio.page.mouse.click(head["x"], head["y"])
     studio.settled()
     assert studio.state()["selected"] == ["Head.Zrotation", "Head.Yrotation", "Head.Xrotation"]
+    view = decode_png(studio.page.get_by_test_id("view3d").screenshot())
+    box = studio.page.get_by_test_id("view3d").bounding_box()
+    for node, lit in (("Head.Xrotation", True), ("LeftFoot.Xrotation", False)):  # the selection drawn in green
+        at = studio.page.evaluate(f"window.trackStudio.jointAt({node!r})")
+        x, y = round(at["x"] - box["x"]), round(at["y"] - box["y"])
+        around = view[y - 3:y + 4, x - 3:x + 4].reshape(-1, 3)
+        green = (around[:, 1] > around[:, 0] + 0.15) & (around[:, 1] > around[:, 2] + 0.15)
+        assert green.any() == lit, node
     first = studio.key_at("Head.Xrotation", 0)
     assert first["x"] is not None  # selecting a track frames its whole curve
     last = studio.key_at("Head.Xrotation", studio.state()["keys"]["Head.Xrotation"] - 1)
@@ -177,12 +205,15 @@ def test_dragging_a_key_value_then_saving_changes_that_key_only(studio):
     studio.search("leftleg.x")
     index = 3
     key = studio.key_at(KNEE, index)
+    assert scrub(studio, key["t"]) == key["t"]  # the play head on the key: the 3D view shows its value
+    posed = np.array(studio.page.evaluate("window.trackStudio.worldPositions()"))
     studio.page.mouse.click(key["x"], key["y"])
     assert studio.state()["key"] == {"dof": KNEE, "index": index}
     box = studio.page.get_by_test_id("curves").bounding_box()
     towards = 50 if key["y"] < box["y"] + box["height"] / 2 else -50  # stay in view
     studio.drag((key["x"], key["y"]), (key["x"], key["y"] + towards))
     moved = studio.key_at(KNEE, index)
+    reposed = np.array(studio.page.evaluate("window.trackStudio.worldPositions()"))
     assert moved["t"] == key["t"] and (moved["v"] - key["v"]) * towards < 0
     assert abs(moved["y"] - (key["y"] + towards)) < 1.5
     state = studio.state()
@@ -190,6 +221,10 @@ def test_dragging_a_key_value_then_saving_changes_that_key_only(studio):
     studio.page.get_by_test_id("save").click()
     studio.wait("!window.trackStudio.state().dirty")
     before, after = studio.sequence(studio.sources["sparse"]), studio.sequence(path)
+    hierarchy = formats.read(path).hierarchy  # the edit shows in the 3D view at once: the core's pose of it
+    expected = kinematics.positions(hierarchy, dof_values(hierarchy, after, [key["t"]]), nodes=range(len(hierarchy)))[0]
+    np.testing.assert_allclose(reposed, expected, atol=1e-6 * np.abs(expected).max())
+    assert np.abs(reposed - posed).max() > 1e-3 * np.abs(expected).max()
     pair = [studio.key_at(KNEE, i) for i in (4, 5)]  # a box around two keys selects them both
     top, bottom = min(k["y"] for k in pair) - 12, max(k["y"] for k in pair) + 12
     studio.drag((pair[0]["x"] - 6, top), (pair[1]["x"] + 6, bottom))
@@ -416,6 +451,97 @@ def test_compress_and_correct_from_the_panel_equal_the_verbs(studio, tmp_path):
     page.locator('.constraint[data-kind="floor"] button:has-text("×")').click()
 
 
+def open_section(page, title):
+    """Unfold a closed section of the tool panel by its summary (a person's click)."""
+    section = page.locator("details", has=page.locator("summary", has_text=title))
+    if section.get_attribute("open") is None:
+        section.locator("summary").click()
+
+
+def saved_after(studio, path, label):
+    """Wait for the edit ``label`` to be the newest step, save with the button; the saved sequence."""
+    studio.wait(f"window.trackStudio.state().undo[0] === {label!r} && window.trackStudio.state().idle")
+    studio.page.get_by_test_id("save").click()
+    studio.wait("!window.trackStudio.state().dirty")
+    return studio.sequence(path)
+
+
+def test_euler_filter_retime_by_numbers_concat_and_blend_from_the_panel_equal_the_verbs(studio, tmp_path):
+    from trackcore.euler import euler_filter
+
+    page, source, second = studio.page, studio.sources["sparse"], studio.sources["short"]
+    path = studio.open_copy("sparse")
+    open_section(page, "Euler filter")
+    page.locator("#euler").click()
+    expected = formats.read(source)
+    assert_same_keys(saved_after(studio, path, "Euler filter"), euler_filter(expected.sequence, expected.hierarchy))
+
+    path = studio.open_copy("sparse")
+    at, after = (dope_key(studio, None, i)["t"] for i in (4, 5))
+    to = round(at + 0.4 * (after - at), 4)
+    open_section(page, "Retime")
+    page.select_option("#retime-mode", "shift")
+    page.locator("#retime-at").fill(repr(at))
+    page.locator("#retime-to").fill(repr(to))
+    page.select_option("#retime-side", "after")
+    page.locator("#retime").click()
+    assert_same_keys(saved_after(studio, path, "retime shift"),
+                     retimed(tmp_path, source, "--mode", "shift", "--at", repr(at), "--to", repr(to), "--side", "after"))
+
+    open_section(page, "Concat and blend")
+    for tool, options in (("concat", ["--mode", "relative", "--delay", "0.1"]), ("blend", ["--overlap", "1.0:1.5"])):
+        path = studio.open_copy("sparse")
+        page.locator("#second-file").fill(second.name)
+        page.select_option("#compose-mode", "relative" if tool == "concat" else "absolute")
+        if tool == "concat":
+            page.locator("#delay").fill("0.1")
+        else:
+            page.locator("#blend-start").fill("1.0")
+            page.locator("#blend-end").fill("1.5")
+        page.locator(f"#{tool}").click()
+        label = "concat relative" if tool == "concat" else "blend absolute"
+        out = tmp_path / f"{tool}.trk"
+        assert main([tool, str(source), str(second), str(out), *options]) == 0
+        assert_same_keys(saved_after(studio, path, label), formats.read(out).sequence)
+
+
+def test_planes_spheres_and_cylinders_by_numbers_or_placed_in_the_view_correct_as_the_verb(studio, tmp_path):
+    page = studio.page
+    path = studio.open_copy("short")
+    for kind in ("plane", "sphere", "cylinder"):
+        page.locator(f"#add-{kind}").click()
+    plane, sphere, cylinder = (page.locator(f'.constraint[data-kind="{k}"]') for k in ("plane", "sphere", "cylinder"))
+    for field, values in (("point", ["0", "1.5", "0"]), ("normal", ["0", "1", "0"])):
+        for box, value in zip(plane.locator(f'input[data-field="{field}"]').all(), values):
+            box.fill(value)
+    sphere.locator("button", has_text="place").click()  # then a click on the left foot in the 3D view
+    foot = page.evaluate("window.trackStudio.jointAt('LeftFoot.Xrotation')")
+    page.mouse.click(foot["x"], foot["y"])
+    centre = [box.input_value() for box in sphere.locator('input[data-field="center"]').all()]
+    expected_centre = np.array(page.evaluate("window.trackStudio.worldPositions()"))[
+        formats.read(path).hierarchy.index("LeftFoot.Xrotation")]
+    np.testing.assert_allclose([float(c) for c in centre], expected_centre, rtol=1e-5, atol=1e-5)
+    sphere.locator('input[data-field="radius"]').fill("1.5")
+    for field, values in (("point", ["100", "0", "100"]), ("axis", ["0", "1", "0"]), ("radius", ["1"])):
+        for box, value in zip(cylinder.locator(f'input[data-field="{field}"]').all(), values):
+            box.fill(value)
+    page.locator("#effectors").fill("LeftFoot, LeftToeBase.end")
+    page.locator("#thickness").fill("0.5")
+    page.get_by_test_id("correct").click()
+    studio.wait("!document.getElementById('apply').disabled")
+    assert "before:" in page.inner_text("#pending") and "after: 0 violating frames" in page.inner_text("#pending")
+    page.get_by_test_id("apply").click()
+    studio.wait("window.trackStudio.state().dirty")
+    saved = saved_after(studio, path, studio.state()["undo"][0])
+    out = tmp_path / "k.trk"
+    assert main(["correct", str(studio.sources["short"]), str(out), "--plane", "0,1.5,0,0,1,0",
+                 "--sphere", ",".join(centre) + ",1.5", "--cylinder", "100,0,100,0,1,0,1", "--thickness", "0.5",
+                 "--effectors", "LeftFoot,LeftToeBase.end"]) == 0
+    assert_same_keys(saved, formats.read(out).sequence)
+    for row in (plane, sphere, cylinder):
+        row.locator('button:has-text("×")').click()
+
+
 def random_edit(studio, rng):
     """One edit by pointer and keyboard: a key's value or time, a slope handle, a slope mode, insert, remove."""
     page, state = studio.page, studio.state()
@@ -469,6 +595,18 @@ def test_twenty_random_edits_then_twenty_undos_give_back_the_original_and_redo_r
     assert studio.page.evaluate("window.trackStudio.tracks()") == edited and studio.state()["redo"] == []
     studio.page.get_by_test_id("undo").click()
     studio.page.get_by_test_id("redo").click()
+    studio.settled()
+    assert studio.page.evaluate("window.trackStudio.tracks()") == edited
+    history = studio.page.locator("#history li")  # the history shown: a click goes to any step
+    assert history.count() == 21 and history.nth(20).get_attribute("class") == "current"
+    history.nth(0).click()
+    studio.settled()
+    assert studio.page.evaluate("window.trackStudio.tracks()") == original
+    assert history.nth(0).get_attribute("class") == "current"
+    studio.page.get_by_test_id("curves").press("Control+y")  # Ctrl+Y redoes too
+    studio.settled()
+    assert studio.state()["position"] == 1
+    history.nth(20).click()
     studio.settled()
     assert studio.page.evaluate("window.trackStudio.tracks()") == edited
     studio.page.locator("body").press("Control+s")
@@ -540,6 +678,65 @@ def test_the_page_draws_what_the_core_computes(studio):
     hierarchy = motion.hierarchy
     expected = kinematics.positions(hierarchy, dof_values(hierarchy, sequence, [at]), nodes=range(len(hierarchy)))[0]
     np.testing.assert_allclose(drawn, expected, atol=1e-6 * np.abs(expected).max())
+
+
+PIXELS = """([x, y]) => {
+  const canvas = document.getElementById('curves'), ratio = window.devicePixelRatio || 1;
+  const box = canvas.getBoundingClientRect();
+  const at = [Math.round((x - box.left) * ratio) - 2, Math.round((y - box.top) * ratio) - 2];
+  return Array.from(canvas.getContext('2d').getImageData(at[0], at[1], 5, 5).data);
+}"""
+FIRST_COLOR = (0xF4, 0xA2, 0x59)  # the curve editor's colour of the first selected track
+
+
+def drawn_at(studio, point, color=FIRST_COLOR):
+    """True if the curve editor's canvas shows ``color`` within 2 pixels of the page point."""
+    pixels = np.array(studio.page.evaluate(PIXELS, [point["x"], point["y"]])).reshape(-1, 4)[:, :3]
+    return bool((np.abs(pixels - np.array(color)).sum(axis=1) < 40).any())
+
+
+def test_the_curve_editor_draws_values_and_slopes_on_demand_and_zooms_and_pans(studio):
+    page = studio.page
+    studio.open_copy("sparse")
+    studio.search("leftleg.x")
+    before = [studio.key_at(KNEE, i) for i in (2, 3, 4)]
+    t = (before[1]["t"] + before[2]["t"]) / 2
+    assert drawn_at(studio, page.evaluate(f"window.trackStudio.curveAt({KNEE!r}, {t})"))
+    assert page.evaluate(f"window.trackStudio.curveAt({KNEE!r}, {t}, true)") is None
+    page.locator("#show-slopes").check()  # the slope curve on demand, under the values
+    studio.settled()
+    value, slope = (page.evaluate(f"window.trackStudio.curveAt({KNEE!r}, {t}, {s})") for s in ("false", "true"))
+    assert slope["y"] > value["y"] + 20 and drawn_at(studio, slope) and drawn_at(studio, value)
+    page.locator("#show-slopes").uncheck()
+    studio.settled()
+
+    curves = page.get_by_test_id("curves")
+    page.mouse.move(before[1]["x"], before[1]["y"])
+    for _ in range(3):
+        page.mouse.wheel(0, -100)  # zoom in time about the pointer (a notch: 16 %)
+    studio.settled()
+    zoomed = [studio.key_at(KNEE, i) for i in (2, 3, 4)]
+    assert abs(zoomed[1]["x"] - before[1]["x"]) < 2 and zoomed[1]["y"] == pytest.approx(before[1]["y"], abs=0.5)
+    assert zoomed[2]["x"] - zoomed[0]["x"] > 1.2 * (before[2]["x"] - before[0]["x"])
+    page.keyboard.down("Shift")
+    for _ in range(3):
+        page.mouse.wheel(0, -100)  # Shift: zoom in value
+    page.keyboard.up("Shift")
+    studio.settled()
+    tall = [studio.key_at(KNEE, i) for i in (2, 3, 4)]
+    assert [k["x"] for k in tall] == pytest.approx([k["x"] for k in zoomed], abs=0.5)
+    assert abs(tall[2]["y"] - tall[0]["y"]) > 1.2 * abs(zoomed[2]["y"] - zoomed[0]["y"])
+    page.mouse.move(tall[1]["x"], tall[1]["y"])
+    page.mouse.down(button="right")  # right-drag pans in time and value
+    page.mouse.move(tall[1]["x"] - 40, tall[1]["y"] + 15, steps=4)
+    page.mouse.up(button="right")
+    studio.settled()
+    panned = studio.key_at(KNEE, 3)
+    assert panned["x"] == pytest.approx(tall[1]["x"] - 40, abs=1.5) and panned["y"] == pytest.approx(tall[1]["y"] + 15,
+                                                                                                      abs=1.5)
+    curves.press("Home")  # frames the whole curve again
+    studio.settled()
+    assert studio.key_at(KNEE, 0)["x"] is not None and studio.key_at(KNEE, studio.state()["keys"][KNEE] - 1)["x"]
 
 
 def test_closing_with_unsaved_changes_asks_first(studio):
@@ -621,6 +818,7 @@ def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live
     assert json_line(runner, 30)["event"] == "ready"
     wait_for_live_figure(studio, "walking")
     record = studio.page.get_by_test_id("record")
+    assert record.count() == 1
     record.click()
     studio.wait("/Stop \\((\\d{2,}) frames/.test(document.getElementById('record').textContent) && "
                 "Number(document.getElementById('record').textContent.match(/(\\d+) frames/)[1]) >= 60", 30)

@@ -12,17 +12,17 @@ import msgpack
 import numpy as np
 import pytest
 
-from bus_helpers import ROOT, Processes, json_line
+from bus_helpers import ROOT, Processes, json_line, wait_until
 from studio_helpers import sparse_motion, write
 from trackcore import formats
 from trackcore.cli import main
 
 
-def started(folder, motion):
+def started(folder, motion, *options, env=None):
     """A `track studio` process on ``motion`` written to ``folder``; yields (process, url, file)."""
     opened = write(folder / "walk.trk", motion)
     processes = Processes({"PYTHONUNBUFFERED": "1", "PATH": "/usr/bin:/bin"})
-    process = processes.start("studio", opened, "--port", "0", "--no-browser", "--json")
+    process = processes.start("studio", opened, "--port", "0", "--json", *options, env=env)
     ready = json_line(process, timeout=30)
     assert ready["event"] == "ready" and ready["input"] == str(opened) and ready["url"].startswith("http://127.0.0.1:")
     yield process, ready["url"], opened
@@ -37,13 +37,15 @@ def sparse(bvh_dir):
 @pytest.fixture(scope="module")
 def studio(sparse, tmp_path_factory):
     """One `track studio` process on a copy of a short compressed clip for the tests that leave it running."""
-    yield from started(tmp_path_factory.mktemp("studio-server"), sparse)
+    yield from started(tmp_path_factory.mktemp("studio-server"), sparse, "--no-browser")
 
 
 @pytest.fixture
 def own_studio(sparse, tmp_path):
-    """A `track studio` process of the test's own (it stops it)."""
-    yield from started(tmp_path, sparse)
+    """A `track studio` process of the test's own (it stops it), opening "the default browser": $BROWSER, a
+    command that writes the URL it is given to ``tmp_path / "opened"``."""
+    opener = f"{sys.executable} -c 'import pathlib, sys; pathlib.Path(sys.argv[2]).write_text(sys.argv[1])' %s"
+    yield from started(tmp_path, sparse, env={"BROWSER": f"{opener} {tmp_path / 'opened'}"})
 
 
 def decode(data):
@@ -115,8 +117,9 @@ def test_only_pages_of_this_machine_are_answered(studio):
         asyncio.run(exchange(url, [], headers={"Origin": "http://evil.example"}))
 
 
-def test_stopping_keeps_unsaved_changes_in_a_file_of_their_own(own_studio):
+def test_without_no_browser_it_opens_the_page_and_stopping_keeps_unsaved_changes_apart(own_studio):
     process, url, opened = own_studio
+    assert wait_until(lambda: (opened.parent / "opened").exists() and (opened.parent / "opened").read_text() == url, 10)
     asyncio.run(exchange(url, [{"op": "remove", "keys": [{"dof": "Hips.Xrotation", "index": 1}]}]))
     before = opened.read_bytes()
     process.send_signal(signal.SIGTERM)

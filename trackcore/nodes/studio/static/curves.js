@@ -3,7 +3,7 @@
 // track. The pointer picks keys and handles; what they become is the server's to compute.
 
 import { niceStep } from "/static/geometry.js";
-import { keysIn, sample } from "./hermite.js";
+import { evaluate, keysIn, sample } from "./hermite.js";
 import { TimePane } from "./timeaxis.js";
 
 export const COLORS = ["#f4a259", "#5bc0eb", "#9bc53d", "#e55934", "#c77dff", "#fde74c", "#4ecdc4", "#ff8fab"];
@@ -84,6 +84,16 @@ export class CurveEditor extends TimePane {
     const box = this.canvas.getBoundingClientRect();
     return { t, v, s, mode: this.model.modes[track.m[index]], x: visible ? box.left + x : null,
       y: visible ? box.top + y : null };
+  }
+
+  /** Page pixels of track `dof`'s value curve at time `t` (with `slope`: of its slope curve) as drawn, null
+   * when that curve is not shown. */
+  curveAt(dof, t, slope = false) {
+    const track = this.model.tracks.get(dof), plots = this.plots(), names = this.shown();
+    if (!track || !names.includes(dof) || (slope && !plots.slope)) return null;
+    const v = evaluate(track, t, slope) * this.model.scale(dof), box = this.canvas.getBoundingClientRect();
+    const y = slope ? this.y(v, this.slopeRange(names), plots.slope) : this.y(v, this.values, plots.value);
+    return { x: box.left + this.x(t), y: box.top + y };
   }
 
   /** Page pixels of the two ends of the selected key's slope handle (null when it is not shown). */
@@ -326,13 +336,9 @@ export class CurveEditor extends TimePane {
   attach() {
     const canvas = this.canvas;
     let drag = null;
-    const local = (event) => {
-      const box = canvas.getBoundingClientRect();
-      return [event.clientX - box.left, event.clientY - box.top];
-    };
     canvas.addEventListener("contextmenu", (event) => event.preventDefault());
     canvas.addEventListener("pointerdown", (event) => {
-      const [x, y] = local(event);
+      const [x, y] = this.local(event);
       canvas.setPointerCapture(event.pointerId);
       canvas.focus();
       if (event.button !== 0 || event.altKey) {
@@ -374,13 +380,13 @@ export class CurveEditor extends TimePane {
     const editing = () => drag && (drag.kind === "key" || drag.kind === "slope");
     canvas.addEventListener("pointerrawupdate", (event) => {
       if (!editing()) return;
-      const [x, y] = local(event);
+      const [x, y] = this.local(event);
       if (drag.kind === "key") this.dragKeys(drag, x, y, event);
       else this.dragSlope(drag, x, y, event);
     });
     canvas.addEventListener("pointermove", (event) => {
       if (!drag || (raw && editing())) return;
-      const [x, y] = local(event);
+      const [x, y] = this.local(event);
       if (drag.kind === "pan") this.pan(x - drag.x, y - drag.y, drag);
       else if (drag.kind === "scrub") this.actions.scrub(this.timeAt(x));
       else if (drag.kind === "box") {
@@ -406,7 +412,7 @@ export class CurveEditor extends TimePane {
     canvas.addEventListener("pointercancel", end);
     canvas.addEventListener("wheel", (event) => {
       event.preventDefault();
-      const [x, y] = local(event), factor = Math.exp(Math.sign(event.deltaY) * 0.15);
+      const [x, y] = this.local(event), factor = Math.exp(Math.sign(event.deltaY) * 0.15);
       if (event.shiftKey || event.ctrlKey) {
         const v = this.valueAt(y);
         this.values = this.values.map((b) => v + (b - v) * factor);

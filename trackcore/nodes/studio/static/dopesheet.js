@@ -163,13 +163,9 @@ export class DopeSheet extends TimePane {
   attach() {
     const canvas = this.canvas;
     let drag = null;
-    const local = (event) => {
-      const box = canvas.getBoundingClientRect();
-      return [event.clientX - box.left, event.clientY - box.top];
-    };
     canvas.addEventListener("pointerdown", (event) => {
       if (event.button !== 0) return;
-      const [x, y] = local(event);
+      const [x, y] = this.local(event);
       canvas.setPointerCapture(event.pointerId);
       canvas.focus();
       if (y < RULER) {
@@ -199,7 +195,7 @@ export class DopeSheet extends TimePane {
     });
     canvas.addEventListener("pointermove", (event) => {
       if (!drag) return;
-      const [x] = local(event);
+      const [x] = this.local(event);
       if (drag.kind === "scrub") this.actions.scrub(this.timeAt(x));
       else if (drag.kind === "mark") {
         this.model.marks[drag.side] = this.model.snap(this.timeAt(x));
@@ -227,7 +223,7 @@ export class DopeSheet extends TimePane {
     canvas.addEventListener("wheel", (event) => {
       event.preventDefault();
       if (event.ctrlKey || event.shiftKey) {
-        this.axis.zoom(local(event)[0], Math.exp(Math.sign(event.deltaY) * 0.15));
+        this.axis.zoom(this.local(event)[0], Math.exp(Math.sign(event.deltaY) * 0.15));
         this.actions.viewChanged();
       } else {
         const visible = Math.max(1, Math.floor((this.height - RULER) / ROW));

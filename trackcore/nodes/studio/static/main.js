@@ -478,6 +478,7 @@ window.trackStudio = {
   },
   keyAt: (dof, index) => curves.keyAt(dof, index),
   handleAt: () => curves.handleAt(),
+  curveAt: (dof, t, slope = false) => curves.curveAt(dof, t, slope),
   /** Every track's keys as the page holds them: {dof: {t, v, s, m}} (lists), with `o` ({t, v}: the original
    * samples drawn under it) for a compressed track. */
   tracks: () => Object.fromEntries([...model.tracks].map(([name, track]) => [name,

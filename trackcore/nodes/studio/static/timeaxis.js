@@ -94,6 +94,12 @@ export class TimePane {
     return this.axis.timeAt(x);
   }
 
+  /** Canvas pixels [x, y] of a pointer event. */
+  local(event) {
+    const box = this.canvas.getBoundingClientRect();
+    return [event.clientX - box.left, event.clientY - box.top];
+  }
+
   /** Page x of time `t` (on the ruler). */
   pageX(t) {
     return this.canvas.getBoundingClientRect().left + this.x(t);
