@@ -485,8 +485,8 @@ def test_euler_filter_retime_by_numbers_concat_and_blend_from_the_panel_equal_th
     page.locator("#retime-to").fill(repr(to))
     page.select_option("#retime-side", "after")
     page.locator("#retime").click()
-    assert_same_keys(saved_after(studio, path, "retime shift"),
-                     retimed(tmp_path, source, "--mode", "shift", "--at", repr(at), "--to", repr(to), "--side", "after"))
+    expected = retimed(tmp_path, source, "--mode", "shift", "--at", repr(at), "--to", repr(to), "--side", "after")
+    assert_same_keys(saved_after(studio, path, "retime shift"), expected)
 
     open_section(page, "Concat and blend")
     for tool, options in (("concat", ["--mode", "relative", "--delay", "0.1"]), ("blend", ["--overlap", "1.0:1.5"])):

@@ -147,8 +147,9 @@ def test_user_errors_are_one_line(tmp_path, capsys):
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
-        for args, words in ((["studio", tmp_path / "broken.bvh"], "broken.bvh"), (["studio", "--port", "70000"], "--port"),
-                            (["studio", "--figure", "a/b"], "--figure"), (["studio", tmp_path / "notes.txt"], "notes.txt"),
+        for args, words in ((["studio", tmp_path / "broken.bvh"], "broken.bvh"),
+                            (["studio", "--port", "70000"], "--port"), (["studio", "--figure", "a/b"], "--figure"),
+                            (["studio", tmp_path / "notes.txt"], "notes.txt"),
                             (["studio", "--trackball-daemon", "devices"], "--trackball-daemon goes with --bus"),
                             (["studio", "--port", taken.getsockname()[1]], "cannot serve on 127.0.0.1")):
             assert main([*map(str, args), "--no-browser"]) == 2, args
