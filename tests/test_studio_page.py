@@ -645,6 +645,11 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
     held = studio.state()["time"]
     page.evaluate(FRAMES, 10)  # ten drawings, each of which would have moved a playing head
     assert studio.state()["time"] == held
+    motion = formats.read(path)  # the 3D view shows the pose at the play head
+    expected = kinematics.positions(motion.hierarchy, dof_values(motion.hierarchy, motion.sequence, [held]),
+                                    nodes=range(len(motion.hierarchy)))[0]
+    np.testing.assert_allclose(page.evaluate("window.trackStudio.worldPositions()"), expected,
+                               atol=1e-6 * np.abs(expected).max())
     for pane, where in (("curves-pane", "curvesX"), ("dope-pane", "dopeX")):  # the play heads drawn at its time
         head = page.locator(f"#{pane} .playhead").bounding_box()
         assert abs(head["x"] + head["width"] / 2 - page.evaluate(f"window.trackStudio.{where}({held})")) < 1.0, pane
@@ -686,7 +691,7 @@ PIXELS = """([x, y]) => {
   const at = [Math.round((x - box.left) * ratio) - 2, Math.round((y - box.top) * ratio) - 2];
   return Array.from(canvas.getContext('2d').getImageData(at[0], at[1], 5, 5).data);
 }"""
-FIRST_COLOR = (0xF4, 0xA2, 0x59)  # the curve editor's colour of the first selected track
+FIRST_COLOR, SECOND_COLOR = (0xF4, 0xA2, 0x59), (0x5B, 0xC0, 0xEB)  # the curve editor's first two colours
 
 
 def drawn_at(studio, point, color=FIRST_COLOR):
@@ -709,6 +714,21 @@ def test_the_curve_editor_draws_values_and_slopes_on_demand_and_zooms_and_pans(s
     assert slope["y"] > value["y"] + 20 and drawn_at(studio, slope) and drawn_at(studio, value)
     page.locator("#show-slopes").uncheck()
     studio.settled()
+    other = "RightLeg.Xrotation"  # Ctrl-click in the track list: a second track, overlaid in its own colour
+    page.get_by_test_id("track-search").fill("leg.x")
+    page.locator(f'#track-list .track[data-dof="{other}"]').click(modifiers=["Control"])
+    studio.settled()
+    assert studio.state()["selected"] == [KNEE, other]
+    span = studio.key_at(KNEE, 0)["t"], studio.key_at(KNEE, studio.state()["keys"][KNEE] - 1)["t"]
+    points = {name: [page.evaluate(f"window.trackStudio.curveAt({name!r}, {u})") for u in np.linspace(*span, 41)[1:-1]]
+              for name in (KNEE, other)}
+    apart = max(range(39), key=lambda i: abs(points[KNEE][i]["y"] - points[other][i]["y"]))  # where they part most
+    for name, color in ((KNEE, FIRST_COLOR), (other, SECOND_COLOR)):
+        assert drawn_at(studio, points[name][apart], color), name
+    page.locator(f'#track-list .track[data-dof="{other}"]').click(modifiers=["Control"])
+    studio.settled()
+    assert studio.state()["selected"] == [KNEE]
+    before = [studio.key_at(KNEE, i) for i in (2, 3, 4)]
 
     curves = page.get_by_test_id("curves")
     page.mouse.move(before[1]["x"], before[1]["y"])
@@ -906,9 +926,11 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
                                      f"{device.port}:spaceball", "--no-hid")
             assert wait_until(lambda: any(m["kind"] == "added" for m in inputs.messages(0.2)), 15), daemon.errors
         wait_for_live_figure(studio, "ik")
-        for what, node in (("root", "r_shoulder"), ("end", "r_hand")):
-            page.locator(f"#pick-ik-{what}").click()
-            page.locator(f'[data-node="{node}"]').click()
+        page.locator("#pick-ik-root").click()  # the root picked in the 3D view, the end in the hierarchy
+        shoulder = page.evaluate("window.trackStudio.jointAt('r_shoulder')")
+        page.mouse.click(shoulder["x"], shoulder["y"])
+        page.locator("#pick-ik-end").click()
+        page.locator('[data-node="r_hand"]').click()
         assert page.input_value("#ik-root") == "r_shoulder" and page.input_value("#ik-end") == "r_hand"
         page.locator("#ik-send").click()
         studio.settled()
