@@ -362,7 +362,7 @@ def dope_key(studio, dof, index):
 
 def test_dragging_key_times_equals_track_retime_single_shift_and_squeeze_stretch(studio, tmp_path):
     dope = studio.page.get_by_test_id("dopesheet")
-    for mode in ("single", "shift", "squeeze-stretch"):
+    for mode, side in (("single", None), ("shift", "after"), ("shift", "before"), ("squeeze-stretch", None)):
         path = studio.open_copy("sparse")
         studio.search("leftleg.x")
         dof = KNEE if mode == "single" else None
@@ -378,17 +378,17 @@ def test_dragging_key_times_equals_track_retime_single_shift_and_squeeze_stretch
         modifiers = ()
         if mode == "squeeze-stretch":
             for mark, neighbour in (("[", dope_key(studio, None, 1)), ("]", dope_key(studio, None, index + 3))):
-                studio.page.mouse.click((neighbour["x"] + dope_key(studio, None, 2 if mark == "[" else index + 2)["x"]) / 2,
-                                        box["y"] + 10)
+                beside = dope_key(studio, None, 2 if mark == "[" else index + 2)
+                studio.page.mouse.click((neighbour["x"] + beside["x"]) / 2, box["y"] + 10)
                 dope.press(mark)
             marks = studio.state()["marks"]
             assert marks["left"] < key["t"] < marks["right"]
             options = ["--left", repr(marks["left"]), "--right", repr(marks["right"])]
             target = (key["x"] + right["x"]) / 2
-        elif mode == "shift":
-            modifiers = ("Shift",)
-            options = ["--side", "after"]
-            target = (key["x"] + right["x"]) / 2
+        elif mode == "shift":  # Shift: with the keys after it; Ctrl-Shift: with those before it
+            modifiers = ("Shift",) if side == "after" else ("Control", "Shift")
+            options = ["--side", side]
+            target = (key["x"] + (right if side == "after" else left)["x"]) / 2
         else:
             target = (key["x"] + left["x"]) / 2
         studio.drag((key["x"], key["y"]), (target, key["y"]), modifiers=modifiers)
