@@ -130,13 +130,13 @@ def playback(page):
     page.keyboard.press("Escape")
     idle = page.evaluate(PAINTS, PLAY_SECONDS / 2)
     page.get_by_test_id("curves").press("Home")
-    before = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.curvesDrawn]")
+    before = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.headsPlaced]")
     page.evaluate("for (const k in window.trackStudio.stats.workMs) window.trackStudio.stats.workMs[k] = 0")
     cpu_before = browser_cpu()
     started = time.perf_counter()
     page.get_by_test_id("play").click()
     time.sleep(PLAY_SECONDS)
-    after = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.curvesDrawn]")
+    after = page.evaluate("[window.trackStudio.stats.framesDrawn, window.trackStudio.stats.headsPlaced]")
     elapsed = time.perf_counter() - started
     cpu = {kind: seconds - cpu_before.get(kind, 0.0) for kind, seconds in browser_cpu().items()}
     work = page.evaluate("window.trackStudio.stats.workMs")

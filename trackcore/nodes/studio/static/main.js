@@ -20,7 +20,7 @@ import { View3D } from "./view3d.js";
 const $ = (id) => document.getElementById(id);
 const model = new Model();
 model.view = { t0: 0, t1: 1 };
-const stats = { framesDrawn: 0, curvesDrawn: 0, dragLatencyMs: [], serverEditMs: [], errors: 0, lastError: null,
+const stats = { framesDrawn: 0, headsPlaced: 0, dragLatencyMs: [], serverEditMs: [], errors: 0, lastError: null,
   connected: false, sessions: 0, openedMs: null, firstDrawMs: null, dragPhasesMs: [],
   workMs: { pose: 0, view: 0, curves: 0, dope: 0, heads: 0, panels: 0, messages: 0 } };
 
@@ -416,7 +416,7 @@ function render() {
   if (dopeMoved) timed("dope", () => dope.draw());
   if (curvesMoved || dopeMoved || timeChanged) {
     timed("heads", () => { curves.placeHead(model.time); dope.placeHead(model.time); });
-    stats.curvesDrawn++;
+    stats.headsPlaced++;
   }
   timed("panels", () => {
     if (tracksChanged || selectionChanged) browser.refresh();

@@ -4,7 +4,7 @@
 import { Layered } from "./layered.js";
 
 export class TimeAxis {
-  /** `view`: {t0, t1} (shared), margins in CSS pixels, `width()`: the canvas's width now. */
+  /** `view`: {t0, t1} (shared), margins in CSS pixels, `width()`: the canvas's width (as last drawn). */
   constructor(view, left, right, width) {
     this.view = view;
     this.left = left;
