@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trackcore.anticipation import eased_lift, second_differences, switching_speed
+from trackcore.anticipation import eased_lift, second_differences, smoothest, switching_speed
 
 frame_steps = st.lists(st.floats(0.005, 0.05), min_size=6, max_size=40).map(np.array)
 
@@ -50,3 +50,21 @@ def test_a_lift_that_never_switches_is_kept():
     times = np.arange(0, 1.0, 0.01)
     assert np.array_equal(eased_lift(np.zeros_like(times), times, 1.0), np.zeros_like(times))
     assert switching_speed(np.full(times.size, 0.2), times, 0.1) == 0.0
+
+
+def test_a_joint_held_on_its_limit_is_let_go_where_the_smoothest_change_is_inside_it():
+    """One row (DOF 0 of frame 10 at least 0.05 up) and a start whose DOF 1 is past its upper limit
+    at frame 10: the search holds DOF 1 on the limit at first, then lets it go, since the smoothest
+    change that keeps the row leaves DOF 1 alone (it was held there for good)."""
+    times = np.arange(21) / 100.0
+    start = np.zeros((21, 2))
+    start[10] = 0.05, 0.5
+    bounds = np.full((21, 2), -1.0), np.full((21, 2), 0.1)
+
+    def linearize(first, end, change):
+        gradient = np.array([[1.0, 0.0]])
+        return np.array([10]), gradient, np.array([0.05 - change[10, 0]]), np.array([True])
+
+    change = smoothest(linearize, times, 0, 21, start, bounds, 0.05, 1e-6)
+    assert change[10, 0] >= 0.05 - 1e-6
+    assert np.abs(change[:, 1]).max() < 1e-3

@@ -87,9 +87,10 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
     squared change (the quadratic form Q), and is 0 outside the frames (not beyond the sequence's
     ends). Each step solves that with the rows linearized about the last change (a quadratic
     program whose held rows are found by active sets: a row that holds its effector down is let
-    go, a row broken is held), joints that went past their limits held within them, and a pull toward the
-    last change (a trust region: weakened after a step that kept the rows within a hundred
-    tolerances or twice the last step's gaps, strengthened after one that did not), until a step
+    go, a row broken is held; a joint taken past a limit is held on it, and let go when the rest of
+    the objective pulls it back inside), and a pull toward the last change (a trust region:
+    weakened after a step that kept the rows within a hundred tolerances or twice the last step's
+    gaps, strengthened after one that did not), until a step
     that keeps the rows gains less than a thousandth of the objective, or for at most
     :data:`_ITERATIONS` steps. A step taken may raise the objective (its rows' active set changed), so
     the change returned is the one of least objective among those taken that keep the rows within a
@@ -112,7 +113,7 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
         if broken <= max(2 * program.broken(rows, change), allowed):
             gained = program.value(change) - program.value(trial)
             change, rows, held, pull = trial, tried, trial_held, pull / 4
-            best = min(best, (change, broken, program.value(change)), key=lambda c: _rank(c, allowed))
+            best = min(best, (change, broken, program.value(change)), key=lambda c: _rank(c, tolerance, allowed))
             if abs(gained) <= _SETTLED * program.value(change) and broken <= tolerance:
                 break
         else:
@@ -120,11 +121,15 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
     return best[0]
 
 
-def _rank(candidate, allowed):
-    """The order of the changes :func:`smoothest` has taken: those within the allowance by their objective,
-    then the others by how far they break a row."""
+def _rank(candidate, tolerance, allowed):
+    """The order of the changes :func:`smoothest` has taken: those that keep every row within the
+    tolerance by their objective, then those within the allowance by their objective, then the
+    others by how far they break a row (what breaks a row beyond the tolerance is mended frame by
+    frame afterwards, which is not smooth)."""
     _, broken, value = candidate
-    return (0, value) if broken <= allowed else (1, broken)
+    if broken <= tolerance:
+        return 0, value
+    return (1, value) if broken <= allowed else (2, broken)
 
 
 class _Program:
@@ -150,10 +155,13 @@ class _Program:
 
     def solve(self, rows, held, change, pull):
         """The step's change and its held rows: rows that hold their effector down are let go and
-        broken ones held, until neither is left (or a few rounds)."""
+        broken ones held, until neither is left (or a few rounds). A joint that the last change took
+        past a limit is pinned on it; one that the last change, pinned, left inside (the rest of the
+        objective pulls it off the limit) is let go."""
         frame, gradient, gap, _ = rows
         wanted = gap + np.einsum("rd,rd->r", gradient, change[frame])
-        self.pinned |= (change < self.low) | (change > self.high)
+        inside = (change > self.low) & (change < self.high)
+        self.pinned = (self.pinned & ~inside) | (change < self.low) | (change > self.high)
         held = held.copy()
         solved = change
         for _ in range(_ROUNDS):
