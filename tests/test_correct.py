@@ -284,6 +284,7 @@ def test_cli_prints_before_and_after_as_json(tmp_path, capsys, lookahead):
     (["--effectors", "tip"], "at least one constraint"),
     (["--sphere", "1,2", "--effectors", "tip"], "expected 4 numbers"),
     (["--floor", "0", "--thickness", "-1", "--effectors", "tip"], "thickness"),
+    (["--floor", "0", "--thickness", "inf", "--effectors", "tip"], "--thickness must be a finite number"),
     (["--floor", "0", "--lookahead", "-0.1", "--effectors", "tip"], "--lookahead"),
     (["--floor", "0", "--lookahead", "0.001", "--effectors", "tip"], "shorter than a frame"),
     (["--floor", "0", "--rate", "1e9", "--effectors", "tip"], "frames would take about"),

@@ -72,7 +72,7 @@ def _unit(value, name):
 def _positive(value, name, allow_zero=False):
     value = float(value)
     if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise ParameterError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, not {value:g}")
+        raise ParameterError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, not {value:g}")
     return value
 
 

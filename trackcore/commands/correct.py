@@ -72,8 +72,8 @@ def constraints_from(args):
     from trackcore.constraints import Cylinder, Plane, Sphere, floor
     from trackcore.errors import ParameterError
 
-    if args.thickness < 0:
-        raise ParameterError(f"--thickness must be >= 0, not {args.thickness:g}")
+    if not (0 <= args.thickness < float("inf")):
+        raise ParameterError(f"--thickness must be a finite number >= 0, not {args.thickness:g}")
     found = [floor(y, args.thickness) for y in args.floor]
     for text in args.plane:
         numbers, _ = _numbers(text, "plane", (6,))
