@@ -90,12 +90,11 @@ def smoothest(linearize, times, first, end, start, bounds, lookahead, tolerance)
     go, a row broken is held; a joint taken past a limit is held on it, and let go when the rest of
     the objective pulls it back inside), and a pull toward the last change (a trust region:
     weakened after a step that kept the rows within a hundred tolerances or twice the last step's
-    gaps, strengthened after one that did not), until a step
-    that keeps the rows gains less than a thousandth of the objective, or for at most
-    :data:`_ITERATIONS` steps. A step taken may raise the objective (its rows' active set changed), so
-    the change returned is the one of least objective among those taken that keep the rows within a
-    hundred tolerances: on a long span the search can go on changing rows far from settling (4000
-    frames of the humanoid's walk at 400 Hz), and its last step is then not its best."""
+    gaps, strengthened after one that did not), until a step that keeps the rows gains less than a
+    thousandth of the objective, or for at most :data:`_ITERATIONS` steps. A step taken may raise
+    the objective (its rows' active set changed), so the change returned is the best taken
+    (:func:`_rank`), not the last: on a long span the search can go on changing rows far from
+    settling (4000 frames of the humanoid's walk at 400 Hz)."""
     frames, dofs = start.shape
     step = float(np.mean(np.diff(times))) if times.size > 1 else 1.0
     smooth = sparse.kron(second_differences(times, first, end), sparse.eye(dofs), format="csr")
