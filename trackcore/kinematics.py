@@ -228,14 +228,32 @@ def forward(hierarchy, values, root=None):
     return _to_matrices(*forward_transforms(hierarchy, values, root))
 
 
+CHUNK_FRAMES = 2048  # frames propagated at a time: a long take needs memory for its result only, and each
+# chunk's arrays stay in the cache (8192 frames cost twice as much per frame as 1200)
+
+
 def positions(hierarchy, values, nodes=None, root=None):
-    """World positions (F, K, 3) of ``nodes`` (indices or names; default: every group's frame)."""
+    """World positions (F, K, 3) of ``nodes`` (indices or names; default: every group's frame).
+
+    Many frames are computed in chunks of :data:`CHUNK_FRAMES` (a root held per frame is cut alike),
+    so the memory beyond the result stays that of one chunk's propagation.
+    """
     if nodes is None:
         index = hierarchy.joint_frames
     else:
         index = np.array([hierarchy.index(n) for n in nodes], dtype=np.int64)
     values = np.atleast_2d(np.asarray(values, dtype=float))
-    return _frames_first(_propagate(hierarchy, values, root, index)[1], index, values.shape[0])
+    frames = values.shape[0]
+    if frames <= CHUNK_FRAMES:
+        return _frames_first(_propagate(hierarchy, values, root, index)[1], index, frames)
+    out = np.empty((frames, len(index), 3))
+    per_frame = root is not None and np.ndim(root.world) == 3
+    for start in range(0, frames, CHUNK_FRAMES):
+        part = slice(start, start + CHUNK_FRAMES)
+        held = MotionRoot(root.node, root.world[part]) if per_frame else root
+        out[part] = _frames_first(_propagate(hierarchy, values[part], held, index)[1], index,
+                                  values[part].shape[0])
+    return out
 
 
 def _frames_first(translations, index, frames):
