@@ -52,10 +52,23 @@ class _CardinalSlopes:
 
     def row(self, j):
         if self._slopes is None:
-            slopes = resolve_slopes(self.times, self.rows.T, SlopeMode.CARDINAL).T
-            slopes.flags.writeable = False
-            self._slopes = slopes
+            self._slopes = cardinal_rows(self.times, self.rows)
         return self._slopes[j]
+
+
+def cardinal_rows(times, rows):
+    """The cardinal slopes (tension 0, as :func:`~trackcore.track.resolve_slopes` makes them) of rows
+    (D, F) of values on ``times``, read-only rows (D, F) themselves: one array, no temporary of its size."""
+    out = np.empty(rows.shape)
+    if times.size > 1:
+        out[:, 0] = (rows[:, 1] - rows[:, 0]) / (times[1] - times[0])
+        out[:, -1] = (rows[:, -1] - rows[:, -2]) / (times[-1] - times[-2])
+        np.subtract(rows[:, 2:], rows[:, :-2], out=out[:, 1:-1])
+        out[:, 1:-1] /= times[2:] - times[:-2]
+    else:
+        out[:] = 0.0
+    out.flags.writeable = False
+    return out
 
 
 class _Deferred:
@@ -233,10 +246,11 @@ class Sequence:
         """
         names = self.names if names is None else list(names)
         times = np.asarray(times, dtype=float).reshape(-1)
-        if not derivative and self._keyed_everywhere(names):
+        if self._keyed_everywhere(names) and (not derivative or self._slopes_at_keys(names)):
             at = self._key_instants(times)
-            if at is not None:  # every time is a key's: its values, no curve needed
-                return np.column_stack([self._channels[n].values[at] for n in names]) if names \
+            if at is not None:  # every time is a key's: its values (or slopes), no curve needed
+                pick = self._slopes if derivative else (lambda channel: channel.values)
+                return np.column_stack([pick(self._channels[n])[at] for n in names]) if names \
                     else np.empty((times.size, 0))
         by_index, keys = {}, {}  # tracks keyed at the same instants, found once per distinct index array
         for j, name in enumerate(names):
@@ -276,6 +290,12 @@ class Sequence:
             return channel.slopes
         return resolve_slopes(self.times[channel.index], channel.values, channel.modes, channel.slopes,
                               channel.tension)
+
+    def _slopes_at_keys(self, names):
+        """Whether the curves' derivative at each key of these tracks is the key's slope (no LINEAR or
+        STEPPED key, which bend a segment's ends); each distinct modes array is looked at once."""
+        modes = {id(self._channels[n].modes): self._channels[n].modes for n in names}
+        return not any(np.isin(m, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any() for m in modes.values())
 
     def _key_instants(self, times):
         """The indices of ``times`` in the time base when each is exactly one of its instants, else None."""
