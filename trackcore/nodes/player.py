@@ -18,14 +18,18 @@ def skeleton_of(motion, figure):
     return messages.skeleton(figure, motion.hierarchy, motion.sequence.rate or 0.0)
 
 
-def frames(motion):
-    """(times, values, velocities, keyed) at the motion's nominal rate, in its hierarchy's DOF order.
+CHUNK_FRAMES = 4096  # frames sampled at a time while playing: a long take needs no second copy of itself
+
+
+def frames(motion, times=None):
+    """(times, values, velocities, keyed) at ``times`` (default: the motion's nominal rate), in its
+    hierarchy's DOF order.
 
     DOFs without a track hold their rest value; ``keyed`` (F, D) is 1 where a DOF's track
     has a key at that frame's instant (within 0.5 ms).
     """
     sequence, hierarchy = motion.sequence, motion.hierarchy
-    times = sequence.frame_times()
+    times = sequence.frame_times() if times is None else times
     values = dof_values(hierarchy, sequence, times)
     velocities = dof_values(hierarchy, sequence, times, derivative=True)
     keyed = np.zeros(values.shape, dtype=np.uint8)
@@ -45,7 +49,7 @@ def _keyed_at(key_times, times, tolerance=5e-4):
 
 def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: False, progress=None):
     """Publish ``motion`` as ``figure`` until it ends (or for ever with ``loop``); return frames sent."""
-    times, values, velocities, keyed = frames(motion)
+    times = motion.sequence.frame_times()
     count = len(times)
     rate = motion.sequence.rate or (1.0 / (times[1] - times[0]) if count > 1 else 1.0)
     cycle = (times[-1] - times[0]) + 1.0 / rate if count else 0.0
@@ -58,8 +62,12 @@ def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: Fa
         if delay > 0:
             time.sleep(delay)
         i, lap = n % count, n // count
+        if i % CHUNK_FRAMES == 0 or n == 0:
+            first = i - i % CHUNK_FRAMES
+            _, values, velocities, keyed = frames(motion, times[first:first + CHUNK_FRAMES])
+        k = i - first
         publisher.send(topic, messages.frame(figure, skeleton["layout"], n, times[i] + lap * cycle,
-                                             values[i], velocities[i], keyed[i]))
+                                             values[k], velocities[k], keyed[k]))
         publisher.beat("playing", frame=n)
         if progress:
             progress(n, count)
