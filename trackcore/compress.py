@@ -467,8 +467,7 @@ def position_weights(hierarchy, names, values):
     points' world positions at ``values`` (F, D).
     """
     points = _points(hierarchy)
-    world = positions(hierarchy, values, nodes=np.arange(len(hierarchy)))
-    some = world[::_LEVER_STRIDE]
+    some = positions(hierarchy, values[::_LEVER_STRIDE], nodes=np.arange(len(hierarchy)))  # every node, some frames
     chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
               for p in points}
     weights = np.zeros(len(names))
@@ -485,7 +484,7 @@ def position_weights(hierarchy, names, values):
             if key not in reach:
                 reach[key] = float(np.sqrt(((some[:, below] - some[:, [node]]) ** 2).sum(axis=2).max()))
             weights[j] = reach[key]
-    return weights, points, chains, world[:, points]
+    return weights, points, chains, positions(hierarchy, values, nodes=points)
 
 
 def _movers(hierarchy, member, names, points, chains, weights):
