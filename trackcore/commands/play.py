@@ -39,8 +39,8 @@ def run(args):
     stop_on_signals(lambda: stopping.append(True))
     with Publisher(node) as publisher:
         waited = publisher.wait_for_subscriber(f"frame/{figure}", args.wait) if args.wait else None
-        event(args.json, event="ready", figure=figure, frames=len(motion.sequence.times),
-              rate=motion.sequence.rate, subscriber=waited)
+        event(args.json, event="ready", input=args.file, figure=figure, frames=len(motion.sequence.times),
+              rate_hz=motion.sequence.rate, subscriber=waited)
         every = max(1, round(motion.sequence.rate or 1))
         sent = play(motion, publisher, figure, loop=args.loop, speed=args.speed,
                     stopped=lambda: bool(stopping),

@@ -54,7 +54,7 @@ def run(args):
     with Subscriber(topics) as subscriber, Publisher(node) as publisher:
         recorder = Recorder(subscriber, args.out, bvh=args.bvh, compress=compress, max_jump=max_jump,
                             report=report)
-        event(args.json, event="ready", out=str(recorder.out))
+        event(args.json, event="ready", output=str(recorder.out))
         status(f"recording into {recorder.out} (Ctrl-C writes the takes)")
         record(subscriber, recorder, publisher, lambda: bool(stopping))
         event(args.json, event="stopped", takes=recorder.count, dropped=dict(subscriber.dropped + recorder.dropped),

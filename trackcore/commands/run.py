@@ -42,7 +42,7 @@ def run(args):
     stop_on_signals(lambda: stopping.append(True))
 
     def behind(seconds, n):
-        event(args.json, event="behind", seconds=round(seconds, 3), frame=n)
+        event(args.json, event="behind", behind_s=round(seconds, 3), frame=n)
         print(f"track: warning: run {figure} is {seconds:.2f} s behind real time at frame {n}: its steps take "
               f"longer than 1/{args.rate:g} s; lower --rate or lighten the generator", file=sys.stderr, flush=True)
 
@@ -54,5 +54,5 @@ def run(args):
         sent = runner.run(lambda: bool(stopping), args.duration)
     if args.record:
         formats.write(args.record, runner.recorded())
-    event(args.json, event="done", sent=sent, refused=runner.refused, late=runner.late, record=args.record)
+    event(args.json, event="done", sent=sent, refused=runner.refused, late=runner.late, output=args.record)
     return 0
