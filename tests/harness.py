@@ -28,6 +28,37 @@ BAD_VALUES = [None, True, -1, 0, 2 ** 63, 1e308, float("nan"), float("inf"), "",
 # Option values: invalid ones a user types, and a few valid small ones.
 BAD_NUMBERS = ["-1", "0", "-0", "nan", "inf", "-inf", "1e9", "1e309", "abc", "", "1e-12", "99999999999"]
 
+# A chain lying flat along x (no height at its rest pose) with a joint without channels: once a
+# ZeroDivisionError in compress and an IndexError in every verb.
+FLAT = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Leg
+  {
+    OFFSET 1 0 0
+    CHANNELS 0
+    JOINT Foot
+    {
+      OFFSET 1 0 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {
+        OFFSET 1 0 0
+      }
+    }
+  }
+}
+MOTION
+Frames: 4
+Frame Time: 0.1
+0 0 0 0 0 0 0 0 0
+1 0 0 0 10 0 5 0 0
+2 0 0 0 20 0 9 0 0
+3 0 0 0 25 0 12 0 0
+"""
+
 
 def text_mutations(data):
     """A strategy of byte strings made from the text ``data`` by one or a few edits."""

@@ -319,37 +319,9 @@ def test_glTF_and_USD_refuse_keys_and_formats_without_scalar_tracks_say_they_lea
     assert "weight" in (tmp_path / "out.csv").read_text().splitlines()[0]
 
 
-FLAT = """HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT Leg
-  {
-    OFFSET 1 0 0
-    CHANNELS 0
-    JOINT Foot
-    {
-      OFFSET 1 0 0
-      CHANNELS 3 Zrotation Xrotation Yrotation
-      End Site
-      {
-        OFFSET 1 0 0
-      }
-    }
-  }
-}
-MOTION
-Frames: 4
-Frame Time: 0.1
-0 0 0 0 0 0 0 0 0
-1 0 0 0 10 0 5 0 0
-2 0 0 0 20 0 9 0 0
-3 0 0 0 25 0 12 0 0
-"""
-
-
 def test_a_figure_without_height_compresses_within_a_share_of_its_extent(tmp_path, capsys):
+    from harness import FLAT
+
     """A chain lying flat (no height at rest, a joint without channels): 1% is a share of its largest
     extent (2 units from Hips to Foot), not of a zero height (once a ZeroDivisionError)."""
     (tmp_path / "flat.bvh").write_text(FLAT)
@@ -419,7 +391,11 @@ def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bv
                ["edit", simple, "{out}.trk", "--at", "0", "--value", "1"], ["walk", "{out}.bvh", "--duration", "0.1"],
                ["plot", simple, "--out", "{out}.png"], ["render", simple, "--out", "{out}.png"],
                ["trim", simple, "{out}.trk", "--from", "0"], ["mirror", simple, "{out}.bvh"],
-               ["correct", simple, "{out}.trk", "--floor", "-100", "--effectors", "End"]]
+               ["correct", simple, "{out}.trk", "--floor", "-100", "--effectors", "End"],
+               ["retime", simple, "{out}.bvh", "--mode", "single", "--at", "0.0333333", "--to", "0.02"],
+               ["concat", simple, simple, "{out}.bvh"], ["blend", simple, simple, "{out}.trk", "--overlap", "0:0.02"],
+               ["sample", "walking", "{out}.csv", "--duration", "0.1"], ["render", simple, "--out", "{out}.gif"],
+               ["convert", simple, "{out}.gltf"]]
     for k, argv in enumerate(writers):
         out = tmp_path / f"o{k}"
         argv = [a.format(out=out) for a in argv]
@@ -519,6 +495,31 @@ def test_every_verbs_json_names_paths_counts_and_units_alike(bvh_dir, tmp_path, 
             assert "input" in report, verb
         if verb not in ("info", "positions", "diff", "plugins"):
             assert "output" in report, verb
+
+
+def test_the_daemons_json_lines_name_paths_and_units_alike(bvh_dir, tmp_path):
+    """play and run (a short file, a short duration: they end by themselves) print JSON lines with the
+    rules of every verb's JSON; bus endpoints nobody listens on."""
+    import socket
+
+    def free():
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            return probe.getsockname()[1]
+
+    env = dict(os.environ, TRACK_BUS_PUB=f"tcp://127.0.0.1:{free()}", TRACK_BUS_SUB=f"tcp://127.0.0.1:{free()}")
+    source = str(bvh_dir / "simple_2joint.bvh")
+    for argv, paths in ((["play", source], {"input": source}),
+                        (["run", "walking", "--duration", "0.2", "--record", "w.trk"], {"output": "w.trk"})):
+        done = subprocess.run([sys.executable, "-m", "trackcore.cli", *argv, "--json"], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        events = [json.loads(line) for line in done.stdout.splitlines()]
+        assert {e["event"] for e in events} >= {"ready", "done"}, events
+        for key, _ in _keys(events):
+            assert key not in UNSUFFIXED | {"rate", "seconds", "record", "out"}, (argv, key)
+        found = {key: value for event in events for key, value in event.items() if key in paths}
+        assert found == paths, (argv, events)
 
 
 def test_docs_cli_lists_every_option_of_every_verb_it_documents():

@@ -7,6 +7,7 @@ no traceback, no input changed, no NaN in JSON. The daemons run as processes (te
 HARNESS_EXAMPLES=N runs N examples per test instead of the suite's few.
 """
 
+import json
 import os
 import shutil
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from harness import BAD_NUMBERS, Snapshot, check, fresh_dir, msgpack_mutations, run, text_mutations
+from harness import BAD_NUMBERS, FLAT, Snapshot, check, fresh_dir, msgpack_mutations, run, text_mutations
 from trackcore import formats
 from trackcore.errors import TrackError
 from trackcore.figure import humanoid
@@ -334,6 +335,31 @@ def test_every_verb_answers_bad_input_with_one_error_line_and_changes_no_input(v
         mutated.assert_unchanged(outcome)
 
     attempt()
+
+
+def test_every_verb_works_on_a_flat_figure_with_a_joint_without_channels(tmp_path, monkeypatch):
+    """The figure of harness.FLAT through every verb on files: each succeeds, and the input keeps its bytes."""
+    monkeypatch.chdir(tmp_path)
+    Path("flat.bvh").write_text(FLAT)
+    before = Snapshot("flat.bvh")
+    runs = [["info", "flat.bvh", "--json"], ["positions", "flat.bvh", "--sites", "--json"],
+            ["compress", "flat.bvh", "c.trk"], ["compress", "flat.bvh", "m.trk", "--metric", "max"],
+            ["edit", "flat.bvh", "e.bvh", "--at", "0.1", "--value", "3"],
+            ["retime", "flat.bvh", "r.bvh", "--mode", "squeeze-stretch", "--at", "0.1", "--to", "0.15",
+             "--left", "0", "--right", "0.3"],
+            ["concat", "flat.bvh", "flat.bvh", "cc.bvh"], ["blend", "flat.bvh", "flat.bvh", "b.trk", "--overlap", "0.1:0.2"],
+            ["plot", "flat.bvh", "--out", "p.png"], ["trim", "flat.bvh", "t.bvh", "--from", "0.1"],
+            ["diff", "flat.bvh", "cc.bvh"], ["mirror", "flat.bvh", "m.bvh"],
+            ["correct", "flat.bvh", "f.trk", "--floor", "0", "--effectors", "Foot"],
+            ["render", "flat.bvh", "--out", "r.png"], *[["convert", "flat.bvh", f"o{suffix}"] for suffix in
+                                                        (".trk", ".bvh", ".csv", ".glb", ".usda")]]
+    for argv in runs:
+        outcome = run([*argv, "--json"] if "--json" not in argv else argv)
+        check(outcome, (0, 1) if argv[0] == "diff" else (0,))
+        assert outcome.code in (0, 1), outcome
+    before.assert_unchanged()
+    again, first = (json.loads(run(["info", name, "--json"]).out) for name in ("o.bvh", "flat.bvh"))
+    assert {**again, "input": None, "figure": None} == {**first, "input": None, "figure": None}  # Leg kept
 
 
 def test_demo_refuses_bad_places_and_numbers_in_one_line(tmp_path):
