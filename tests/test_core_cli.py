@@ -38,6 +38,8 @@ def test_info_json_fields(capsys, bvh_dir):
     assert info["end_s"] == info["duration_s"] == pytest.approx(100 * 0.0416667)
     assert info["units"] == {"length": None}
     assert info["tracks"]["Hips.Zrotation"] == {"keys": 101}
+    assert main(["info", str(bvh_dir / "walk01_zxy.bvh")]) == 0
+    assert "101 frames from 0 s to 4.16667 s (4.16667 s), frame time 0.0416667 s" in capsys.readouterr().out
 
 
 def test_info_keys_gives_times_values_slopes_in_radians(capsys, bvh_dir):
@@ -273,6 +275,37 @@ def test_no_output_of_another_kind_replaces_an_input_through_a_link(bvh_dir, tmp
     assert (tmp_path / source).read_bytes() == before
 
 
+def test_an_output_that_is_a_folder_is_refused_before_any_work(bvh_dir, tmp_path, capsys):
+    """Every writing verb, the folder given as is or through a symbolic link: one line naming it."""
+    source = str(bvh_dir / "simple_2joint.bvh")
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "folder")
+    for output in (tmp_path / "folder", tmp_path / "link"):
+        argvs = list(_writing_verbs(source, source, str(output)).values())
+        argvs += [[a.format(source=source, output=output, bvh=source) for a in argv]
+                  for argv, _, _ in OTHER_OUTPUTS.values() if "--mesh" not in argv and "--params" not in argv]
+        argvs += [["walk", str(output), "--duration", "0.2"], ["sample", "walking", str(output), "--duration", "0.2"]]
+        for argv in argvs:
+            assert main([str(a) for a in argv]) == 2, argv
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and err[0].startswith(f"track: error: {output}") and "folder" in err[0], (argv, err)
+    assert not list((tmp_path / "folder").iterdir())
+
+
+def test_demo_and_keys_refuse_a_file_in_the_way_or_a_place_they_cannot_write(tmp_path, capsys):
+    (tmp_path / "a-file").write_text("not a folder")
+    for argv in (["demo", "--out", tmp_path / "a-file"], ["keys", tmp_path / "a-file"],
+                 ["demo", "--out", "/proc/no/such"], ["keys", "/proc/no/such"]):
+        assert main([str(a) for a in argv]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("track: error: "), (argv, err)
+    assert (tmp_path / "a-file").read_text() == "not a folder"
+    assert main(["keys", str(tmp_path / "keys"), "--name", "server"]) == 0
+    public = (tmp_path / "keys" / "server.key").read_bytes()
+    assert main(["keys", str(tmp_path / "keys"), "--name", "server"]) == 2
+    assert "track: error: " in capsys.readouterr().err and (tmp_path / "keys" / "server.key").read_bytes() == public
+
+
 def test_in_place_replaces_the_input_atomically_keeping_its_permissions(bvh_dir, tmp_path, capsys):
     source = tmp_path / "a.trk"
     native.write(source, bvh.read(bvh_dir / "walk01_zxy.bvh"))
@@ -330,6 +363,24 @@ def test_a_figure_without_height_compresses_within_a_share_of_its_extent(tmp_pat
     assert native.read(tmp_path / "flat.trk").sequence.key_count() == report["keys_after"]
 
 
+def test_every_metric_has_a_default_tolerance_in_the_unit_the_docs_state(bvh_dir, tmp_path, capsys):
+    """compress: 1% of the body height for position, 0.5 degrees for max and area (docs/cli.md); blend: the
+    core's 1e-4 radians, given in degrees. Each result keeps within its bound."""
+    from trackcore.compress import body_height
+
+    source = bvh_dir / "walk01_zxy.bvh"
+    height = body_height(bvh.read(source).hierarchy)
+    position = track_json(capsys, "compress", source, tmp_path / "p.trk", "--json")
+    assert position["tolerance"] == pytest.approx(0.01 * height) and position["max_position_error"] <= 0.01 * height
+    for metric in ("max", "area"):
+        report = track_json(capsys, "compress", source, tmp_path / f"{metric}.trk", "--metric", metric, "--json")
+        assert report["tolerance_deg"] == 0.5 and report["units"] == {"length": None}
+        assert report["max_value_error_deg"] <= (0.5 + 1e-9 if metric == "max" else 90)
+        assert report["mean_value_error_deg"] <= 0.5 + 1e-9
+    blended = track_json(capsys, "blend", source, source, tmp_path / "b.trk", "--overlap", "1:2", "--json")
+    assert blended["tolerance_deg"] == pytest.approx(np.degrees(1e-4))
+
+
 def test_convert_rate_resamples_a_trk_too(bvh_dir, tmp_path, capsys):
     source = bvh_dir / "walk01_zxy.bvh"
     report = track_json(capsys, "convert", source, tmp_path / "w.trk", "--rate", "12", "--json")
@@ -374,6 +425,15 @@ def test_motions_of_different_figures_are_refused_unless_a_map_renames_them(bvh_
     assert main(argv(renamed) + ["--map", str(mapping)]) == 0
     assert main(argv(bvh_dir / "cmu_01_01.bvh")) == 2  # CMU after walk01: other joints, other orders
     assert "not the same figure" in capsys.readouterr().err
+    for made in tmp_path.glob("out.*"):  # by the run with --map
+        made.unlink()
+    reordered = tmp_path / "reordered.bvh"  # the same joints, one of them rotating X then Z then Y
+    text = source.read_text()
+    first = text.index("CHANNELS 3 Zrotation Xrotation Yrotation")
+    reordered.write_text(text[:first] + "CHANNELS 3 Xrotation Zrotation Yrotation" + text[first + 40:])
+    assert main(argv(reordered)) == 2 and not list(tmp_path.glob("out.*"))
+    err = capsys.readouterr().err
+    assert "not the same figure" in err and "Zrotation (rotation about z)" in err and "Xrotation" in err
 
 
 def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bvh_dir, tmp_path, monkeypatch):
@@ -491,6 +551,10 @@ def test_every_verbs_json_names_paths_counts_and_units_alike(bvh_dir, tmp_path, 
             assert key not in UNSUFFIXED, f"{verb}: {key!r} in {outcome.out[:300]}"
             if key == "frames":
                 assert isinstance(value, int), f"{verb}: frames = {value!r}"
+            if re.search(r"_(s|hz|deg|rad|m|m_s|units)$|^(tolerance|keys|keys_before|keys_after)$", key):
+                numbers = value if isinstance(value, list) else [value]
+                assert all(v is None or isinstance(v, (int, float)) and not isinstance(v, bool)
+                           for v in numbers), f"{verb}: {key} = {value!r} is no number"
         if len(argv) > 1 and verb not in ("walk", "sample", "keys", "plugins"):
             assert "input" in report, verb
         if verb not in ("info", "positions", "diff", "plugins"):

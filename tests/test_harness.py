@@ -1,6 +1,6 @@
 """The hardening harness: every reader and every verb tried with bad input (hypothesis).
 
-Readers (BVH, .trk, CSV, journal, OBJ, TOML/JSON configs) get mutated copies of valid files and must
+Readers (BVH, .trk, glTF and GLB, CSV, journal, OBJ, TOML/JSON configs) get mutated copies of valid files and must
 return or raise a TrackError, nothing else. Verbs run in this process (``cli.main``) with mutated
 inputs and bad arguments and must keep the rules of ``harness.check``: one error line or success,
 no traceback, no input changed, no NaN in JSON. The daemons run as processes (tests/test_harness_daemons.py).
@@ -59,6 +59,8 @@ def valid(tmp_path_factory, bvh_dir):
     walk = Motion(figure, Sequence.from_frames(times, figure.dofs, np.zeros((6, len(figure.dofs))), rate=20),
                   meta={"frame_time": 0.05})
     bvh.write(root / "h.bvh", walk)
+    formats.write(root / "a.gltf", simple)  # JSON with the buffer as a data URI
+    formats.write(root / "a.glb", simple)
     files = {"a.csv": b"time,x\n0,1\n", "take.journal": _journal(simple), "mesh.obj": OBJ,
              "params.toml": PARAMS, "map.toml": JOINT_MAP, "pairs.toml": PAIRS, "setup.toml": SETUP,
              "bus.toml": BUS}
@@ -78,6 +80,7 @@ def _readers():
 
     return {
         "a.bvh": formats.read, "h.bvh": formats.read, "a.trk": formats.read, "a.csv": formats.read,
+        "a.gltf": formats.read, "a.glb": formats.read,
         "take.journal": _recovered, "mesh.obj": obj.read,
         "params.toml": read_values, "map.toml": read_joint_map, "pairs.toml": read_map,
         "setup.toml": lambda p: supervisor.load(p, {"bus", "record", "play"}),
@@ -146,7 +149,7 @@ class Inputs:
 
 
 def _motion(inputs):
-    return inputs(inputs.draw(st.sampled_from(["a.bvh", "a.trk", "h.bvh"])))
+    return inputs(inputs.draw(st.sampled_from(["a.bvh", "a.trk", "h.bvh", "a.glb"])))
 
 
 def _output(inputs, source, *extensions):

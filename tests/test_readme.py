@@ -47,7 +47,10 @@ def test_every_line_of_the_tour_runs_as_it_stands_in_an_empty_folder(tmp_path):
 
 
 def test_ci_runs_the_readmes_test_command_verbatim_in_a_fresh_venv():
+    """The README starts with exactly two commands: one installs and runs `track demo`, one installs the
+    test dependencies and runs the whole suite; .ci/run runs the second as its last line, in a fresh venv."""
     install, test = blocks("# trackcore")[:2]
+    assert README.startswith(f"# trackcore\n\n```\n{install}```\n```\n{test}```\n")
     assert test.strip() == "pip install -e '.[test]' && pytest"
     lines = CI.splitlines()
     venv = next(k for k, line in enumerate(lines) if re.match(r"python3? -m venv ", line))
