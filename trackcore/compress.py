@@ -428,8 +428,9 @@ def _build(sequence, names, problem, mask, slopes, linear):
 
 def _points(hierarchy):
     """Nodes whose world position the position metric bounds: every joint and bone tip."""
+    frames = set(hierarchy.joint_frames.tolist())  # once: a set per node made wide figures quadratic
     tips = [i for i in range(len(hierarchy)) if not hierarchy.children[i]
-            and hierarchy.dof_of_node[i] < 0 and i not in set(hierarchy.joint_frames)]
+            and hierarchy.dof_of_node[i] < 0 and i not in frames]
     return np.unique(np.concatenate([hierarchy.joint_frames, np.array(tips, dtype=np.int64)]))
 
 
