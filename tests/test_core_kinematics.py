@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trackcore import kinematics
-from trackcore.errors import HierarchyError
+from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Hierarchy, Node, NodeType
 from trackcore.rotations import cross_matrices
 
@@ -202,7 +202,7 @@ def test_the_skeleton_is_a_plain_compiled_structure():
             listed.append("one more")
     with pytest.raises(TypeError):
         figure.meta["height"] = 2.0
-    with pytest.raises(HierarchyError, match="hierarchy meta\\['live'\\]: a Hierarchy is not plain data"):
+    with pytest.raises(EditError, match="hierarchy meta\\['live'\\]: a Hierarchy is not plain data"):
         Hierarchy(figure.nodes, meta={"live": figure})
 
 

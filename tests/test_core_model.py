@@ -245,9 +245,9 @@ def test_a_changed_node_is_a_new_node_and_the_old_one_is_left_as_it_was():
     assert again.group("hips").meta == {} and figure.group("hips").meta == {"channels": ["Yrotation"]}
     with pytest.raises(HierarchyError, match="offset must be 3 numbers"):
         joint.replace(offset=(1.0, 2.0))
-    with pytest.raises(HierarchyError, match=r"CAMERA 'eye'\['lens'\]: a object is not plain data"):
+    with pytest.raises(EditError, match=r"CAMERA 'eye'\['lens'\]: a object is not plain data"):
         figure.node("eye").replace(camera={"lens": object()})
-    with pytest.raises(HierarchyError, match=r"group 'hips' meta\['x'\]"):
+    with pytest.raises(EditError, match=r"group 'hips' meta\['x'\]"):
         Group("hips", [0, 1], 1, {"x": object()})
 
 

@@ -4,11 +4,12 @@ One class per kind of failure, and a check raises the same class wherever it is 
 
 - :class:`FormatError`: a file that cannot be read or written as its format says (names the file and line);
 - :class:`WireError`: a bus message that cannot be used (counted by its ``reason`` and dropped);
-- :class:`EditError`: an edit, or a sequence being built, that would break an invariant (key times out
-  of order, a key outside its neighbours, a track without keys, metadata that is not plain data), or a
-  track the sequence does not have;
+- :class:`EditError`: an edit, or a sequence or track being built, that would break an invariant (keys
+  that are not numbers, key times out of order, a key outside its neighbours, a track without keys,
+  metadata that is not plain data wherever it is held), or a track the sequence does not have;
 - :class:`ParameterError`: a parameter outside its schema: an unknown name or choice, a number out of
-  its range (a rate, a tolerance, a tension), a value of the wrong type;
+  its range (a rate, a duration, a tolerance, a tension, a height), a value of the wrong type or shape
+  (times to evaluate at, DOF values);
 - :class:`HierarchyError`: an ill-formed hierarchy, or a node, DOF or joint it does not have;
 - :class:`DeviceError`: an input device that cannot be opened, does not answer, or fails while read, and
   :class:`ProtocolError`, one whose bytes break its protocol (names the source and the byte).

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from trackcore.errors import FormatError, HierarchyError
+from trackcore.errors import FormatError, HierarchyError, ParameterError
 from trackcore.hierarchy import ROTATIONAL, Group, Hierarchy, Node, NodeType
+from trackcore.track import is_number
 
 HUMANOID = files("trackcore.data") / "figures" / "humanoid.toml"
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -25,7 +26,10 @@ def humanoid(height=None):
 
 
 def load_figure(path, height=None):
-    """A Hierarchy from a figure TOML file; errors name the file and the entry."""
+    """A Hierarchy from a figure TOML file, ``height`` metres tall (default: the file's); errors in the file
+    name the file and the entry (FormatError), a bad ``height`` is a ParameterError."""
+    if height is not None:
+        height = _height(height)
     try:
         with (path if hasattr(path, "open") else Path(path)).open("rb") as handle:
             spec = tomllib.load(handle)
@@ -52,10 +56,14 @@ def _sided(entry):
     return [("l_", False), ("r_", True)] if entry.get("sides") else [("", False)]
 
 
+def _height(height, error=ParameterError):
+    if not is_number(height) or not 0 < height < math.inf:
+        raise error(f"height {height!r}: must be a positive finite number of metres")
+    return float(height)
+
+
 def _build(spec, height):
-    height = float(spec.get("height", 1.75) if height is None else height)
-    if not height > 0 or not math.isfinite(height):
-        raise ValueError(f"height must be positive, not {height}")
+    height = _height(spec.get("height", 1.75), ValueError) if height is None else height
     sided = {e["name"] for e in spec.get("joint", []) + spec.get("effector", []) if e.get("sides")}
     nodes, groups, frame = [], [], {}
 

@@ -21,7 +21,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from trackcore.errors import HierarchyError
+from trackcore.errors import EditError, HierarchyError
 from trackcore.metadata import FrozenDict, FrozenList, frozen_map
 from trackcore.rotations import cardinal_axes
 
@@ -59,17 +59,25 @@ class Node:
 
     def __post_init__(self):
         keep = functools.partial(object.__setattr__, self)
-        keep("type", NodeType(self.type))
+        if not isinstance(self.name, str) or not self.name:
+            raise HierarchyError(f"a node's name must be a non-empty string, not {self.name!r}")
+        try:
+            keep("type", NodeType(self.type))
+        except ValueError:
+            raise HierarchyError(f"node {self.name!r}: no node type {self.type!r}") from None
         keep("offset", _numbers(self.offset, 3, self.name, "offset"))
         keep("axis", _numbers(self.axis, 3, self.name, "axis"))
         if self.limits is not None:
             keep("limits", _numbers(self.limits, 2, self.name, "limits"))
         if self.transform is not None:
             keep("transform", _read_only(self.transform, float))
+        for part, value in (("mesh", self.mesh), ("camera", self.camera)):
+            if value is not None and not isinstance(value, Mapping):
+                raise HierarchyError(f"node {self.name!r}: {part} must be a map, not a {type(value).__name__}")
         if self.mesh is not None:
-            keep("mesh", FrozenDict({key: _read_only(value) for key, value in dict(self.mesh).items()}))
+            keep("mesh", FrozenDict({key: _read_only(value) for key, value in self.mesh.items()}))
         if self.camera is not None:
-            keep("camera", frozen_map(dict(self.camera), f"CAMERA {self.name!r}", HierarchyError))
+            keep("camera", frozen_map(dict(self.camera), f"CAMERA {self.name!r}"))
 
     def replace(self, **changes):
         """A new Node with some fields replaced (``offset=...``, ``limits=...``)."""
@@ -86,9 +94,13 @@ class Group:
     meta: Mapping = field(default_factory=FrozenDict)
 
     def __post_init__(self):
-        object.__setattr__(self, "nodes", tuple(operator.index(i) for i in self.nodes))
-        object.__setattr__(self, "frame", operator.index(self.frame))
-        object.__setattr__(self, "meta", frozen_map(self.meta, f"group {self.name!r} meta", HierarchyError))
+        try:
+            object.__setattr__(self, "nodes", tuple(operator.index(i) for i in self.nodes))
+            object.__setattr__(self, "frame", operator.index(self.frame))
+        except TypeError:
+            raise HierarchyError(f"group {self.name!r}: its nodes and frame are node indices (whole numbers)") \
+                from None
+        object.__setattr__(self, "meta", frozen_map(self.meta, f"group {self.name!r} meta"))
 
     def replace(self, **changes):
         """A new Group with some fields replaced (``meta=...``)."""
@@ -136,10 +148,12 @@ class Hierarchy:
     def __init__(self, nodes, groups=(), dofs=None, name="figure", units="", meta=None):
         self.name = name
         self.units = units
-        self.meta = frozen_map(meta, "hierarchy meta", HierarchyError)
+        self.meta = frozen_map(meta, "hierarchy meta")
         self.nodes = FrozenList(nodes)
         self._index = {}
         for i, node in enumerate(self.nodes):
+            if not isinstance(node, Node):
+                raise HierarchyError(f"node {i}: a {type(node).__name__} is not a Node")
             if node.name in self._index:
                 raise HierarchyError(f"duplicate node name {node.name!r}")
             if node.parent is not None and node.parent not in self._index:
@@ -151,7 +165,10 @@ class Hierarchy:
         if sorted(self.dofs) != sorted(joints):
             raise HierarchyError("dofs must name every JOINT node exactly once")
         self.groups = FrozenList(groups)
-        self._group_index = {g.name: g for g in self.groups}
+        self._group_index = {}
+        for group in self.groups:
+            _check_group(group, len(self.nodes), self._group_index)
+            self._group_index[group.name] = group
         self._compile()
         for array in (self.parent, self.type, self.offset, self.axis, self.translational, self.dof_of_node,
                       self.rest, self.limits, self.node_of_dof, self.rotational, self.rest_pose, self.cardinal,
@@ -319,11 +336,13 @@ class Hierarchy:
                     transform=None if item.get("transform") is None else np.array(item["transform"], float),
                     mesh=None if mesh is None else {k: np.asarray(v) for k, v in mesh.items()},
                     camera=item.get("camera")))
-            groups = [_group_from_dict(g, len(nodes)) for g in data.get("groups", ())]
+            groups = [Group(str(g["name"]), g["nodes"], g["frame"], g.get("meta")) for g in data.get("groups", ())]
             return cls(nodes, groups, dofs=data.get("dofs"), name=data.get("name", "figure"),
                        units=data.get("units", ""), meta=data.get("meta"))
         except HierarchyError:
             raise
+        except EditError as error:  # metadata that is not plain data: here, ill-formed hierarchy data
+            raise HierarchyError(f"ill-formed hierarchy data: {error}") from None
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as error:
             raise HierarchyError(f"ill-formed hierarchy data: {type(error).__name__}: {error}") from None
 
@@ -333,13 +352,15 @@ class Hierarchy:
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _group_from_dict(data, count):
-    """A Group from plain data, its node indices whole numbers inside a hierarchy of ``count`` nodes."""
-    members = [operator.index(i) for i in data["nodes"]]
-    frame = operator.index(data["frame"])
-    if not members or frame not in members or not all(0 <= i < count for i in members):
-        raise HierarchyError(f"group {data['name']!r}: node indices outside the hierarchy")
-    return Group(str(data["name"]), members, frame, dict(data.get("meta") or {}))
+def _check_group(group, count, earlier):
+    """A group names its joint once and holds node indices inside a hierarchy of ``count`` nodes, its frame
+    among them."""
+    if not isinstance(group, Group):
+        raise HierarchyError(f"a {type(group).__name__} is not a Group")
+    if group.name in earlier:
+        raise HierarchyError(f"duplicate group name {group.name!r}")
+    if not group.nodes or group.frame not in group.nodes or not all(0 <= i < count for i in group.nodes):
+        raise HierarchyError(f"group {group.name!r}: node indices outside the hierarchy")
 
 
 def _rigid(transform, name):

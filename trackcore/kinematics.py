@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trackcore.errors import ParameterError
 from trackcore.hierarchy import NodeType, rigid_inverse
 from trackcore.rotations import axis_rotations
 
@@ -29,10 +30,22 @@ class MotionRoot:
     world: np.ndarray
 
 
+def pose_values(hierarchy, values):
+    """``values`` as (F, D) floats, one column per DOF of ``hierarchy``, or a ParameterError saying why not."""
+    try:
+        values = np.atleast_2d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError("DOF values must be numbers") from None
+    if values.ndim != 2 or values.shape[1] != len(hierarchy.dofs):
+        raise ParameterError(f"{hierarchy.name}: DOF values need {len(hierarchy.dofs)} columns (one per DOF), "
+                             f"not an array of shape {values.shape}")
+    return values
+
+
 def local_transforms(hierarchy, values):
     """Local rotations (F, N, 3, 3) and translations (F, N, 3) of every node at ``values`` (F, D)."""
     h = hierarchy
-    values = np.atleast_2d(np.asarray(values, dtype=float))
+    values = pose_values(h, values)
     rotation = np.empty((values.shape[0], len(h), 3, 3))
     rotation[:] = h.rest[:, :3, :3]
     translation = np.empty((values.shape[0], len(h), 3))
@@ -214,7 +227,7 @@ def _propagate(hierarchy, values, root, wanted=None):
 
 def forward_transforms(hierarchy, values, root=None):
     """World rotations (F, N, 3, 3) and translations (F, N, 3) at ``values`` (F, D)."""
-    values = np.atleast_2d(np.asarray(values, dtype=float))
+    values = pose_values(hierarchy, values)
     frames = values.shape[0]
     world_r, world_t = _propagate(hierarchy, values, root)
     rotation = np.empty((len(hierarchy), 3, 3, frames))  # node, column, row, frame
@@ -242,7 +255,7 @@ def positions(hierarchy, values, nodes=None, root=None):
         index = hierarchy.joint_frames
     else:
         index = np.array([hierarchy.index(n) for n in nodes], dtype=np.int64)
-    values = np.atleast_2d(np.asarray(values, dtype=float))
+    values = pose_values(hierarchy, values)
     frames = values.shape[0]
     if frames <= CHUNK_FRAMES:
         return _frames_first(_propagate(hierarchy, values, root, index)[1], index, frames)
@@ -271,7 +284,7 @@ def forward_with_root_changes(hierarchy, values, changes, initial_root=None):
     the world transform it had at that frame under the previous root, so the pose stays
     continuous across every change while the propagation flow changes.
     """
-    values = np.atleast_2d(np.asarray(values, dtype=float))
+    values = pose_values(hierarchy, values)
     frames = values.shape[0]
     out = np.empty((frames, len(hierarchy), 4, 4))
     bounds = sorted((int(f), hierarchy.index(n)) for f, n in changes)

@@ -12,15 +12,20 @@ import numpy as np
 
 from trackcore.errors import EditError, ParameterError
 from trackcore.metadata import FrozenDict, frozen_map
-from trackcore.track import SlopeMode, Track, evaluate_table, resolve_slopes, segment_table
+from trackcore.track import (SlopeMode, Track, check_mode_codes, check_tension, evaluate_table, is_number,
+                             query_times, resolve_slopes, segment_table)
 
 
-def read_only(array, dtype):
+def read_only(array, dtype, what):
     """``array`` as a flat read-only array of ``dtype`` that no one can change: a copy, unless it is one
-    already (read-only all the way down to memory it owns, as the model's own arrays are)."""
+    already (read-only all the way down to memory it owns, as the model's own arrays are); an EditError
+    when it is not numbers."""
     if isinstance(array, np.ndarray) and array.dtype == dtype and array.ndim == 1 and _unchangeable(array):
         return array
-    out = np.array(array, dtype=dtype).reshape(-1)
+    try:
+        out = np.array(array, dtype=dtype).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise EditError(f"{what} must be numbers") from None
     out.flags.writeable = False
     return out
 
@@ -94,10 +99,10 @@ class Channel:
 
     def __post_init__(self):
         for name, dtype in (("index", np.int64), ("values", float), ("modes", np.int8)):
-            object.__setattr__(self, name, read_only(getattr(self, name), dtype))
+            object.__setattr__(self, name, read_only(getattr(self, name), dtype, f"a channel's {name}"))
         if not isinstance(self._slopes, _Deferred):
-            object.__setattr__(self, "_slopes", read_only(self._slopes, float))
-        object.__setattr__(self, "tension", float(self.tension))
+            object.__setattr__(self, "_slopes", read_only(self._slopes, float, "a channel's slopes"))
+        object.__setattr__(self, "tension", check_tension(self.tension))
         if not self.index.size == self.values.size == self._slopes.size == self.modes.size:
             raise EditError(f"a channel's key arrays differ in length ({self.index.size} indices, "
                             f"{self.values.size} values, {self._slopes.size} slopes, {self.modes.size} modes)")
@@ -121,12 +126,24 @@ class Motion:
     extra_sequences: tuple = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "meta", frozen_map(self.meta, "motion meta", EditError))
+        object.__setattr__(self, "meta", frozen_map(self.meta, "motion meta"))
         object.__setattr__(self, "extra_sequences", tuple(self.extra_sequences))
 
     def replace(self, **changes):
         """A new Motion with some fields replaced (``sequence=...``, ``meta=...``)."""
         return replace(self, **changes)
+
+
+def _frame_array(values, count, names, what):
+    """Frame ``values`` as a float (F, D) array for ``count`` instants and D ``names``, or an EditError."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise EditError(f"frame {what} must be numbers") from None
+    if array.size != count * len(names):
+        raise EditError(f"{count} instants of {len(names)} tracks need {count} x {len(names)} {what}, "
+                        f"not an array of shape {array.shape}")
+    return array.reshape(count, len(names))
 
 
 class Sequence:
@@ -137,22 +154,24 @@ class Sequence:
     """
 
     def __init__(self, times, channels, rate=None, meta=None):
-        times = read_only(times, float)
+        times = read_only(times, float, "the time base")
         if times.size and np.any(np.diff(times) <= 0):
             raise EditError("the time base must increase strictly")
         channels = dict(channels)
-        checked = set()  # Channels often share one index array: each is checked once
+        checked = set()  # Channels often share one index and one modes array: each is checked once
         for name, ch in channels.items():
             if not isinstance(ch, Channel):
                 raise EditError(f"track {name!r}: a {type(ch).__name__} is not a Channel")
-            if id(ch.index) in checked:
-                continue
-            if ch.index.size and (ch.index.min() < 0 or ch.index.max() >= times.size
-                                  or np.any(np.diff(ch.index) <= 0)):
-                raise EditError(f"track {name!r}: key indices must increase inside the time base")
-            checked.add(id(ch.index))
+            if id(ch.index) not in checked:
+                if ch.index.size and (ch.index.min() < 0 or ch.index.max() >= times.size
+                                      or np.any(np.diff(ch.index) <= 0)):
+                    raise EditError(f"track {name!r}: key indices must increase inside the time base")
+                checked.add(id(ch.index))
+            if id(ch.modes) not in checked:
+                check_mode_codes(ch.modes, f"track {name!r}: slope mode codes")
+                checked.add(id(ch.modes))
         state = {"times": times, "_channels": channels, "rate": None if rate is None else check_rate(rate),
-                 "meta": frozen_map(meta, "sequence meta", EditError), "_tracks": {}, "_tables": {}}
+                 "meta": frozen_map(meta, "sequence meta"), "_tracks": {}, "_tables": {}}
         self.__dict__.update(state)
 
     def __setattr__(self, name, value):
@@ -170,8 +189,12 @@ class Sequence:
         The Channels are rows of one read-only copy of ``values`` (of ``values`` itself when
         it is the transposed view of rows no one can change).
         """
-        times = read_only(times, float)
-        values = np.asarray(values, dtype=float).reshape(times.size, len(names))
+        times = read_only(times, float, "the time base")
+        names = list(names)
+        if len(set(names)) < len(names):
+            twice = next(name for name in names if names.count(name) > 1)
+            raise EditError(f"track {twice!r} is named twice")
+        values = _frame_array(values, times.size, names, "values")
         rows = _frozen_rows(values, float)
         if velocities is None:
             mode = SlopeMode.CARDINAL
@@ -179,7 +202,7 @@ class Sequence:
             slopes = [_Deferred(table, j) for j in range(len(names))]
         else:
             mode = SlopeMode.FREE
-            slopes = _frozen_rows(np.asarray(velocities, dtype=float).reshape(values.shape), float)
+            slopes = _frozen_rows(_frame_array(velocities, times.size, names, "velocities"), float)
         modes = np.full(times.size, mode, np.int8)
         index = np.arange(times.size)
         index.flags.writeable = modes.flags.writeable = False
@@ -245,7 +268,7 @@ class Sequence:
         once per group of tracks.
         """
         names = self.names if names is None else list(names)
-        times = np.asarray(times, dtype=float).reshape(-1)
+        times = query_times(times).reshape(-1)
         if self._keyed_everywhere(names) and (not derivative or self._slopes_at_keys(names)):
             at = self._key_instants(times)
             if at is not None:  # every time is a key's: its values (or slopes), no curve needed
@@ -329,7 +352,7 @@ FRAME_SLACK = 1e-6  # of a frame: a duration this close below a whole number of 
 
 def check_rate(rate, what="rate"):
     """``rate`` as a float, or a ParameterError: a rate is a positive finite number of Hz."""
-    if isinstance(rate, bool) or not isinstance(rate, (int, float, np.number)) or not 0 < rate < np.inf:
+    if not is_number(rate) or not 0 < rate < np.inf:
         raise ParameterError(f"{what} {rate}: must be a positive finite number of Hz")
     return float(rate)
 
@@ -337,6 +360,8 @@ def check_rate(rate, what="rate"):
 def frame_count(duration, rate, what="rate"):
     """How many frames at ``rate`` fit from 0 to ``duration`` seconds, both ends included."""
     rate = check_rate(rate, what)
+    if not is_number(duration) or not duration >= 0:
+        raise ParameterError(f"duration {duration}: must be a number of seconds, not negative")
     count = np.floor(duration * rate + FRAME_SLACK) + 1
     if not np.isfinite(count):
         raise ParameterError(f"{what} {rate:g}: {duration:g} s at {rate:g} Hz is too many frames to count")
@@ -354,7 +379,7 @@ def dof_values(hierarchy, sequence, times, derivative=False):
     The one way to sample a pose: a DOF without a track in ``sequence`` holds its value
     in the hierarchy's rest pose (0; velocity 0).
     """
-    times = np.asarray(times, dtype=float).reshape(-1)
+    times = query_times(times).reshape(-1)
     rest = np.zeros(len(hierarchy.dofs)) if derivative else hierarchy.rest_pose
     out = np.tile(rest, (times.size, 1))
     columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
@@ -369,8 +394,6 @@ def record(source, duration, rate=100.0, inputs=None, start=0.0):
     ``step`` returns values, or (values, velocities); without velocities they are taken
     from the samples by central differences. The first step gets dt = 0.
     """
-    if not duration >= 0:
-        raise ParameterError(f"duration {duration}: must not be negative")
     times = frame_times(start, duration, rate)
     count = times.size
     names = list(source.dofs)

@@ -39,16 +39,29 @@ def parse_mode(mode):
             return SlopeMode[mode.upper()]
         except KeyError:
             names = ", ".join(m.name.lower() for m in SlopeMode)
-            raise ParameterError(f"unknown slope mode {mode!r} (one of {names})") from None
-    return SlopeMode(int(mode))
+            raise ParameterError(f"unknown slope mode {str(mode)!r} (one of {names})") from None
+    try:
+        return SlopeMode(int(mode))
+    except (TypeError, ValueError):
+        raise ParameterError(f"slope mode {mode!r}: a name or a code from 0 to {len(SlopeMode) - 1}") from None
+
+
+def is_number(value):
+    """Whether ``value`` is one real number (a Python or numpy int or float, not a bool)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def check_mode_codes(codes, what="slope mode codes"):
+    """A ParameterError unless every code in the array ``codes`` is a SlopeMode's."""
+    if codes.size and (codes.min() < 0 or codes.max() >= len(SlopeMode)):
+        raise ParameterError(f"{what} run from 0 to {len(SlopeMode) - 1}")
 
 
 def _mode_array(modes):
-    """An int8 array of slope modes from codes (checked at once) or names."""
+    """An int8 array of slope modes from codes (checked at once) or names, or a ParameterError."""
     array = np.asarray(modes).reshape(-1)
     if array.dtype.kind in "iu":
-        if array.size and (array.min() < 0 or array.max() >= len(SlopeMode)):
-            raise ParameterError(f"slope mode codes run from 0 to {len(SlopeMode) - 1}")
+        check_mode_codes(array)
         return array.astype(np.int8)
     return np.array([parse_mode(m) for m in array], dtype=np.int8)
 
@@ -156,7 +169,7 @@ def evaluate_table(times, table, last_values, query, derivative=False):
     Increasing query times (the usual sampling) are assigned to segments by counting,
     others by binary search.
     """
-    query = np.asarray(query, dtype=float)
+    query = query_times(query)
     flat = query.reshape(-1)
     if table.ndim == 2 and flat.size > 1 and np.all(flat[1:] >= flat[:-1]):
         coefficients = np.repeat(table.T, _segments_of_sorted(times, flat), axis=1)
@@ -187,8 +200,31 @@ def evaluate_table(times, table, last_values, query, derivative=False):
     return out.reshape(query.shape + table.shape[2:])
 
 
+def key_numbers(values, what):
+    """``values`` as a flat float copy, or an EditError saying what is not numbers."""
+    try:
+        return np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise EditError(f"{what} must be numbers") from None
+
+
+def query_times(times):
+    """The times to evaluate at as a float array, or a ParameterError when they are not numbers."""
+    try:
+        return np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("the times to evaluate at must be numbers") from None
+
+
+def check_tension(tension):
+    """``tension`` as a float, or a ParameterError: a tension is a number in [-1, 1]."""
+    if not is_number(tension) or not -1.0 <= tension <= 1.0:
+        raise ParameterError(f"tension {tension!r}: must be a number in [-1, 1]")
+    return float(tension)
+
+
 def _validated_times(times):
-    times = np.array(times, dtype=float).reshape(-1)
+    times = key_numbers(times, "key times")
     if times.size == 0:
         raise EditError("a track needs at least one key")
     if not np.all(np.isfinite(times)):
@@ -211,13 +247,16 @@ class Track:
 
     def __init__(self, times, values, slopes=None, modes=None, tension=0.0):
         times = _validated_times(times)
-        values = np.array(values, dtype=float).reshape(-1)
+        values = key_numbers(values, "key values")
         if values.shape != times.shape:
             raise EditError(f"{times.size} key times but {values.size} values")
         if not np.all(np.isfinite(values)):
             raise EditError("key values must be finite")
         if slopes is not None:
-            slopes = np.broadcast_to(np.asarray(slopes, dtype=float), times.shape)
+            slopes = key_numbers(slopes, "key slopes")
+            if slopes.size not in (1, times.size):
+                raise EditError(f"{times.size} key times but {slopes.size} slopes")
+            slopes = np.broadcast_to(slopes, times.shape)
         if modes is None:
             modes = np.full(times.size, SlopeMode.CARDINAL if slopes is None else SlopeMode.FREE, np.int8)
             if slopes is not None:
@@ -228,8 +267,7 @@ class Track:
             modes = _mode_array(modes)
             if modes.shape != times.shape:
                 raise EditError(f"{times.size} keys but {modes.size} slope modes")
-        if not -1.0 <= tension <= 1.0:
-            raise ParameterError(f"tension {tension} outside [-1, 1]")
+        tension = check_tension(tension)
         resolved = resolve_slopes(times, values, modes, slopes, tension)
         for array in (times, values, resolved, modes):
             array.flags.writeable = False
