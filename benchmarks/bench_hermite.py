@@ -1,9 +1,14 @@
-"""Hermite evaluation of 100 tracks x 100,000 times, against scipy's CubicHermiteSpline."""
+"""Hermite evaluation of 100 tracks x 100,000 times, against scipy's CubicHermiteSpline.
+
+Each track is built and evaluated by trackcore and then by scipy, track by track, and the
+best of seven runs of each is kept per track: on a busy machine a batch of 100 tracks timed
+as a whole swung from 0.2x to 1.2x from one run to the next.
+"""
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from _timing import interleaved, report
+from _timing import interleaved, interleaved_each, report
 from trackcore.sequence import Sequence
 from trackcore.track import Track
 
@@ -18,15 +23,15 @@ def main():
         keys.append((times, rng.normal(size=KEYS), rng.normal(size=KEYS)))
     query = np.linspace(0, 10, TIMES)
 
-    def ours():
-        return [Track(t, v, s)(query) for t, v, s in keys]
+    def ours(times, values, slopes):
+        return Track(times, values, slopes)(query)
 
-    def scipy_spline():
-        return [CubicHermiteSpline(t, v, s)(query) for t, v, s in keys]
+    def scipy_spline(times, values, slopes):
+        return CubicHermiteSpline(times, values, slopes)(query)
 
     inside = [(query >= t[0]) & (query <= t[-1]) for t, _, _ in keys]
-    error = max(np.abs(a - b)[m].max() for a, b, m in zip(ours(), scipy_spline(), inside))
-    best = interleaved({"ours": ours, "scipy": scipy_spline}, repeat=5)
+    error = max(np.abs(ours(*k) - scipy_spline(*k))[m].max() for k, m in zip(keys, inside))
+    best = interleaved_each({"ours": ours, "scipy": scipy_spline}, keys)
     print(f"hermite: {TRACKS} tracks x {TIMES} times, {KEYS} keys each; max difference to scipy inside the keys {error:.2e}")
     print(f"  trackcore {best['ours'] * 1e3:.1f} ms, scipy CubicHermiteSpline {best['scipy'] * 1e3:.1f} ms")
     separate = report("hermite speed vs CubicHermiteSpline, own keys per track", best["scipy"] / best["ours"], 1.0)

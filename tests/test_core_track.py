@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicHermiteSpline
 
 from trackcore.errors import EditError, ParameterError
-from trackcore.track import SlopeMode, Track
+from trackcore.track import BLOCK, SlopeMode, Track
 
 
 @st.composite
@@ -38,6 +38,27 @@ def test_free_slopes_match_scipy_cubic_hermite_inside_the_keys(data):
     theirs = CubicHermiteSpline(times, values, slopes)(query)
     scale = 1 + np.abs(values).max() + np.abs(slopes).max() * np.diff(times).max()
     assert np.allclose(ours, theirs, atol=1e-9 * scale)
+
+
+@given(keys(), st.integers(2, 3 * BLOCK), st.integers(0, 2 ** 32 - 1))
+@settings(max_examples=60, deadline=None)
+def test_increasing_times_in_blocks_equal_scipy_and_the_search_for_any_order(data, count, seed):
+    """Sorted times are evaluated block by block; across block edges, repeated times and times outside the
+    keys the values and derivatives are scipy's inside the keys and those of the same times shuffled."""
+    times, values, slopes = data
+    rng = np.random.default_rng(seed)
+    query = np.sort(rng.uniform(times[0] - 1, times[-1] + 1, count))
+    query[count // 2:] = np.repeat(query[count // 2::2], 2)[:count - count // 2]  # each time twice
+    track, spline = Track(times, values, slopes), CubicHermiteSpline(times, values, slopes)
+    order = rng.permutation(count)
+    inside = (query >= times[0]) & (query <= times[-1])
+    scale = 1 + np.abs(values).max() + np.abs(slopes).max() * np.diff(times).max()
+    for evaluate, derivative in ((track, 0), (track.derivative, 1)):
+        sorted_out = evaluate(query)
+        assert np.array_equal(sorted_out[order], evaluate(query[order]))
+        assert np.allclose(sorted_out[inside], spline(query[inside], derivative), atol=2e-9 * scale)
+    assert np.all(track(query[query < times[0]]) == values[0])
+    assert np.all(track(query[query > times[-1]]) == values[-1])
 
 
 @given(keys(min_size=3))

@@ -146,20 +146,43 @@ def _segments_of_sorted(times, query):
     return np.diff(inner, prepend=0, append=query.size)
 
 
-def _horner(t0, c0, c1, c2, c3, query, derivative):
-    d = query - t0
+BLOCK = 8192  # increasing query times evaluated per block: its coefficients and temporaries stay in the CPU cache
+
+
+def _evaluate_sorted(times, table, query, derivative):
+    """Values (or derivatives) of one track's segments at increasing ``query`` times, block by block: each
+    block repeats the coefficients of the segments it spans, one per time, and runs Horner's scheme on them."""
+    counts = _segments_of_sorted(times, query)
+    ends = np.cumsum(counts)
+    starts = ends - counts
+    coefficients = table.T
+    out = np.empty(query.size)
+    for a in range(0, query.size, BLOCK):
+        b = min(a + BLOCK, query.size)
+        first, last = np.searchsorted(ends, (a, b - 1), side="right")
+        spans = np.minimum(ends[first:last + 1], b) - np.maximum(starts[first:last + 1], a)
+        _horner(*np.repeat(coefficients[:, first:last + 1], spans, axis=1), query[a:b], derivative, out[a:b])
+    return out
+
+
+def _horner(t0, c0, c1, c2, c3, query, derivative, out):
+    """c0 + d (c1 + d (c2 + d c3)) (or its derivative) at d = query - t0 into ``out``; works in the
+    coefficient arrays it is given (fresh ones, never a table's)."""
+    d = np.subtract(query, t0, out=t0)
     if derivative:
-        out = 3.0 * c3 * d
-        out += 2.0 * c2
-        out *= d
-        out += c1
+        c3 *= 3.0
+        c3 *= d
+        c2 *= 2.0
+        c3 += c2
+        c3 *= d
+        np.add(c3, c1, out=out)
         return out
-    out = c3 * d
-    out += c2
-    out *= d
-    out += c1
-    out *= d
-    out += c0
+    c3 *= d
+    c3 += c2
+    c3 *= d
+    c3 += c1
+    c3 *= d
+    np.add(c3, c0, out=out)
     return out
 
 
@@ -172,8 +195,7 @@ def evaluate_table(times, table, last_values, query, derivative=False):
     query = query_times(query)
     flat = query.reshape(-1)
     if table.ndim == 2 and flat.size > 1 and np.all(flat[1:] >= flat[:-1]):
-        coefficients = np.repeat(table.T, _segments_of_sorted(times, flat), axis=1)
-        out = _horner(*coefficients, flat, derivative)
+        out = _evaluate_sorted(times, table, flat, derivative)
         first, last = np.searchsorted(flat, (times[0], times[-1]), side="left")
         if derivative:
             out[:first] = 0.0
@@ -190,8 +212,8 @@ def evaluate_table(times, table, last_values, query, derivative=False):
     else:
         seg = np.searchsorted(times, flat, side="right") - 1
         np.clip(seg, 0, table.shape[0] - 1, out=seg)
-        rows = table[seg]
-        out = _horner(*(rows[:, j] for j in range(5)), flat, derivative)
+        rows = table[seg].T
+        out = _horner(*rows, flat, derivative, np.empty(flat.size))
     if derivative:
         out[(flat < times[0]) | (flat > times[-1])] = 0.0
     else:
