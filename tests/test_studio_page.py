@@ -974,6 +974,14 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         placed = kinematics.positions(humanoid, pose[None], ["r_hand"])[0, 0]
         still = kinematics.positions(humanoid, humanoid.rest_pose[None], ["r_hand"])[0, 0]
         assert placed[0] - still[0] > 0.08  # keyed where the Spaceball took the right hand
+        record = page.get_by_test_id("record")  # Record keys the IK figure's every frame too
+        record.click()
+        studio.wait("Number((document.getElementById('record').textContent.match(/(\\d+) frames/) || [0, 0])[1]) >= 20",
+                    20)
+        record.click()
+        studio.wait("window.trackStudio.state().undo[0].startsWith('record ik ') && window.trackStudio.state().idle")
+        take = page.evaluate("window.trackStudio.tracks()")["r_elbow.flexion"]
+        assert len(take["t"]) >= 20 and take["t"][0] == studio.state()["time"] and set(take["m"]) == {4}  # FREE
 
         page.locator("#ik-place").click()  # a target placed in the view: on the studio figure's right hip
         hip = page.evaluate("window.trackStudio.jointAt('r_hip')")
