@@ -17,6 +17,8 @@ One class per kind of failure, and a check raises the same class wherever it is 
 The bus's :class:`~trackcore.bus.errors.BusError` (a socket that cannot bind or connect) is one more.
 """
 
+from os import PathLike
+
 
 class TrackError(Exception):
     """Base of every deliberate trackcore error; the CLI prints it as one line."""
@@ -25,7 +27,7 @@ class TrackError(Exception):
 class FormatError(TrackError):
     """A file that cannot be read or written: names where (file and line) and what."""
 
-    def __init__(self, message, path=None, line=None):
+    def __init__(self, message: str, path: str | PathLike | None = None, line: int | None = None):
         self.path = None if path is None else str(path)
         self.line = line
         where = self.path or ""
@@ -38,7 +40,7 @@ class FormatError(TrackError):
 class WireError(TrackError):
     """A bus message that cannot be used; ``reason`` is the short name it is counted under."""
 
-    def __init__(self, reason, detail=""):
+    def __init__(self, reason: str, detail: str = ""):
         super().__init__(f"{reason}: {detail}" if detail else reason)
         self.reason = reason
 
@@ -63,7 +65,7 @@ class ProtocolError(DeviceError):
     """Bytes that break a device protocol (a device failing, not a file): names what was wrong and where in
     the stream, ``source`` (the device's path) and byte ``offset``."""
 
-    def __init__(self, message, source=None, offset=None):
+    def __init__(self, message: str, source: str | PathLike | None = None, offset: int | None = None):
         self.source, self.offset, self.reason = source, offset, message
         where = [str(source)] if source is not None else []
         where += [f"byte {offset}"] if offset is not None else []

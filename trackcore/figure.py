@@ -7,6 +7,8 @@ is written for the left side and mirrored into ``l_`` and ``r_`` copies.
 import math
 import tomllib
 from importlib.resources import files
+from importlib.resources.abc import Traversable
+from os import PathLike
 from pathlib import Path
 
 import numpy as np
@@ -20,12 +22,12 @@ _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 
 
-def humanoid(height=None):
+def humanoid(height: float | None = None) -> Hierarchy:
     """The built-in humanoid, ``height`` metres tall (default 1.75)."""
     return load_figure(HUMANOID, height)
 
 
-def load_figure(path, height=None):
+def load_figure(path: str | PathLike | Traversable, height: float | None = None) -> Hierarchy:
     """A Hierarchy from a figure TOML file, ``height`` metres tall (default: the file's); errors in the file
     name the file and the entry (FormatError), a bad ``height`` is a ParameterError."""
     if height is not None:

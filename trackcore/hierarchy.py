@@ -14,7 +14,7 @@ import functools
 import hashlib
 import json
 import operator
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import IntEnum
 from types import MappingProxyType
@@ -79,7 +79,7 @@ class Node:
         if self.camera is not None:
             keep("camera", frozen_map(dict(self.camera), f"CAMERA {self.name!r}"))
 
-    def replace(self, **changes):
+    def replace(self, **changes) -> "Node":
         """A new Node with some fields replaced (``offset=...``, ``limits=...``)."""
         return replace(self, **changes)
 
@@ -102,7 +102,7 @@ class Group:
                 from None
         object.__setattr__(self, "meta", frozen_map(self.meta, f"group {self.name!r} meta"))
 
-    def replace(self, **changes):
+    def replace(self, **changes) -> "Group":
         """A new Group with some fields replaced (``meta=...``)."""
         return replace(self, **changes)
 
@@ -145,7 +145,8 @@ class Hierarchy:
     ``axis_index``, ``axis_sign``).
     """
 
-    def __init__(self, nodes, groups=(), dofs=None, name="figure", units="", meta=None):
+    def __init__(self, nodes: Iterable[Node], groups: Iterable[Group] = (), dofs: Iterable[str] | None = None,
+                 name: str = "figure", units: str = "", meta: Mapping | None = None):
         self.name = name
         self.units = units
         self.meta = frozen_map(meta, "hierarchy meta")
@@ -240,7 +241,7 @@ class Hierarchy:
     def __len__(self):
         return len(self.nodes)
 
-    def index(self, name):
+    def index(self, name: str | int) -> int:
         """The array index of a node, by name or index."""
         if isinstance(name, (int, np.integer)):
             if not 0 <= name < len(self.nodes):
@@ -251,38 +252,38 @@ class Hierarchy:
         except KeyError:
             raise HierarchyError(f"{self.name}: no node named {name!r}") from None
 
-    def node(self, name):
+    def node(self, name: str | int) -> Node:
         return self.nodes[self.index(name)]
 
-    def dof_index(self, names):
+    def dof_index(self, names: Iterable[str]) -> np.ndarray:
         """Column indices of DOF names."""
         missing = [n for n in names if n not in self.dof_position]
         if missing:
             raise HierarchyError(f"{self.name}: unknown DOF(s) {', '.join(missing)}")
         return np.array([self.dof_position[n] for n in names], dtype=np.int64)
 
-    def is_rotational(self, name):
+    def is_rotational(self, name: str) -> bool:
         """Whether ``name`` is a rotational DOF (an angle); False for a translation or a name that is no DOF."""
         column = self.dof_position.get(name)
         return column is not None and bool(self.rotational[column])
 
-    def group(self, name):
+    def group(self, name: str) -> Group:
         try:
             return self._group_index[name]
         except KeyError:
             raise HierarchyError(f"{self.name}: no joint named {name!r}") from None
 
     @property
-    def joint_names(self):
+    def joint_names(self) -> list[str]:
         """Names of the groups (joints as a person names them), in order."""
         return [g.name for g in self.groups]
 
     @property
-    def joint_frames(self):
+    def joint_frames(self) -> np.ndarray:
         """Node index giving each group's position, in group order."""
         return np.array([g.frame for g in self.groups], dtype=np.int64)
 
-    def chain(self, root, end):
+    def chain(self, root: str | int, end: str | int) -> list[int]:
         """Node indices from ``root`` down to ``end`` (both included); raises if not an ancestor."""
         root, end = self.index(root), self.index(end)
         path = [end]
@@ -293,13 +294,13 @@ class Hierarchy:
             path.append(int(parent))
         return path[::-1]
 
-    def chain_dofs(self, root, end):
+    def chain_dofs(self, root: str | int, end: str | int) -> np.ndarray:
         """Columns of the DOFs on the chain from ``root`` to ``end``."""
         return np.array([self.dof_of_node[i] for i in self.chain(root, end) if self.dof_of_node[i] >= 0],
                         dtype=np.int64)
 
     # -- serialization ----------------------------------------------------------------
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """Plain data (lists, floats, strings) for files and bus messages."""
         nodes = []
         for nd in self.nodes:
@@ -321,7 +322,7 @@ class Hierarchy:
                 "meta": self.meta}
 
     @classmethod
-    def from_dict(cls, data):
+    def from_dict(cls, data: Mapping) -> "Hierarchy":
         """Inverse of :meth:`to_dict`; raises HierarchyError on ill-formed data."""
         try:
             nodes = []
@@ -346,7 +347,7 @@ class Hierarchy:
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as error:
             raise HierarchyError(f"ill-formed hierarchy data: {type(error).__name__}: {error}") from None
 
-    def layout(self):
+    def layout(self) -> str:
         """A short stable hash of the DOFs and the hierarchy (the bus's ``layout`` field)."""
         text = json.dumps({"dofs": self.dofs, "nodes": self.to_dict()["nodes"]}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]

@@ -6,6 +6,7 @@ rotations about the same axes), ``raw`` are the device's own numbers as decoded 
 the wire, ``buttons`` is the bitmask of buttons held after the event.
 """
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 from trackcore.errors import WireError
@@ -43,7 +44,7 @@ class InputEvent:
         if len(self.axes) != 6 or len(self.motion) != 6:
             raise ValueError("an input event has exactly 6 axes")
 
-    def message(self):
+    def message(self) -> dict:
         """The fields of the ``input/<device>`` bus message (without the common v/src/seq)."""
         fields = asdict(self)
         fields["axes"] = list(self.axes)
@@ -54,7 +55,7 @@ class InputEvent:
         return fields
 
     @classmethod
-    def from_message(cls, fields):
+    def from_message(cls, fields: Mapping) -> "InputEvent":
         """Rebuild an event from a decoded ``input/<device>`` message; WireError if it cannot be one."""
         known = {name: fields[name] for name in cls.__dataclass_fields__ if name in fields}
         try:

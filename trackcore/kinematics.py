@@ -13,12 +13,14 @@ going from a child to its parent.
 
 import functools
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from trackcore.errors import ParameterError
-from trackcore.hierarchy import NodeType, rigid_inverse
+from trackcore.hierarchy import Hierarchy, NodeType, rigid_inverse
 from trackcore.rotations import axis_rotations
 
 
@@ -30,7 +32,7 @@ class MotionRoot:
     world: np.ndarray
 
 
-def pose_values(hierarchy, values):
+def pose_values(hierarchy: Hierarchy, values: ArrayLike) -> np.ndarray:
     """``values`` as (F, D) floats, one column per DOF of ``hierarchy``, or a ParameterError saying why not."""
     try:
         values = np.atleast_2d(np.asarray(values, dtype=float))
@@ -42,7 +44,7 @@ def pose_values(hierarchy, values):
     return values
 
 
-def local_transforms(hierarchy, values):
+def local_transforms(hierarchy: Hierarchy, values: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Local rotations (F, N, 3, 3) and translations (F, N, 3) of every node at ``values`` (F, D)."""
     h = hierarchy
     values = pose_values(h, values)
@@ -59,7 +61,7 @@ def local_transforms(hierarchy, values):
     return rotation, translation
 
 
-def local_matrices(hierarchy, values):
+def local_matrices(hierarchy: Hierarchy, values: ArrayLike) -> np.ndarray:
     """Local direct matrices (F, N, 4, 4)."""
     return _to_matrices(*local_transforms(hierarchy, values))
 
@@ -225,7 +227,8 @@ def _propagate(hierarchy, values, root, wanted=None):
     return world_r, world_t
 
 
-def forward_transforms(hierarchy, values, root=None):
+def forward_transforms(hierarchy: Hierarchy, values: ArrayLike,
+                       root: MotionRoot | None = None) -> tuple[np.ndarray, np.ndarray]:
     """World rotations (F, N, 3, 3) and translations (F, N, 3) at ``values`` (F, D)."""
     values = pose_values(hierarchy, values)
     frames = values.shape[0]
@@ -236,7 +239,7 @@ def forward_transforms(hierarchy, values, root=None):
     return rotation.transpose(3, 0, 2, 1).copy(), _frames_first(world_t, range(len(hierarchy)), frames)
 
 
-def forward(hierarchy, values, root=None):
+def forward(hierarchy: Hierarchy, values: ArrayLike, root: MotionRoot | None = None) -> np.ndarray:
     """World matrices (F, N, 4, 4) of every node at ``values`` (F, D), held at ``root``."""
     return _to_matrices(*forward_transforms(hierarchy, values, root))
 
@@ -245,7 +248,8 @@ CHUNK_FRAMES = 2048  # frames propagated at a time: a long take needs memory for
 # chunk's arrays stay in the cache (8192 frames cost twice as much per frame as 1200)
 
 
-def positions(hierarchy, values, nodes=None, root=None):
+def positions(hierarchy: Hierarchy, values: ArrayLike, nodes: Iterable[str | int] | None = None,
+              root: MotionRoot | None = None) -> np.ndarray:
     """World positions (F, K, 3) of ``nodes`` (indices or names; default: every group's frame).
 
     Many frames are computed in chunks of :data:`CHUNK_FRAMES` (a root held per frame is cut alike),
@@ -277,7 +281,8 @@ def _frames_first(translations, index, frames):
     return out.transpose(2, 0, 1).copy()
 
 
-def forward_with_root_changes(hierarchy, values, changes, initial_root=None):
+def forward_with_root_changes(hierarchy: Hierarchy, values: ArrayLike, changes: Iterable[tuple[int, str | int]],
+                              initial_root: MotionRoot | None = None) -> np.ndarray:
     """World matrices (F, N, 4, 4) where the motion root changes at given frames.
 
     ``changes`` is a list of ``(frame, node)``: from that frame on, ``node`` is held at

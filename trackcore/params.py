@@ -22,7 +22,9 @@ import difflib
 import json
 import math
 import tomllib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from os import PathLike
 from pathlib import Path
 
 from trackcore.errors import ParameterError
@@ -56,10 +58,10 @@ class Param:
 
     # -- description ------------------------------------------------------------------
     @property
-    def type_name(self):
+    def type_name(self) -> str:
         return "vector" if self.type is tuple else self.type.__name__
 
-    def range_text(self):
+    def range_text(self) -> str:
         """The allowed values as a person reads them: ``(0, 3]``, ``>= 0``, ``one of a, b``."""
         if self.choices:
             return "one of " + ", ".join(str(c) for c in self.choices)
@@ -71,7 +73,7 @@ class Param:
             return f"{'>' if self.low_open else '>='} {self.low:g}"
         return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}"
 
-    def describe(self):
+    def describe(self) -> dict:
         """Plain data for ``track plugins --json`` and documentation."""
         default = list(self.default) if isinstance(self.default, tuple) else self.default
         return {"name": self.name, "type": self.type_name, "default": default, "unit": self.unit,
@@ -83,7 +85,7 @@ class Param:
         about = "; ".join(x for x in (self.help, self.unit and f"in {self.unit}") if x)
         raise ParameterError(f"{self.name} = {shown}: {why}" + (f" ({about})" if about else ""))
 
-    def coerce(self, value):
+    def coerce(self, value: object) -> object:
         """``value`` (typed, or a string from the command line) as this parameter's type, checked."""
         if value is None:
             return None
@@ -189,22 +191,22 @@ class Schema:
         known = ", ".join(self._params) or "none"
         return f"unknown parameter {name!r}{hint}; known: {known}"
 
-    def defaults(self):
+    def defaults(self) -> dict:
         """Every parameter at its default."""
         return {p.name: p.default for p in self}
 
-    def validate(self, values=None, base=None):
+    def validate(self, values: Mapping | None = None, base: Mapping | None = None) -> dict:
         """``base`` (default: the defaults) updated with ``values``, every value checked and typed."""
         out = dict(self.defaults() if base is None else base)
         for name, value in (values or {}).items():
             out[name] = self[name].coerce(value)
         return out
 
-    def changes(self, values):
+    def changes(self, values: Mapping) -> dict:
         """Only the given ``values``, checked and typed (for ``set(**params)`` on a running generator)."""
         return {name: self[name].coerce(value) for name, value in values.items()}
 
-    def parse(self, assignments, base=None):
+    def parse(self, assignments: Iterable[str] | None, base: Mapping | None = None) -> dict:
         """Validate ``k=v`` strings (the CLI's ``--param k=v``) on top of ``base``."""
         values = {}
         for text in assignments or ():
@@ -214,7 +216,7 @@ class Schema:
             values[name.strip()] = value
         return self.validate(values, base)
 
-    def load(self, path, table=None, base=None):
+    def load(self, path: str | PathLike, table: str | None = None, base: Mapping | None = None) -> dict:
         """Validate the values of a TOML or JSON file (its top level, or its ``[table]``); errors name the file."""
         values = read_values(path, table)
         try:
@@ -222,7 +224,7 @@ class Schema:
         except ParameterError as error:
             raise ParameterError(f"{path}: {error}") from None
 
-    def describe(self):
+    def describe(self) -> list[dict]:
         """Plain data: one dict per parameter."""
         return [p.describe() for p in self]
 

@@ -5,12 +5,16 @@ Each track's keys point to instants of the sequence's time base (``index`` into
 not DOFs of the hierarchy are scalar tracks (a walking velocity, a blend weight).
 """
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from trackcore.errors import EditError, ParameterError
+from trackcore.hierarchy import Hierarchy
 from trackcore.metadata import FrozenDict, frozen_map
 from trackcore.track import (SlopeMode, Track, check_mode_codes, check_tension, evaluate_table, is_number,
                              query_times, resolve_slopes, segment_table)
@@ -119,7 +123,7 @@ class Channel:
 class Motion:
     """What a file holds: a hierarchy, its sequence and any further sequences (other takes), and metadata."""
 
-    hierarchy: object
+    hierarchy: Hierarchy
     sequence: "Sequence"
     source: str | None = None
     meta: dict = field(default_factory=FrozenDict)
@@ -129,7 +133,7 @@ class Motion:
         object.__setattr__(self, "meta", frozen_map(self.meta, "motion meta"))
         object.__setattr__(self, "extra_sequences", tuple(self.extra_sequences))
 
-    def replace(self, **changes):
+    def replace(self, **changes) -> "Motion":
         """A new Motion with some fields replaced (``sequence=...``, ``meta=...``)."""
         return replace(self, **changes)
 
@@ -153,7 +157,8 @@ class Sequence:
     read-only mappings, and every edit returns a new Sequence (see :meth:`replace`).
     """
 
-    def __init__(self, times, channels, rate=None, meta=None):
+    def __init__(self, times: ArrayLike, channels: Mapping[str, Channel], rate: float | None = None,
+                 meta: Mapping | None = None):
         times = read_only(times, float, "the time base")
         if times.size and np.any(np.diff(times) <= 0):
             raise EditError("the time base must increase strictly")
@@ -182,7 +187,9 @@ class Sequence:
 
     # -- construction ---------------------------------------------------------------
     @classmethod
-    def from_frames(cls, times, names, values, velocities=None, rate=None, meta=None):
+    def from_frames(cls, times: ArrayLike, names: Iterable[str], values: ArrayLike,
+                    velocities: ArrayLike | None = None, rate: float | None = None,
+                    meta: Mapping | None = None) -> "Sequence":
         """Every track keyed at every instant: values (F, D); velocities become FREE slopes.
 
         Without velocities the keys are CARDINAL, their slopes resolved only when asked for.
@@ -210,58 +217,60 @@ class Sequence:
         return cls(times, channels, rate=rate, meta=meta)
 
     @classmethod
-    def from_tracks(cls, tracks, rate=None, meta=None):
+    def from_tracks(cls, tracks: Mapping[str, Track], rate: float | None = None,
+                    meta: Mapping | None = None) -> "Sequence":
         """Merge standalone Tracks (name -> Track) onto the union of their key times."""
         times = np.unique(np.concatenate([t.times for t in tracks.values()])) if tracks else np.zeros(0)
         channels = {name: Channel(np.searchsorted(times, track.times), track.values, track.slopes, track.modes,
                                   track.tension) for name, track in tracks.items()}
         return cls(times, channels, rate=rate, meta=meta)
 
-    def replace(self, times=None, channels=None, rate=None, meta=None):
+    def replace(self, times: ArrayLike | None = None, channels: Mapping[str, Channel] | None = None,
+                rate: float | None = None, meta: Mapping | None = None) -> "Sequence":
         """A new Sequence with some parts replaced (unchanged Channels are shared: they never change)."""
         return Sequence(self.times if times is None else times, self._channels if channels is None else channels,
                         self.rate if rate is None else rate, self.meta if meta is None else meta)
 
     # -- access ---------------------------------------------------------------------
     @property
-    def channels(self):
+    def channels(self) -> Mapping[str, Channel]:
         """The channels by name (a read-only mapping)."""
         return MappingProxyType(self._channels)
 
     @property
-    def names(self):
+    def names(self) -> list[str]:
         return list(self._channels)
 
     @property
-    def start(self):
+    def start(self) -> float:
         return float(self.times[0]) if self.times.size else 0.0
 
     @property
-    def end(self):
+    def end(self) -> float:
         return float(self.times[-1]) if self.times.size else 0.0
 
     @property
-    def duration(self):
+    def duration(self) -> float:
         return self.end - self.start
 
-    def key_count(self):
+    def key_count(self) -> int:
         return sum(c.index.size for c in self._channels.values())
 
-    def channel(self, name):
+    def channel(self, name: str) -> Channel:
         """The Channel of a name, or an EditError saying there is none."""
         try:
             return self._channels[name]
         except KeyError:
             raise EditError(f"no track named {name!r}") from None
 
-    def track(self, name):
+    def track(self, name: str) -> Track:
         """The Track of a name (built once: the sequence never changes)."""
         if name not in self._tracks:
             ch = self.channel(name)
             self._tracks[name] = Track(self.times[ch.index], ch.values, ch.slopes, ch.modes, ch.tension)
         return self._tracks[name]
 
-    def sample(self, times, names=None, derivative=False):
+    def sample(self, times: ArrayLike, names: Iterable[str] | None = None, derivative: bool = False) -> np.ndarray:
         """Values (or derivatives) of tracks at ``times``: (len(times), len(names)).
 
         Tracks keyed at the same instants are evaluated together, from segment tables built
@@ -332,7 +341,7 @@ class Sequence:
     def _keyed_everywhere(self, names):
         return all(n in self._channels and self._channels[n].index.size == self.times.size for n in names)
 
-    def frame_times(self, rate=None):
+    def frame_times(self, rate: float | None = None) -> np.ndarray:
         """Instants from the first to the last at ``rate`` (default: the nominal rate; without one, the time base)."""
         rate = self.rate if rate is None else rate
         if not self.times.size:
@@ -341,7 +350,7 @@ class Sequence:
             return self.times.copy()
         return frame_times(self.start, self.duration, rate)
 
-    def frames(self, names=None, rate=None):
+    def frames(self, names: Iterable[str] | None = None, rate: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(times, values) sampled at the nominal rate, as a BVH file holds them."""
         times = self.frame_times(rate)
         return times, self.sample(times, names)
@@ -350,14 +359,14 @@ class Sequence:
 FRAME_SLACK = 1e-6  # of a frame: a duration this close below a whole number of frames counts as whole
 
 
-def check_rate(rate, what="rate"):
+def check_rate(rate: float, what: str = "rate") -> float:
     """``rate`` as a float, or a ParameterError: a rate is a positive finite number of Hz."""
     if not is_number(rate) or not 0 < rate < np.inf:
         raise ParameterError(f"{what} {rate}: must be a positive finite number of Hz")
     return float(rate)
 
 
-def frame_count(duration, rate, what="rate"):
+def frame_count(duration: float, rate: float, what: str = "rate") -> int:
     """How many frames at ``rate`` fit from 0 to ``duration`` seconds, both ends included."""
     rate = check_rate(rate, what)
     if not is_number(duration) or not duration >= 0:
@@ -368,12 +377,12 @@ def frame_count(duration, rate, what="rate"):
     return int(count)
 
 
-def frame_times(start, duration, rate, what="rate"):
+def frame_times(start: float, duration: float, rate: float, what: str = "rate") -> np.ndarray:
     """The frame instants from ``start`` over ``duration`` seconds at ``rate``: start + n / rate."""
     return start + np.arange(frame_count(duration, rate, what)) / float(rate)
 
 
-def dof_values(hierarchy, sequence, times, derivative=False):
+def dof_values(hierarchy: Hierarchy, sequence: Sequence, times: ArrayLike, derivative: bool = False) -> np.ndarray:
     """Values (or velocities) (F, D) of every DOF of ``hierarchy`` at ``times``, in its DOF order.
 
     The one way to sample a pose: a DOF without a track in ``sequence`` holds its value
@@ -388,7 +397,17 @@ def dof_values(hierarchy, sequence, times, derivative=False):
     return out
 
 
-def record(source, duration, rate=100.0, inputs=None, start=0.0):
+class Source(Protocol):
+    """What :func:`record` samples: a generator's ``dofs`` and its ``step``."""
+
+    dofs: Iterable[str]
+
+    def step(self, t: float, dt: float, inputs: Mapping) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Values (D,), or values and velocities, at time ``t``, ``dt`` after the previous step."""
+
+
+def record(source: Source, duration: float, rate: float = 100.0, inputs: Mapping | None = None,
+           start: float = 0.0) -> Sequence:
     """Sample ``source`` (``dofs``, ``step(t, dt, inputs)``) into a Sequence of value + velocity keys.
 
     ``step`` returns values, or (values, velocities); without velocities they are taken

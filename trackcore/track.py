@@ -17,6 +17,7 @@ outside the keyed range (derivative zero there).
 from enum import IntEnum
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from trackcore.errors import EditError, ParameterError
 
@@ -267,7 +268,8 @@ class Track:
     make a new Track.
     """
 
-    def __init__(self, times, values, slopes=None, modes=None, tension=0.0):
+    def __init__(self, times: ArrayLike, values: ArrayLike, slopes: ArrayLike | None = None,
+                 modes: ArrayLike | str | SlopeMode | None = None, tension: float = 0.0):
         times = _validated_times(times)
         values = key_numbers(values, "key values")
         if values.shape != times.shape:
@@ -296,18 +298,18 @@ class Track:
         self.times, self.values, self.slopes, self.modes, self.tension = times, values, resolved, modes, tension
         self._table = None
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.times.size
 
     def __repr__(self):
         return f"Track({self.times.size} keys, {self.times[0]:g}..{self.times[-1]:g} s)"
 
     @property
-    def start(self):
+    def start(self) -> float:
         return float(self.times[0])
 
     @property
-    def end(self):
+    def end(self) -> float:
         return float(self.times[-1])
 
     def _segments(self):
@@ -315,19 +317,21 @@ class Track:
             self._table = segment_table(self.times, self.values, self.slopes, self.modes)
         return self._table
 
-    def __call__(self, t):
+    def __call__(self, t: ArrayLike) -> np.ndarray:
         """Values at times ``t`` (any shape)."""
         if self.times.size == 1:
-            return np.full(np.shape(t), self.values[0])
+            return np.full(query_times(t).shape, self.values[0])
         return evaluate_table(self.times, self._segments(), self.values[-1], t)
 
-    def derivative(self, t):
+    def derivative(self, t: ArrayLike) -> np.ndarray:
         """Derivatives (units per second) at times ``t``."""
         if self.times.size == 1:
-            return np.zeros(np.shape(t))
+            return np.zeros(query_times(t).shape)
         return evaluate_table(self.times, self._segments(), self.values[-1], t, derivative=True)
 
-    def replace(self, times=None, values=None, slopes=None, modes=None, tension=None):
+    def replace(self, times: ArrayLike | None = None, values: ArrayLike | None = None,
+                slopes: ArrayLike | None = None, modes: ArrayLike | None = None,
+                tension: float | None = None) -> "Track":
         """A new Track with some key arrays replaced; FREE slopes are kept unless given."""
         free = self.slopes if slopes is None else slopes
         return Track(self.times if times is None else times,

@@ -11,9 +11,12 @@ from pathlib import Path
 
 import pdoc.doc
 import pdoc.render
+from numpy.typing import ArrayLike
 
 HERE = Path(__file__).resolve().parent
 TARGET = HERE.parent / "api.md"
+ARRAY_LIKE = pdoc.doc.formatannotation(ArrayLike)[len("Union["):-1]  # numpy's union, member by member
+UNION = re.compile(r"Union\[((?:[^\[\]]|\[(?:[^\[\]]|\[[^\[\]]*\])*\])*)\]")
 
 
 def render():
@@ -32,8 +35,30 @@ def render():
 
 
 def oneline(signature):
-    """A signature pdoc wrapped over several lines, on one."""
-    return re.sub(r"\(\s+", "(", re.sub(r",?\s*\n\s*(?=\))", "", re.sub(r"\n\s+", " ", str(signature).strip())))
+    """A signature pdoc wrapped over several lines, on one, numpy's ArrayLike named as such."""
+    text = re.sub(r"\(\s+", "(", re.sub(r",?\s*\n\s*(?=\))", "", re.sub(r"\n\s+", " ", str(signature).strip())))
+    return array_like(text)
+
+
+def array_like(text):
+    """``text`` with each ``Union[...]`` holding numpy's ArrayLike written ``ArrayLike | ...``."""
+    text = text.replace(ARRAY_LIKE, "ArrayLike")
+    while True:
+        shorter = UNION.sub(lambda m: " | ".join(_members(m.group(1))) if "ArrayLike" in m.group(1) else m.group(0),
+                            text)
+        if shorter == text:
+            return text
+        text = shorter
+
+
+def _members(inside):
+    members, depth, start = [], 0, 0
+    for k, char in enumerate(inside + ","):
+        depth += {"[": 1, "]": -1}.get(char, 0)
+        if char == "," and depth == 0:
+            members.append(inside[start:k].strip().replace("NoneType", "None"))
+            start = k + 1
+    return members
 
 
 if __name__ == "__main__":
