@@ -73,6 +73,26 @@ def test_a_channel_keeps_copies_and_refuses_changes():
         Channel([0, 1], [1.0], [0.0, 0.0], [0, 0])
 
 
+def test_a_read_only_view_of_a_writable_array_is_copied_and_the_models_own_arrays_are_shared():
+    times, values = np.arange(4.0), np.arange(8.0).reshape(4, 2)
+    looks_frozen = [np.arange(4.0).view(), values.T[0], np.broadcast_to(np.arange(4.0), (4,))]
+    for view in looks_frozen:
+        view.flags.writeable = False  # read-only, but its memory is an array anyone can still write
+    channel = Channel(np.arange(4), looks_frozen[0], looks_frozen[1], np.zeros(4, np.int8))
+    sequence = Sequence(looks_frozen[2], {"a": channel})
+    for kept, view in zip((channel.values, channel.slopes, sequence.times), looks_frozen):
+        assert not np.shares_memory(kept, view) and not kept.flags.writeable
+    values[:] = -1.0
+    assert sequence.sample([1.5]).item() == channel.values.mean() and channel.slopes.tolist() == [0, 2, 4, 6]
+    again = Sequence(sequence.times, sequence.channels)  # the model's own arrays: nothing is copied again
+    assert again.times is sequence.times and again.channels["a"] is channel
+    moved = Channel(channel.index, channel.values, channel.slopes, channel.modes, 0.5)
+    assert all(getattr(moved, name) is getattr(channel, name) for name in ("index", "values", "slopes", "modes"))
+    track = Track([0.0, 1.0, 3.0], [1.0, 2.0, 0.0], [0.0, 1.0, 0.0])
+    merged = Sequence.from_tracks({"a": track}).channels["a"]
+    assert merged.values is track.values and merged.slopes is track.slopes and merged.modes is track.modes
+
+
 def test_a_sequence_refuses_every_change_in_place():
     sequence = Sequence.from_frames([0.0, 0.5, 1.0], ["a"], [[0.0], [1.0], [0.0]], rate=2, meta={"take": [1, 2]})
     with pytest.raises(ValueError):

@@ -17,19 +17,16 @@ from trackcore.errors import EditError, ParameterError
 from trackcore.hierarchy import Hierarchy
 from trackcore.metadata import FrozenDict, frozen_map
 from trackcore.track import (SlopeMode, Track, check_mode_codes, check_tension, evaluate_table, is_number,
-                             query_times, resolve_slopes, segment_table)
+                             key_numbers, query_times, resolve_slopes, segment_table)
 
 
 def read_only(array, dtype, what):
-    """``array`` as a flat read-only array of ``dtype`` that no one can change: a copy, unless it is one
-    already (read-only all the way down to memory it owns, as the model's own arrays are); an EditError
-    when it is not numbers."""
+    """``array`` as a flat read-only array of ``dtype``: itself when it is read-only all the way down to
+    the memory it owns (the model's own arrays and a reader's rows: numpy lets only that memory's owner
+    make it writable again), else a read-only copy owning its memory; an EditError when it is not numbers."""
     if isinstance(array, np.ndarray) and array.dtype == dtype and array.ndim == 1 and _unchangeable(array):
         return array
-    try:
-        out = np.array(array, dtype=dtype).reshape(-1)
-    except (TypeError, ValueError, OverflowError):
-        raise EditError(f"{what} must be numbers") from None
+    out = key_numbers(array, what, dtype)
     out.flags.writeable = False
     return out
 

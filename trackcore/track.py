@@ -223,12 +223,14 @@ def evaluate_table(times, table, last_values, query, derivative=False):
     return out.reshape(query.shape + table.shape[2:])
 
 
-def key_numbers(values, what):
-    """``values`` as a flat float copy, or an EditError saying what is not numbers."""
+def key_numbers(values, what, dtype=float):
+    """``values`` as a flat copy of ``dtype`` that owns its memory (not a view of a writable copy, which
+    no flag could make unchangeable), or an EditError saying what is not numbers."""
     try:
-        return np.array(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+        out = np.array(values, dtype=dtype)
+    except (TypeError, ValueError, OverflowError):
         raise EditError(f"{what} must be numbers") from None
+    return out if out.ndim == 1 else out.flatten()
 
 
 def query_times(times):
