@@ -1,7 +1,7 @@
 """Make the pictures of docs/studio.md from the real page: `python docs/studio_pictures.py`.
 
-Starts `track studio` on the shared CMU clip (and, for the last picture, a broker, `track run
-walking` and `track studio --bus`), drives the page in headless Chromium with the mouse and the
+Starts `track studio` on the shared CMU clip (and, for the last pictures, a broker, `track run
+walking`, `track run ik` and `track studio --bus`), drives the page in headless Chromium with the mouse and the
 keyboard, and writes docs/studio*.png.
 """
 
@@ -110,6 +110,8 @@ def on_the_bus(browser):
         ready(started[0])
         started.append(track("run", "walking", "--json", env=env))
         ready(started[-1])
+        started.append(track("run", "ik", "--param", "root=r_shoulder", "--param", "end=r_hand", "--json", env=env))
+        ready(started[-1])
         with tempfile.TemporaryDirectory() as folder:
             started.append(track("studio", "--bus", "--port", 0, "--no-browser", "--json", env=env, cwd=folder))
             url = ready(started[-1])["url"]
@@ -125,11 +127,27 @@ def on_the_bus(browser):
             page.locator("#live-box").scroll_into_view_if_needed()
             settle(page)
             page.screenshot(path=ROOT / "docs" / "studio-bus.png")
+            posture_design(page)
             page.close()
     finally:
         for process in started:
             process.terminate()
             process.wait(10)
+
+
+def posture_design(page):
+    """The IK figure's right hand sent to a target placed on the edited figure's head: the target drawn white
+    with its axes, the IK figure (green) reaching for it."""
+    page.wait_for_function("window.trackStudio.live('ik') !== null", timeout=60000)
+    page.keyboard.press("Control+z")  # back to the figure at rest, beside the IK figure
+    page.wait_for_function("window.trackStudio.state().undo.length === 0", timeout=60000)
+    page.locator("#ik-place").click()
+    head = page.evaluate("window.trackStudio.jointAt('head')")
+    page.mouse.click(head["x"], head["y"])
+    time.sleep(3)  # the chain takes a bounded step per frame
+    page.locator("#ik-controls").scroll_into_view_if_needed()
+    settle(page)
+    page.screenshot(path=ROOT / "docs" / "studio-ik.png")
 
 
 def main():
@@ -147,7 +165,7 @@ def main():
     finally:
         process.terminate()
         process.wait(10)
-    print("wrote docs/studio.png, docs/studio-compress.png, docs/studio-bus.png")
+    print("wrote docs/studio.png, docs/studio-compress.png, docs/studio-bus.png, docs/studio-ik.png")
 
 
 if __name__ == "__main__":
