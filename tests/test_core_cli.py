@@ -470,6 +470,36 @@ def test_every_writer_reports_a_full_disk_in_one_line_and_leaves_the_old_file(bv
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary file left
 
 
+def _small_files():
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (32 << 10, 32 << 10))  # Python ignores SIGXFSZ: writes fail
+
+
+def test_every_writer_reports_a_real_write_failure_in_one_line_and_leaves_the_old_file(bvh_dir, tmp_path):
+    """The system refusing the bytes (files limited to 32 KiB, as a full disk refuses them: EFBIG instead of
+    ENOSPC) while each format's own writer runs, USD's C++ one and the ffmpeg process behind MP4 included
+    (once a traceback, and a cut MP4 reported written): one error line, the old file kept, no temporary left."""
+    source, walk = str(bvh_dir / "cmu_01_01.bvh"), str(bvh_dir / "walk01_zxy.bvh")
+    runs = {f"out{suffix}": ["convert", source] for suffix in (".bvh", ".trk", ".csv", ".glb", ".gltf", ".usda", ".usdc")}
+    runs.update({"pose.png": ["render", walk, "--size", "1600x1200", "--out"], "clip.gif": ["render", walk, "--out"],
+                 "clip.mp4": ["render", walk, "--size", "1280x960", "--out"], "plot.png": ["plot", walk, "--out"]})
+    started = []
+    for name, argv in runs.items():
+        out = tmp_path / name
+        out.write_text("old")
+        started.append((out, subprocess.Popen([sys.executable, "-m", "trackcore.cli", *argv, str(out)],
+                                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                              preexec_fn=_small_files)))
+    for out, process in started:
+        _, err = process.communicate(timeout=300)
+        assert process.returncode == 2 and err.count("\n") == 1, (out.name, err[-3000:])
+        reason = "ffmpeg could not write the whole MP4" if out.suffix == ".mp4" else "File too large"
+        assert err.startswith(f"track: error: {out}: cannot write: {reason}"), (out.name, err)
+        assert out.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(out.name for out, _ in started)
+
+
 # -- one interface --------------------------------------------------------------------------------
 
 def test_version(capsys):

@@ -206,11 +206,31 @@ def _writer(out, suffix, fps):
     from trackcore.formats.atomic import atomic_path
 
     with atomic_path(out) as temporary:
-        target = _target(temporary, suffix, fps)
+        target, written = _target(temporary, suffix, fps), []
+
+        def write(frame):
+            target.append_data(frame)
+            written.append(True)
+
         try:
-            yield target.append_data
+            yield write
         finally:
             target.close()
+        if suffix == ".mp4":
+            _check_complete(temporary, len(written))
+
+
+def _check_complete(path, frames):
+    """Raise OSError unless the MP4 at ``path`` holds its ``frames``: ffmpeg, a process of its own, may fail
+    to write (a full disk) and imageio does not say so, leaving a cut file."""
+    import imageio_ffmpeg
+
+    try:
+        found, _ = imageio_ffmpeg.count_frames_and_secs(path)
+    except (RuntimeError, OSError):
+        found = None
+    if found != frames:
+        raise OSError("ffmpeg could not write the whole MP4 (is the disk full?)")
 
 
 def _target(path, suffix, fps):

@@ -11,6 +11,7 @@ says so (``metersPerUnit``). The
 joints' own names are kept in the Skeleton's ``customData`` (``trackcore:jointNames``).
 """
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -81,9 +82,21 @@ def write(path, motion, skin=None, rate=None):
     if skin is not None:
         _mesh(stage, f"/{name}/Mesh", skin, rig, skeleton, h, UsdGeom, UsdSkel, Vt, Gf, Sdf)
     with atomic_path(path) as temporary:
-        if not stage.GetRootLayer().Export(temporary, args={"format": "usda" if path.suffix.lower() == ".usda"
-                                                           else "usdc"}):
-            raise FormatError("usd-core could not write the stage", path)
+        _export(stage, temporary, "usda" if path.suffix.lower() == ".usda" else "usdc", path)
+
+
+def _export(stage, temporary, kind, path):
+    """Export the stage; a failure of the system (a full disk) is the OSError it is, with the system's
+    reason (usd-core raises one Tf error holding a line per failed write)."""
+    from pxr import Tf
+
+    try:
+        written = stage.GetRootLayer().Export(temporary, args={"format": kind})
+    except Tf.ErrorException as error:
+        reason = re.search(r"writing file: ([^'\n]+)", str(error))
+        raise OSError(reason.group(1) if reason else "usd-core could not write the stage") from None
+    if not written:
+        raise FormatError("usd-core could not write the stage", path)
 
 
 def _identifier(name):
