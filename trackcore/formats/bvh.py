@@ -7,6 +7,7 @@ first, then rotations in the order listed (intrinsic). Angles are radians inside
 An End Site becomes a NEUTRAL node ``<joint>.end``.
 """
 
+import gc
 import io
 import itertools
 import math
@@ -61,12 +62,27 @@ def read(path, scale=1.0):
     (wrapped frames, a bad number, old Mac line ends) is read whole by :func:`parse`,
     which also says what is wrong and where.
     """
-    try:
-        with open(path, "rb") as handle:
-            motion = _read_streaming(handle, str(path), scale)
-    except (OSError, FormatError):  # parse() reads it again and names the error
-        motion = None
-    return motion if motion is not None else parse(_decode(read_bytes(path)), path=str(path), scale=scale)
+    with _collector_paused():
+        try:
+            with open(path, "rb") as handle:
+                motion = _read_streaming(handle, str(path), scale)
+        except (OSError, FormatError):  # parse() reads it again and names the error
+            motion = None
+        return motion if motion is not None else parse(_decode(read_bytes(path)), path=str(path), scale=scale)
+
+
+class _collector_paused:
+    """Python's cyclic garbage collector held off while a file is read: reading makes objects in the
+    hundreds of thousands for a wide figure (joints, nodes, channels) and no cycles, and each collection
+    walks them all, which made the reading of 20,000 joints cost twice as much per joint as of 1,000."""
+
+    def __enter__(self):
+        self.enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            gc.enable()
 
 
 def parse(text, path="<bvh>", scale=1.0):
