@@ -381,6 +381,20 @@ def test_every_metric_has_a_default_tolerance_in_the_unit_the_docs_state(bvh_dir
     assert blended["tolerance_deg"] == pytest.approx(np.degrees(1e-4))
 
 
+def test_text_output_gives_angles_in_degrees(bvh_dir, tmp_path, capsys):
+    """Units for people (docs/cli.md): the text of correct, diff and compress gives rotations in degrees."""
+    source = str(bvh_dir / "walk01_zxy.bvh")
+    assert main(["edit", source, str(tmp_path / "e.trk"), "--at", "1", "--value", "30", "--dofs", "Hips.Yrotation"]) == 0
+    capsys.readouterr()
+    assert main(["diff", source, str(tmp_path / "e.trk")]) == 1
+    assert re.search(r"dof Hips\.Yrotation: max [\d.]+ deg", capsys.readouterr().out)
+    assert main(["correct", source, str(tmp_path / "c.trk"), "--floor", "2", "--effectors", "LeftFoot"]) == 0
+    out = capsys.readouterr().out
+    assert " deg" in out and " rad" not in out
+    assert main(["compress", source, str(tmp_path / "s.trk")]) == 0
+    assert re.search(r"rotation error: max [\d.e-]+ deg", capsys.readouterr().out)
+
+
 def test_convert_rate_resamples_a_trk_too(bvh_dir, tmp_path, capsys):
     source = bvh_dir / "walk01_zxy.bvh"
     report = track_json(capsys, "convert", source, tmp_path / "w.trk", "--rate", "12", "--json")

@@ -26,6 +26,8 @@ def add_arguments(parser):
 
 
 def run(args):
+    import math
+
     from trackcore.commands._common import check_sampling, length_units, print_json, read_pair
     from trackcore.display import resolve_tolerance
     from trackcore.diff import diff
@@ -47,6 +49,7 @@ def run(args):
     worst = sorted(result.joints.items(), key=lambda item: -item[1]["max"])[:args.top]
     for name, figures in worst:
         print(f"  joint {name}: max {figures['max']:.6g}, mean {figures['mean']:.6g}")
+    rotational = first.hierarchy.is_rotational
     for name, gap in sorted(result.dofs.items(), key=lambda item: -item[1])[:args.top]:
-        print(f"  dof {name}: max {gap:.6g}")
+        print(f"  dof {name}: max {math.degrees(gap):.6g} deg" if rotational(name) else f"  dof {name}: max {gap:.6g}")
     return 0 if same else 1
