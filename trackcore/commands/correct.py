@@ -160,7 +160,7 @@ def run(args):
         row = figures[label]
         where = f" ({row['largest_angle_deviation_dof']})" if row["largest_angle_deviation_dof"] else ""
         print(f"{label:8}{row['violating_frames']:>18}{row['deepest_penetration_units']:>21.6g}"
-              f"{row['largest_angle_deviation_rad']:>13.4f} rad{where}")
+              f"{math.degrees(row['largest_angle_deviation_rad']):>13.4f} deg{where}")
     for path in figures.get("plots", []):
         print(f"wrote {path}")
     return 0
