@@ -28,16 +28,25 @@ class Mailbox:
         self.read_fd, self.write_fd = os.pipe()
         os.set_blocking(self.read_fd, False)
         os.set_blocking(self.write_fd, False)
+        self._open = threading.Lock()  # held while the pipe is being closed, and for good after
+        self._closed = False
 
     def put(self, *message):
         self.queue.put(message)
         self.wake()
 
     def wake(self):
+        """Wake the select; nothing once the mailbox is closed or closing (its descriptor numbers
+        may already name another file). Never waits, so a signal handler may call it."""
+        if not self._open.acquire(blocking=False):
+            return
         try:
-            os.write(self.write_fd, b"!")
+            if not self._closed:
+                os.write(self.write_fd, b"!")
         except BlockingIOError:
             pass
+        finally:
+            self._open.release()
 
     def drain(self):
         try:
@@ -51,8 +60,12 @@ class Mailbox:
         return messages
 
     def close(self):
-        os.close(self.read_fd)
-        os.close(self.write_fd)
+        with self._open:
+            if self._closed:
+                return
+            self._closed = True
+            os.close(self.read_fd)
+            os.close(self.write_fd)
 
 
 class Worker(threading.Thread):

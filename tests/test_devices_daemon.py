@@ -8,6 +8,7 @@ import pytest
 from bus_helpers import wait_until
 from trackcore_devices.config import builtin, load
 from trackcore_devices.daemon import Daemon
+from trackcore_devices.workers import Mailbox
 from devices_helpers import emulators
 from devices_helpers.running import Collector, config, daemon, running
 
@@ -137,3 +138,18 @@ def test_config_per_device_id_applies_to_that_device_only():
         motions = {m.device: m.motion[0] for m in events.wait_count(lambda e: e.kind == "motion", 2)}
         assert motions == {"spacemouse-046d-c626": 10.0, "spacemouse-256f-c62e": -10.0}
     assert builtin().settings_for("spacemouse-256f-c62e", "spacemouse").invert == (False,) * 6
+
+
+def test_a_wake_after_the_mailbox_closed_writes_nothing_anywhere(tmp_path):
+    """stop() may wake the daemon after its loop closed the mailbox (a test's running() does): the
+    pipe's descriptor numbers may name other files by then, which must not get its byte."""
+    mailbox = Mailbox()
+    mailbox.close()
+    others = [open(tmp_path / name, "wb") for name in ("a", "b")]  # take the freed descriptor numbers
+    try:
+        mailbox.wake()
+        mailbox.close()
+    finally:
+        for other in others:
+            other.close()
+    assert [(tmp_path / name).read_bytes() for name in ("a", "b")] == [b"", b""]
