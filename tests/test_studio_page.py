@@ -17,7 +17,7 @@ import pytest
 from bus_helpers import json_line, receive_until
 from conftest import require
 from studio_helpers import assert_same_keys, keys, short_motion, sparse_motion, write
-from trackcore import formats, kinematics
+from trackcore import formats, kinematics, plugins
 from trackcore.cli import main
 from trackcore.sequence import dof_values
 
@@ -842,16 +842,37 @@ def test_record_a_walk_from_track_run_walking_and_drive_it_with_the_sliders(live
     record.click()
     studio.wait("/Stop \\((\\d{2,}) frames/.test(document.getElementById('record').textContent) && "
                 "Number(document.getElementById('record').textContent.match(/(\\d+) frames/)[1]) >= 60", 30)
-    with listening(studio, ["control/walking"], config) as controls:
-        slider = studio.page.locator('#walking-controls input[data-param="rv"]')
-        slider.focus()
-        for _ in range(5):
-            slider.press("ArrowRight")
-        moved = float(slider.input_value())
-        sent = []
-        assert receive_until(controls, sent, lambda m: m.kind == "control" and m["set"] == {"rv": pytest.approx(moved)},
-                             10), sent
-    assert moved > 1.0  # the default RV, moved up
+    params = {p.name: p for p in plugins.generators()["walking"].params}
+    sliders = studio.page.locator("#walking-controls input[type=range]")
+    names = [sliders.nth(i).get_attribute("data-param") for i in range(sliders.count())]
+    assert sorted(names) == sorted(["rv", "step_length", *(n for n in params if n.endswith(("_gain", "_offset")))])
+    with listening(studio, ["control/walking", "heartbeat/walking"], config) as controls:
+        sent, moved = [], {}
+        for name in names:  # the velocity by the keyboard, every personification parameter by the pointer
+            slider, param = studio.page.locator(f'#walking-controls input[data-param="{name}"]'), params[name]
+            if name == "rv":
+                slider.focus()
+                for _ in range(5):
+                    slider.press("ArrowRight")
+            else:
+                size = slider.bounding_box()
+                slider.click(position={"x": 0.75 * size["width"], "y": size["height"] / 2})
+            moved[name] = float(slider.input_value())
+            assert moved[name] - param.default > 0.02 * (param.high - param.low), name  # moved up from its default
+
+        def all_sent():  # each slider's control/walking message, with the value it shows
+            sent.extend(m for m in controls.messages(0.1) if m.kind == "control")
+            return all({name: pytest.approx(value)} in [m["set"] for m in sent] for name, value in moved.items())
+
+        assert wait_until(all_sent, 10), (moved, [m["set"] for m in sent])
+        beats = []  # the runner took every change: two of its heartbeats after the last one, none refused
+
+        def beaten():
+            beats.extend(m for m in controls.messages(0.1) if m.kind == "heartbeat" and m["node"] == "walking")
+            return len(beats) >= 2
+
+        assert wait_until(beaten, 10)
+    assert [beat["stats"]["refused"] for beat in beats] == [0] * len(beats)
     record.click()
     studio.wait("window.trackStudio.state().undo.length === 1 && window.trackStudio.state().idle")
     label = studio.state()["undo"][0]
@@ -1011,6 +1032,59 @@ def test_ik_posture_design_with_a_spaceball_through_track_devices(live, humanoid
         assert studio.state()["undo"] == [] and "Stop" not in page.inner_text("#record")
     finally:
         device.close()
+
+
+def test_a_recorder_on_the_bus_records_the_edited_motion_the_play_head_plays(live, bvh_dir):
+    """`track record` (a real process on the broker) follows the editor: its take of the studio's figure is the
+    edited motion, sampled by the core at the times the page's play head published."""
+    studio, processes, config, folder = live
+    page = studio.page
+    original = studio.sources["sparse"] = write(folder / "sparse.trk", sparse_motion(bvh_dir))
+    path = studio.open_copy("sparse")  # (unsaved changes before: the page asks, the test answers yes)
+    studio.search("leftleg.x")
+    key = studio.key_at(KNEE, 1)
+    assert key["x"] is not None and key["t"] < 1.5  # played past well before the end (2 s): the play head does not loop
+    box = page.get_by_test_id("curves").bounding_box()
+    towards = 60 if key["y"] < box["y"] + box["height"] / 2 else -60
+    page.mouse.click(key["x"], key["y"])
+    studio.drag((key["x"], key["y"]), (key["x"], key["y"] + towards))
+    assert studio.state()["undo"] == ["move key"]
+    page.locator("body").press("Control+s")
+    studio.wait("!window.trackStudio.state().dirty")
+    edited = formats.read(path)
+
+    recorder = processes.start("record", "--out", folder / "takes", "--figure", "studio", "--json")
+    assert json_line(recorder, 20)["event"] == "ready"
+    with listening(studio, ["frame/studio", f"heartbeat/record-{recorder.pid}"], config) as bus:
+        heard = []  # the recorder holds the studio's skeleton (the broker's retained copy): its path is open
+        assert receive_until(bus, heard, lambda m: m.kind == "heartbeat" and m["node"] == f"record-{recorder.pid}"
+                             and m["stats"]["skeletons"] == 1, 15), heard
+        scrub_dope(studio, 0.0)
+        page.get_by_test_id("curves").press(" ")
+        assert receive_until(bus, heard, lambda m: m.kind == "frame" and m["t"] > key["t"] + 0.3, 15), \
+            "the play head published no frames past the edited key"
+        page.get_by_test_id("curves").press(" ")
+        studio.wait("!window.trackStudio.state().playing")
+        stopped_at = studio.state()["time"]
+        assert receive_until(bus, heard, lambda m: m.kind == "frame" and m["t"] == stopped_at, 10)
+    played = sorted({m["t"] for m in heard if m.kind == "frame"})
+    assert processes.stop(recorder, 2) == 0  # SIGINT: the take is written
+    events = []
+    while not events or events[-1]["event"] != "stopped":
+        events.append(json_line(recorder, 20))
+    takes = [e for e in events if e["event"] == "take"]
+    assert len(takes) == 1, events
+    take = formats.read(takes[0]["paths"][0])
+    times = take.sequence.times
+    assert take.hierarchy.dofs == edited.hierarchy.dofs and len(times) >= 10
+    assert set(played) <= set(times.tolist())  # every frame the play head published is in it
+    recorded = dof_values(take.hierarchy, take.sequence, times)
+    np.testing.assert_array_equal(recorded, dof_values(edited.hierarchy, edited.sequence, times))
+    unedited = dof_values(edited.hierarchy, formats.read(original).sequence, times)
+    knee = edited.hierarchy.dofs.index(KNEE)
+    changed = np.flatnonzero(np.any(recorded != unedited, axis=0))
+    assert changed.tolist() == [knee]  # the edit, and only the edit, is in the take
+    assert np.abs(recorded[:, knee] - unedited[:, knee]).max() > np.radians(2)
 
 
 def listening(studio, topics, config):
