@@ -1,7 +1,7 @@
 """The walking generator: issue 15's bars for the default planted walk, per RV, and the live headroom.
 
-Per RV on the built-in humanoid: the worst stance slip per support phase (straight and on a 2 m
-circle; bar 1 mm), the lowest heel or toe tip (bar: not below the floor, to 0.01 mm), the largest velocity jump
+Per RV on the built-in humanoid, over 5 cycles: the worst stance slip per support phase (straight
+and on a 2 m circle; bar 1 mm), the lowest heel or toe tip (bar: not below the floor, to 0.01 mm), the largest velocity jump
 of any DOF at 100 / 200 / 400 Hz (bar: each doubling leaves at most 0.65 of it, as
 tests/test_walking_smoothness.py), and the RMS and largest difference of the sagittal hip, knee and
 ankle angles from the ``feet = "model"`` walk's (bars 1 / 2 / 3 degrees RMS, 6 at every frame,
@@ -18,6 +18,7 @@ from trackcore.figure import humanoid
 from trackcore.sequence import record
 
 RATE, SECONDS = 100.0, 4.0
+CYCLES = 5  # cycles walked for the slip and the difference from the model
 SPEEDS = (0.3, 0.5, 1.0, 1.5, 2.0, 3.0)
 MODEL_SPEEDS = (0.5, 1.0, 1.5, 2.0)  # where the issue bars the difference from the model
 RATES = (100.0, 200.0, 400.0)
@@ -34,9 +35,9 @@ def _frames(figure, rv, duration, rate=RATE, **params):
 def measure_speed(figure, rv):
     """One row of the table: a dict of the figures at ``rv`` and whether each bar holds."""
     cycle = model.timing(rv).cycle
-    _, planted = _frames(figure, rv, 3 * cycle)
-    _, circle = _frames(figure, rv, 3 * cycle, path=CIRCLE)
-    _, plain = _frames(figure, rv, 3 * cycle, feet="model")
+    _, planted = _frames(figure, rv, CYCLES * cycle)
+    _, circle = _frames(figure, rv, CYCLES * cycle, path=CIRCLE)
+    _, plain = _frames(figure, rv, CYCLES * cycle, feet="model")
     row = {"slip": max(max(measure.slip_per_support(figure, planted, side), default=0.0) for side in "rl"),
            "circle_slip": max(max(measure.slip_per_support(figure, circle, side), default=0.0) for side in "rl"),
            "lowest": min(measure.lowest_foot(figure, planted), measure.lowest_foot(figure, circle)),

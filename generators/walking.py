@@ -41,6 +41,7 @@ SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
 GRAVITY = 9.81  # m/s^2
 CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
+LIFT_OFF = 0.003  # m: a foot leaving the floor rises at least as far as it moves along, up to this (ours)
 MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
 ROLL_RATE = math.radians(300)  # per second: how fast a roll may leave the model's (ours)
 ROLL_STEPS = 24  # samples searched for the roll nearest the model's (then bisected)
@@ -86,6 +87,7 @@ class _Leg:
         self.yaw = self.model_yaw  # the footprint's yaw
         self.heel = foot["heel"] * [1.0, 0.0, 1.0]  # the footprint of the heel, on the floor
         self.lift_offset = np.zeros(3)  # the ankle's offset from the model's when it left the floor
+        self.lift_point = self.ankle_world  # and where it was then
         self.yaw_offset = 0.0
         self.model_pitch = self.pitch = leg.yaw_pitch(foot["foot"])[1]
         self.pitch_offset = 0.0
@@ -398,6 +400,7 @@ class Walking(Generator):
             state.yaw = state.model_yaw
         elif state.stance and not stance:
             state.lift_offset = state.ankle_world - state.model_ankle
+            state.lift_point = state.ankle_world
             state.yaw_offset = state.yaw - state.model_yaw
             state.pitch_offset = state.pitch - state.model_pitch
             state.toe_at_lift = state.last[-1]
@@ -419,14 +422,17 @@ class Walking(Generator):
         heel = ankle + foot @ self.geom.heel
         return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
 
-    def _above_floor(self, ankle, foot, toe, progress):
+    def _above_floor(self, ankle, foot, toe, progress, lift_point):
         """Raise a swinging foot to keep its heel and toe tip a little above the floor: from the
-        toe-off on it goes up at once (so the toes do not scuff), and comes down smoothly."""
+        toe-off on it goes up at once, at least as far as it has moved along the floor from
+        ``lift_point`` until LIFT_OFF (so the toes neither scuff nor slide), and comes down smoothly."""
         g = self.geom
         heel_y = (ankle + foot @ g.heel)[1]
         tip_y = (ankle + foot @ (g.ball + leg.rx(toe) @ g.tip))[1]
         arch = math.sin(math.pi * min(max(progress, 0.0), 1.0))
         clearance = CLEARANCE * self.ht * (math.sqrt(arch) if progress < 0.5 else arch)
+        if progress < 0.5:
+            clearance = max(clearance, min(float(np.linalg.norm((ankle - lift_point)[[0, 2]])), LIFT_OFF))
         return ankle + [0.0, max(0.0, clearance - min(heel_y, tip_y)), 0.0]
 
     # -- stepping ------------------------------------------------------------------------
@@ -474,7 +480,7 @@ class Walking(Generator):
                 ankle, foot, toe = planted[side]
             else:
                 progress, model_ankle, (ankle, foot, toe, follows) = swinging[side]
-                ankle = self._above_floor(ankle + [0.0, height * follows, 0.0], foot, toe, progress)
+                ankle = self._above_floor(ankle + [0.0, height * follows, 0.0], foot, toe, progress, state.lift_point)
                 ankle = self._within_reach(side, pelvis_r, pelvis_p, ankle)
                 state.model_ankle = model_ankle + [0.0, height, 0.0]
             angles, _ = leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, foot, toe)
