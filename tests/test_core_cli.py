@@ -384,7 +384,8 @@ def test_every_metric_has_a_default_tolerance_in_the_unit_the_docs_state(bvh_dir
 def test_text_output_gives_angles_in_degrees(bvh_dir, tmp_path, capsys):
     """Units for people (docs/cli.md): the text of correct, diff and compress gives rotations in degrees."""
     source = str(bvh_dir / "walk01_zxy.bvh")
-    assert main(["edit", source, str(tmp_path / "e.trk"), "--at", "1", "--value", "30", "--dofs", "Hips.Yrotation"]) == 0
+    assert main(["edit", source, str(tmp_path / "e.trk"), "--at", "1", "--value", "30",
+                 "--dofs", "Hips.Yrotation"]) == 0
     capsys.readouterr()
     assert main(["diff", source, str(tmp_path / "e.trk")]) == 1
     assert re.search(r"dof Hips\.Yrotation: max [\d.]+ deg", capsys.readouterr().out)
@@ -495,7 +496,8 @@ def test_every_writer_reports_a_real_write_failure_in_one_line_and_leaves_the_ol
     ENOSPC) while each format's own writer runs, USD's C++ one and the ffmpeg process behind MP4 included
     (once a traceback, and a cut MP4 reported written): one error line, the old file kept, no temporary left."""
     source, walk = str(bvh_dir / "cmu_01_01.bvh"), str(bvh_dir / "walk01_zxy.bvh")
-    runs = {f"out{suffix}": ["convert", source] for suffix in (".bvh", ".trk", ".csv", ".glb", ".gltf", ".usda", ".usdc")}
+    runs = {f"out{suffix}": ["convert", source]
+            for suffix in (".bvh", ".trk", ".csv", ".glb", ".gltf", ".usda", ".usdc")}
     runs.update({"pose.png": ["render", walk, "--size", "1600x1200", "--out"], "clip.gif": ["render", walk, "--out"],
                  "clip.mp4": ["render", walk, "--size", "1280x960", "--out"], "plot.png": ["plot", walk, "--out"]})
     started = []
