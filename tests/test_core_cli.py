@@ -536,6 +536,9 @@ def test_one_spelling_per_option():
         options = _options(verb)
         assert "--json" in options, verb
         assert not options & {"--dof", "--tracks", "--output", "--file"}, verb
+    maps = {verb: action.metavar for verb, sub in build_parser()._subparsers._group_actions[0].choices.items()
+            for action in sub._actions if "--map" in action.option_strings}
+    assert len(maps) >= 5 and set(maps.values()) == {"FILE"}, maps  # one meaning: a file of names
 
 
 def test_json_never_holds_nan_or_infinity_and_csv_quotes_as_rfc_4180(tmp_path, capsys):

@@ -87,7 +87,7 @@ def test_every_verb_has_help_with_an_example(verb, capsys):
     (["play", str(SHARED_BVH / "simple_2joint.bvh"), "--speed", "0"], "--speed"),
     (["record", "--out", "/tmp/x", "--compress", "much"], "tolerance"),
     (["record", "--out", "/proc/no/such/dir"], "cannot record here"),
-    (["run", "level", "--map", "tz=rv"], "--map"),
+    (["run", "level", "--drive", "tz=rv"], "--drive"),
     (["deform", "--mesh", "nowhere.obj"], "nowhere.obj"),
     (["up", "nowhere.toml"], "nowhere.toml"),
 ])

@@ -41,7 +41,7 @@ def test_runner_obeys_control_and_input_and_records_what_it_published(tmp_path, 
     (tmp_path / "level_gen.py").write_text(GENERATOR)
     record = tmp_path / "live.trk"
     runner = processes.start("run", "level_gen:Level", "--param", "amplitude=2", "--rate", "50",
-                             "--map", "tz=offset:-1:3", "--record", record, "--json",
+                             "--drive", "tz=offset:-1:3", "--record", record, "--json",
                              env={"PYTHONPATH": str(tmp_path)})
     assert json_line(runner)["node"] == "level"
     seen = {}

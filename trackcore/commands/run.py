@@ -3,13 +3,13 @@
 VERB = "run"
 HELP = ("run a generator live: publish its skeleton and frames at --rate, read input/* events and "
         "control/<name> parameter changes; GENERATOR is a registered name or module:Class")
-EXAMPLE = "track run walking --param rv=1.2 --map tz=rv:0.2:2.5 --record walk.trk"
+EXAMPLE = "track run walking --param rv=1.2 --drive tz=rv:0.2:2.5 --record walk.trk"
 
 
 def add_arguments(parser):
     parser.add_argument("generator", help="registered generator name (see `track plugins`) or module:Class")
     parser.add_argument("--param", action="append", default=[], metavar="K=V", help="parameter value (repeatable)")
-    parser.add_argument("--map", action="append", default=[], metavar="AXIS=PARAM:LOW:HIGH",
+    parser.add_argument("--drive", action="append", default=[], metavar="AXIS=PARAM:LOW:HIGH",
                         help="drive PARAM from an input axis (tx ty tz rx ry rz) in [-1, 1] (repeatable)")
     parser.add_argument("--figure", help="figure name on the bus (default: the generator's name)")
     parser.add_argument("--name", help="node id, and the NAME of control/NAME (default: the figure)")
@@ -34,7 +34,7 @@ def run(args):
     for option, value in (("--rate", args.rate), ("--duration", args.duration), ("--height", args.height)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise ParameterError(f"{option} {value}: must be a positive number")
-    mappings = [AxisMap.parse(text) for text in args.map]
+    mappings = [AxisMap.parse(text) for text in args.drive]
     generator = load_generator(args.generator, humanoid(args.height), args.param)
     figure = wire.checked_name(args.figure, "--figure") if args.figure else wire.safe_name(generator.name)
     node = wire.checked_name(args.name, "--name") if args.name else figure

@@ -33,11 +33,11 @@ class AxisMap:
         axis, _, rest = text.partition("=")
         parts = rest.split(":")
         if axis not in AXES or len(parts) != 3:
-            raise ParameterError(f"--map {text!r}: expected AXIS=PARAM:LOW:HIGH with AXIS one of {', '.join(AXES)}")
+            raise ParameterError(f"--drive {text!r}: expected AXIS=PARAM:LOW:HIGH with AXIS one of {', '.join(AXES)}")
         try:
             return cls(AXES.index(axis), parts[0], float(parts[1]), float(parts[2]))
         except ValueError:
-            raise ParameterError(f"--map {text!r}: LOW and HIGH must be numbers") from None
+            raise ParameterError(f"--drive {text!r}: LOW and HIGH must be numbers") from None
 
     def value(self, event):
         return self.low + (event.axes[self.axis] + 1.0) / 2.0 * (self.high - self.low)
