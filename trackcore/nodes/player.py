@@ -33,9 +33,14 @@ def frames(motion, times=None):
     values = dof_values(hierarchy, sequence, times)
     velocities = dof_values(hierarchy, sequence, times, derivative=True)
     keyed = np.zeros(values.shape, dtype=np.uint8)
+    flags = {}  # tracks share index arrays (every one of a file's frames): flagged once per array
     for j, name in enumerate(hierarchy.dofs):
         if name in sequence.channels and len(times):
-            keyed[:, j] = _keyed_at(sequence.times[sequence.channels[name].index], times)
+            index = sequence.channels[name].index
+            if id(index) not in flags:
+                key_times = sequence.times if index.size == sequence.times.size else sequence.times[index]
+                flags[id(index)] = _keyed_at(key_times, times)
+            keyed[:, j] = flags[id(index)]
     return times, values, velocities, keyed
 
 
