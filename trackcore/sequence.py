@@ -173,7 +173,8 @@ class Sequence:
                 check_mode_codes(ch.modes, f"track {name!r}: slope mode codes")
                 checked.add(id(ch.modes))
         state = {"times": times, "_channels": channels, "rate": None if rate is None else check_rate(rate),
-                 "meta": frozen_map(meta, "sequence meta"), "_tracks": {}, "_tables": {}}
+                 "meta": frozen_map(meta, "sequence meta"), "_tracks": {}, "_tables": {}, "_resolved": {},
+                 "_smooth": {}}
         self.__dict__.update(state)
 
     def __setattr__(self, name, value):
@@ -315,16 +316,23 @@ class Sequence:
     def _slopes(self, channel):
         """The channel's slopes as its modes make them (as a Track resolves them): stored ones if all FREE,
         the frames' cardinal slopes (resolved for every track at once) for a sequence made of frames."""
-        if isinstance(channel._slopes, _Deferred) or np.all(channel.modes == SlopeMode.FREE):
-            return channel.slopes
-        return resolve_slopes(self.times[channel.index], channel.values, channel.modes, channel.slopes,
-                              channel.tension)
+        key = id(channel)  # remembered per channel the sequence holds: a player asks once per chunk of a take
+        if key not in self._resolved:
+            if isinstance(channel._slopes, _Deferred) or np.all(channel.modes == SlopeMode.FREE):
+                self._resolved[key] = channel.slopes
+            else:
+                self._resolved[key] = resolve_slopes(self.times[channel.index], channel.values, channel.modes,
+                                                     channel.slopes, channel.tension)
+        return self._resolved[key]
 
     def _slopes_at_keys(self, names):
         """Whether the curves' derivative at each key of these tracks is the key's slope (no LINEAR or
         STEPPED key, which bend a segment's ends); each distinct modes array is looked at once."""
         modes = {id(self._channels[n].modes): self._channels[n].modes for n in names}
-        return not any(np.isin(m, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any() for m in modes.values())
+        for key, m in modes.items():  # remembered, as the slopes are
+            if key not in self._smooth:
+                self._smooth[key] = not np.isin(m, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any()
+        return all(self._smooth[key] for key in modes)
 
     def _key_instants(self, times):
         """The indices of ``times`` in the time base when each is exactly one of its instants, else None."""
