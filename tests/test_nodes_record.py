@@ -171,13 +171,15 @@ def test_two_publishers_of_one_figure_make_a_take_each_and_two_recorders_never_c
     with Subscriber(["frame/walker"], bus_config) as witness:
         players = [processes.start("play", path, "--figure", "walker", "--name", name, "--loop", "--speed", "4",
                                    "--wait", "10") for name, path in sources.items()]
-        playing = set()
+        heard = dict.fromkeys(sources, 0)
 
-        def both_play():
-            playing.update(m["src"] for m in witness.messages(0.2) if m.kind == "frame")
-            return playing == set(sources)
+        def both_play_a_while():
+            for message in witness.messages(0.2):
+                if message.kind == "frame" and message["src"] in heard:
+                    heard[message["src"]] += 1
+            return min(heard.values()) > 15
 
-        assert wait_until(both_play, 20)
+        assert wait_until(both_play_a_while, 30), heard
     for player in players:
         assert processes.stop(player) == 0
     results = [stopped_takes(processes, recorder) for recorder in recorders]
