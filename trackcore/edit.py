@@ -39,10 +39,19 @@ class Keys:
 
     def find(self, at):
         """Index of the key at ``at`` (within the tolerance), or None."""
-        if not self.times.size:
-            return None
-        k = int(np.argmin(np.abs(self.times - at)))
-        return k if abs(self.times[k] - at) <= TIME_TOLERANCE else None
+        return _key_at(self.times, at)
+
+
+def _key_at(times, at):
+    if not times.size:
+        return None
+    k = int(np.argmin(np.abs(times - at)))
+    return k if abs(times[k] - at) <= TIME_TOLERANCE else None
+
+
+def _keyed(sequence, name, at):
+    """Whether track ``name`` of ``sequence`` has a key at ``at``, its keys not copied."""
+    return _key_at(sequence.times[sequence.channels[name].index], at) is not None
 
 
 def keys_of(sequence, name):
@@ -51,28 +60,58 @@ def keys_of(sequence, name):
     return Keys(sequence.times[ch.index].copy(), ch.values.copy(), ch.slopes.copy(), ch.modes.copy(), ch.tension)
 
 
+class Edited(dict):
+    """The tracks an edit changes, name -> Keys, copied from ``sequence`` on first access; the others stay
+    the sequence's own Channels, which :func:`assemble` shares instead of rebuilding (the model is
+    immutable), so an edit costs what it changes, not the whole figure."""
+
+    def __init__(self, sequence):
+        super().__init__()
+        self.sequence = sequence
+
+    def __missing__(self, name):
+        self[name] = keys = keys_of(self.sequence, name)
+        return keys
+
+
+def _check(name, keys):
+    """Validate one track's keys (raises EditError naming it) and resolve its slopes."""
+    if keys.times.size == 0:
+        raise EditError(f"track {name!r} would be left without keys")
+    if not np.all(np.isfinite(keys.times)) or not np.all(np.isfinite(keys.values)):
+        raise EditError(f"track {name!r}: key times and values must be finite numbers")
+    steps = np.diff(keys.times)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise EditError(f"track {name!r}: key times must increase strictly (a key at "
+                        f"{keys.times[k + 1]:g} s would follow one at {keys.times[k]:g} s)")
+    try:
+        keys.slopes = resolve_slopes(keys.times, keys.values, keys.modes, keys.slopes, keys.tension)
+    except EditError as error:
+        raise EditError(f"track {name!r}: {error}") from None
+
+
 def assemble(sequence, tracks):
     """A new Sequence (rate and meta of ``sequence``, if given) from tracks name -> Keys.
 
-    Validates every track (raises EditError naming it) and resolves its slopes.
+    Validates every track given (raises EditError naming it) and resolves its slopes. ``tracks`` an
+    :class:`Edited` of ``sequence``: the tracks it holds replace theirs, the others are shared.
     """
     for name, keys in tracks.items():
-        if keys.times.size == 0:
-            raise EditError(f"track {name!r} would be left without keys")
-        if not np.all(np.isfinite(keys.times)) or not np.all(np.isfinite(keys.values)):
-            raise EditError(f"track {name!r}: key times and values must be finite numbers")
-        steps = np.diff(keys.times)
-        if np.any(steps <= 0):
-            k = int(np.flatnonzero(steps <= 0)[0])
-            raise EditError(f"track {name!r}: key times must increase strictly (a key at "
-                            f"{keys.times[k + 1]:g} s would follow one at {keys.times[k]:g} s)")
-        try:
-            keys.slopes = resolve_slopes(keys.times, keys.values, keys.modes, keys.slopes, keys.tension)
-        except EditError as error:
-            raise EditError(f"track {name!r}: {error}") from None
-    base = np.unique(np.concatenate([k.times for k in tracks.values()])) if tracks else np.zeros(0)
-    channels = {name: Channel(np.searchsorted(base, k.times), k.values, k.slopes, k.modes.astype(np.int8),
-                              k.tension) for name, k in tracks.items()}
+        _check(name, keys)
+    kept = {} if not isinstance(tracks, Edited) else \
+        {name: ch for name, ch in sequence.channels.items() if name not in tracks}
+    kept_indices = {id(ch.index): ch.index for ch in kept.values()}
+    instants = [k.times for k in tracks.values()] + [sequence.times[i] for i in kept_indices.values()]
+    base = np.unique(np.concatenate(instants)) if instants else np.zeros(0)
+    new = {name: Channel(np.searchsorted(base, k.times), k.values, k.slopes, k.modes.astype(np.int8), k.tension)
+           for name, k in tracks.items()}
+    if kept and not np.array_equal(base, sequence.times):
+        moved = {key: np.searchsorted(base, sequence.times[index]) for key, index in kept_indices.items()}
+        kept = {name: Channel(moved[id(ch.index)], ch.values, ch.slopes, ch.modes, ch.tension)
+                for name, ch in kept.items()}
+    order = sequence.channels if isinstance(tracks, Edited) else tracks
+    channels = {name: new[name] if name in new else kept[name] for name in order}
     if sequence is None:
         return Sequence(base, channels)
     return Sequence(base, channels, sequence.rate, dict(sequence.meta))
@@ -91,9 +130,9 @@ def _chosen(sequence, dofs):
     return names
 
 
-def _keyed_at(tracks, names, at, dofs):
+def _keyed_at(sequence, names, at, dofs):
     """The chosen tracks keyed at ``at``: all of them when named, at least one otherwise."""
-    keyed = [n for n in names if tracks[n].find(at) is not None]
+    keyed = [n for n in names if _keyed(sequence, n, at)]
     if dofs is not None and len(keyed) < len(names):
         missing = [n for n in names if n not in keyed]
         raise EditError(f"no key at {at:g} s in track {', '.join(map(repr, missing))}")
@@ -122,8 +161,8 @@ def insert_key(sequence, at, dofs=None, value=None, slope=None, mode=None):
     """
     at = float(at)
     names = _chosen(sequence, dofs)
-    tracks = all_keys(sequence)
-    taken = [n for n in names if tracks[n].find(at) is not None]
+    tracks = Edited(sequence)
+    taken = [n for n in names if _keyed(sequence, n, at)]
     if taken:
         raise EditError(f"track {', '.join(map(repr, taken))} already has a key at {at:g} s")
     values = None if value is None else _per_track(value, names, "value")
@@ -144,8 +183,8 @@ def insert_key(sequence, at, dofs=None, value=None, slope=None, mode=None):
 def remove_key(sequence, at, dofs=None):
     """Remove the key at ``at`` from the chosen tracks (default: every track keyed there)."""
     at = float(at)
-    tracks = all_keys(sequence)
-    for name in _keyed_at(tracks, _chosen(sequence, dofs), at, dofs):
+    tracks = Edited(sequence)
+    for name in _keyed_at(sequence, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         if keys.times.size == 1:
             raise EditError(f"track {name!r}: cannot remove its only key")
@@ -172,8 +211,8 @@ def set_mode(sequence, at, mode, dofs=None):
 
 def _set(sequence, at, dofs, what, field):
     at = float(at)
-    tracks = all_keys(sequence)
-    names = _keyed_at(tracks, _chosen(sequence, dofs), at, dofs)
+    tracks = Edited(sequence)
+    names = _keyed_at(sequence, _chosen(sequence, dofs), at, dofs)
     given = what if field == "mode" else _per_track(what, names, field)
     for name in names:
         keys = tracks[name]
@@ -192,8 +231,8 @@ def _set(sequence, at, dofs, what, field):
 def move_key(sequence, at, to, dofs=None):
     """Single: move the key at ``at`` to ``to``, strictly between its track's neighbours."""
     at, to = float(at), float(to)
-    tracks = all_keys(sequence)
-    for name in _keyed_at(tracks, _chosen(sequence, dofs), at, dofs):
+    tracks = Edited(sequence)
+    for name in _keyed_at(sequence, _chosen(sequence, dofs), at, dofs):
         keys = tracks[name]
         k = keys.find(at)
         low = keys.times[k - 1] if k > 0 else -np.inf
@@ -211,9 +250,9 @@ def shift_keys(sequence, at, to, side="before", dofs=None):
         raise ParameterError(f"side must be 'before' or 'after', not {side!r}")
     at, to = float(at), float(to)
     delta = to - at
-    tracks = all_keys(sequence)
+    tracks = Edited(sequence)
     names = _chosen(sequence, dofs)
-    _keyed_at(tracks, names, at, None)
+    _keyed_at(sequence, names, at, None)
     for name in names:
         keys = tracks[name]
         moving = keys.times <= at + TIME_TOLERANCE if side == "before" else keys.times >= at - TIME_TOLERANCE
@@ -266,12 +305,13 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
     at, to = _instant(sequence, float(at)), float(to)
     remap = time_map(at, to, left, right)
     before, after = (at - left) / (to - left), (right - at) / (right - to)
-    tracks = all_keys(sequence)
+    tracks = Edited(sequence)
     for name in _chosen(sequence, dofs):
+        times = sequence.times[sequence.channels[name].index]
+        if not ((times > left) & (times < right)).any():
+            continue
         keys = tracks[name]
         inside = (keys.times > left) & (keys.times < right)
-        if not inside.any():
-            continue
         ratio = np.where(keys.times < at, before, after)
         ratio[keys.times == at] = np.sqrt(before * after)
         keys.slopes = np.where(inside, keys.slopes * ratio, keys.slopes)
