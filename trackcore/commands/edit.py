@@ -78,6 +78,8 @@ def _differs(before, after, name):
     import numpy as np
 
     a, b = before.channels[name], after.channels[name]
+    if a is b:  # an edit shares the tracks it leaves alone
+        return False
     if a.index.size != b.index.size:
         return True
     return not (np.array_equal(before.times[a.index], after.times[b.index]) and np.array_equal(a.values, b.values)
