@@ -18,6 +18,7 @@ every joint and bone tip of the figure, with the DOFs of a joint keyed at the sa
 instants. Value tolerances are in each track's own units (radians for angles).
 """
 
+import weakref
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -499,8 +500,8 @@ def _movers(hierarchy, member, names, points, chains, weights):
 
 def position_error(hierarchy, reference, values):
     """Largest world distance, per point (joints and bone tips), between two pose arrays (F, D)."""
-    points = _points(hierarchy)
-    delta = positions(hierarchy, reference, nodes=points) - positions(hierarchy, values, nodes=points)
+    world = positions(hierarchy, np.concatenate([reference, values]), nodes=_points(hierarchy))  # one pass
+    delta = world[:len(reference)] - world[len(reference):]
     return np.linalg.norm(delta, axis=2).max(axis=0)
 
 
@@ -576,11 +577,16 @@ def _tightening(group_error, distance, error, movers, bound, margin):
     return factor
 
 
+_HEIGHTS = weakref.WeakKeyDictionary()
+
+
 def body_height(hierarchy):
-    """The figure's height: vertical extent of its joints and bone tips at the rest pose."""
-    points = _points(hierarchy)
-    rest = positions(hierarchy, hierarchy.rest_pose[None], nodes=points)[0]
-    return float(np.ptp(rest[:, 1]))
+    """The figure's height: vertical extent of its joints and bone tips at the rest pose (computed once per
+    Hierarchy, which never changes: a verb asks for it to resolve a tolerance and again to report)."""
+    if hierarchy not in _HEIGHTS:
+        rest = positions(hierarchy, hierarchy.rest_pose[None], nodes=_points(hierarchy))[0]
+        _HEIGHTS[hierarchy] = float(np.ptp(rest[:, 1]))
+    return _HEIGHTS[hierarchy]
 
 
 def measure(original, compressed, hierarchy=None, names=None):
