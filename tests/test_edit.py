@@ -140,6 +140,17 @@ def test_a_mocap_edit_changes_one_key_only(walk):
     assert int(np.sum(out.channels[name].values != sequence.channels[name].values)) == 1
 
 
+def test_an_edit_shares_the_tracks_it_leaves_alone_and_reindexes_them_when_the_time_base_grows():
+    sequence = two_tracks()
+    kept = edit.set_value(sequence, 2.0, 9.0, "b")
+    assert kept.channels["a"] is sequence.channels["a"] and kept.channels["b"] is not sequence.channels["b"]
+    grown = edit.insert_key(sequence, 2.5, "b", value=5.0)
+    assert grown.times.tolist() == [0.0, 1.0, 2.0, 2.5, 3.0] and grown.names == sequence.names
+    assert np.array_equal(grown.times[grown.channels["a"].index], [0.0, 1.0, 2.0, 3.0])
+    assert np.array_equal(grown.channels["a"].slopes, sequence.channels["a"].slopes)
+    assert grown.track("a")(2.7) == sequence.track("a")(2.7)
+
+
 def test_cli_edit_sets_degrees_and_writes_the_file(walk, bvh_dir, tmp_path, capsys):
     out = tmp_path / "edited.trk"
     at = float(walk.sequence.times[60])
