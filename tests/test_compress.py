@@ -93,6 +93,19 @@ def test_refit_keeps_fewer_keys_than_the_papers_method_on_mocap(walk):
     assert refit.key_count() < paper.key_count() < walk.sequence.key_count()
 
 
+def test_position_error_is_the_largest_distance_of_each_point_and_zero_for_the_same_poses(cmu):
+    from trackcore.kinematics import positions
+
+    h = cmu.hierarchy
+    pose = cmu.sequence.sample(cmu.sequence.times[:40], h.dofs)
+    moved = pose + np.random.default_rng(1).normal(0.0, 0.05, pose.shape)
+    error = position_error(h, pose, moved)
+    distance = np.linalg.norm(positions(h, pose, nodes=range(len(h))) - positions(h, moved, nodes=range(len(h))),
+                              axis=2).max(axis=0)
+    assert error.size < len(h) and error.max() > 0 and np.all(np.isin(error, distance))
+    assert np.array_equal(position_error(h, pose, pose.copy()), np.zeros(error.size))
+
+
 def test_the_position_metric_bounds_every_joint_of_the_figure(cmu):
     bound = 0.01 * body_height(cmu.hierarchy)
     out = compress(cmu.sequence, bound, metric="position", hierarchy=cmu.hierarchy)

@@ -500,7 +500,10 @@ def _movers(hierarchy, member, names, points, chains, weights):
 
 def position_error(hierarchy, reference, values):
     """Largest world distance, per point (joints and bone tips), between two pose arrays (F, D)."""
-    world = positions(hierarchy, np.concatenate([reference, values]), nodes=_points(hierarchy))  # one pass
+    points = _points(hierarchy)
+    if np.array_equal(reference, values):  # the same poses place every point alike: no kinematics needed
+        return np.zeros(points.size)
+    world = positions(hierarchy, np.concatenate([reference, values]), nodes=points)  # one pass
     delta = world[:len(reference)] - world[len(reference):]
     return np.linalg.norm(delta, axis=2).max(axis=0)
 
