@@ -61,13 +61,13 @@ def play(motion, publisher, figure, *, loop=False, speed=1.0, stopped=lambda: Fa
     skeleton = skeleton_of(motion, figure)
     publisher.send(f"skeleton/{figure}", skeleton, retain=True)
     topic, period = f"frame/{figure}", 1.0 / (rate * speed)
-    start, n = time.monotonic(), 0
+    start, n, first = time.monotonic(), 0, None
     while count and (loop or n < count) and not stopped():
         delay = start + n * period - time.monotonic()
         if delay > 0:
             time.sleep(delay)
         i, lap = n % count, n // count
-        if i % CHUNK_FRAMES == 0 or n == 0:
+        if i - i % CHUNK_FRAMES != first:  # a looped take of one chunk is sampled once, not every lap
             first = i - i % CHUNK_FRAMES
             _, values, velocities, keyed = frames(motion, times[first:first + CHUNK_FRAMES])
         k = i - first
