@@ -300,7 +300,8 @@ def _anticipating(chain, times, figure, base, constraints, lift, coach_distance,
     coach = figure[:, chain.dofs]
     trainee = _online(chain, coach, base, constraints, lift, coach_distance, np.inf, tolerance, damping)
     rows = _lift_rows(chain, figure, constraints, lift, coach_distance)
-    low, high = np.minimum(chain.limits[:, 0], coach), np.maximum(chain.limits[:, 1], coach)
+    envelope = _envelope(chain.limits, coach)  # (F, D, 2)
+    low, high = envelope[..., 0], envelope[..., 1]
     edges = np.flatnonzero(np.diff(np.r_[0, (lift > 0).any(axis=(1, 2)).astype(np.int8), 0]))
     for first, end in zip(edges[::2], edges[1::2]):
         span = slice(first, end)
@@ -312,9 +313,8 @@ def _anticipating(chain, times, figure, base, constraints, lift, coach_distance,
     below = nearest_distance(positions(chain.hierarchy, values, chain.effectors), constraints) < -tolerance
     outside = (trainee < low) | (trainee > high)
     for k in np.flatnonzero(below.any(axis=1) | outside.any(axis=1)):  # what the search left over
-        limits = np.column_stack([low[k], high[k]])
         trainee[k] = _resolve_penetration(chain, np.clip(trainee[k], low[k], high[k]), base_r[k], base_t[k],
-                                          constraints, limits, tolerance, damping)
+                                          constraints, envelope[k], tolerance, damping)
     return trainee
 
 
@@ -342,8 +342,9 @@ def _lift_rows(chain, figure, constraints, lift, coach_distance):
 
 
 def _envelope(limits, values):
-    """Joint limits (D, 2) widened to include ``values`` (the coach's own, which may exceed them)."""
-    return np.column_stack([np.minimum(limits[:, 0], values), np.maximum(limits[:, 1], values)])
+    """Joint limits (D, 2) widened to include ``values`` (D,) or (F, D), the coach's own, which may exceed
+    them: (D, 2) or (F, D, 2)."""
+    return np.stack([np.minimum(limits[:, 0], values), np.maximum(limits[:, 1], values)], axis=-1)
 
 
 def _distances(chain, theta, base_r, base_t, constraints):
