@@ -3,7 +3,8 @@
 from argparse import Namespace
 
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
-from trackcore.commands._common import add_output, check_output, length_units, print_json, write_motion
+from trackcore.commands._common import (add_output, check_output, check_sampling, length_units, print_json,
+                                        write_motion)
 from trackcore.library import Column
 
 VERB = "correct"
@@ -97,14 +98,12 @@ def _correct(source, target, constraints, effectors, chains, precision, options)
     """Correct one file and write the trainee's motion: (the motion read, the Correction, its figures)."""
     from trackcore import formats
     from trackcore.correct import coach_trainee
-    from trackcore.formats.budget import NODE_BYTES, TRACK_BYTES, check_fits
-    from trackcore.sequence import frame_count
+    from trackcore.formats.budget import NODE_BYTES, TRACK_BYTES
 
     motion = formats.read(source)
-    if options["rate"] is not None:  # refused before the work, saying how big
-        h = motion.hierarchy
-        check_fits(frame_count(motion.sequence.duration, options["rate"], "--rate"),
-                   TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes), f"--rate {options['rate']:g}")
+    h = motion.hierarchy
+    # a --rate whose frames would not fit is refused before the work, saying how big
+    check_sampling(motion.sequence, options["rate"], TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes))
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, effectors, chains, **options)
     write_motion(Namespace(output=str(target), precision=precision), motion.replace(sequence=correction.sequence))
     figures = {"frames": int(correction.times.size), "units": length_units(motion.hierarchy),
