@@ -9,6 +9,7 @@ worker lost mid-run has its files run again on another (Dask reschedules a lost 
 output folder must then be one every worker writes to (a shared file system).
 """
 
+import itertools
 import os
 import sys
 import time
@@ -75,15 +76,9 @@ def run_library(job, source, target, suffix=None, jobs=None, scheduler=None, res
     tasks = [(str(f), str((target / f.relative_to(source)).with_suffix(suffix or f.suffix))) for f in files]
     results = {src: FileResult(src, dst, "done") for src, dst in tasks if resume and Path(dst).is_file()}
     todo = [(src, dst) for src, dst in tasks if src not in results]
-    finished = 0
-    for result in list(results.values()):
-        finished += 1
-        if progress:
-            progress(finished, len(tasks), result)
     runner = _on_cluster(job, todo, scheduler) if scheduler else _on_local_cores(job, todo, jobs)
-    for result in runner:
+    for finished, result in enumerate(itertools.chain(list(results.values()), runner), 1):
         results[result.input] = result
-        finished += 1
         if progress:
             progress(finished, len(tasks), result)
     return [results[src] for src, _ in tasks]
