@@ -33,12 +33,12 @@ class Mailbox:
 
     def put(self, *message):
         self.queue.put(message)
-        self.wake()
+        self.wake(wait=True)  # never skipped for another thread's wake, which may have written before the put
 
-    def wake(self):
+    def wake(self, wait=False):
         """Wake the select; nothing once the mailbox is closed or closing (its descriptor numbers
-        may already name another file). Never waits, so a signal handler may call it."""
-        if not self._open.acquire(blocking=False):
+        may already name another file). Never waits unless ``wait``, so a signal handler may call it."""
+        if not self._open.acquire(blocking=wait):
             return
         try:
             if not self._closed:
