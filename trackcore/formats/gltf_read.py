@@ -32,7 +32,7 @@ from trackcore.formats.gltf import _pygltflib
 from trackcore.formats.rig import rig_of, translation_terms
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Group, Hierarchy, Node, NodeType
 from trackcore.sequence import Motion, Sequence
-from trackcore.track import SlopeMode, Track
+from trackcore.track import SlopeMode, Track, is_number
 
 _DTYPES = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
 _NORMALIZED = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
@@ -90,7 +90,7 @@ class _Reader:
             value = extras.get(key)
             if value is None:
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+            if not is_number(value) or not low <= value <= high:
                 raise FormatError(f"animation {number}: extras.trackcore.{key} must be a number from {low:g} to "
                                   f"{high:g}, not {value!r}", self.path)
             timing[key] = float(value)
