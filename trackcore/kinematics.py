@@ -12,6 +12,7 @@ going from a child to its parent.
 """
 
 import functools
+import weakref
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -148,10 +149,7 @@ class _Pose:
                                                              h.axis_index[rotating].tolist(),
                                                              h.axis_sign[rotating].tolist())):
             self.turns[node] = (cos[k], -sin[k] if cardinal and sign < 0 else sin[k], axis if cardinal else -1)
-        self.free = set(np.flatnonzero(h.type == NodeType.FREE).tolist())
-        self.offsets = {}  # node -> [(axis, length)] of its constant local translation
-        for node, k in zip(*np.nonzero(h.rest[:, :3, 3])):
-            self.offsets.setdefault(int(node), []).append((int(k), float(h.rest[node, k, 3])))
+        self.free, self.offsets = _rest_parts(h)
         self.slides = {int(node): ([(int(k), float(h.axis[node, k])) for k in np.flatnonzero(h.axis[node])],
                                    values[:, h.dof_of_node[node]]) for node in np.flatnonzero(h.translational)}
 
@@ -185,6 +183,21 @@ class _Pose:
             along = sum(columns[k] * component for k, component in axis)
             out = out + along * (sign * amount)
         return out
+
+
+_REST_PARTS = weakref.WeakKeyDictionary()
+
+
+def _rest_parts(hierarchy):
+    """(the FREE nodes, node -> [(axis, length)] of its constant local translation) of ``hierarchy``, found
+    once per Hierarchy (it never changes; propagation asks on every call, each chunk of a long take)."""
+    if hierarchy not in _REST_PARTS:
+        rest = hierarchy.rest
+        offsets = {}
+        for node, k in zip(*np.nonzero(rest[:, :3, 3])):
+            offsets.setdefault(int(node), []).append((int(k), float(rest[node, k, 3])))
+        _REST_PARTS[hierarchy] = (frozenset(np.flatnonzero(hierarchy.type == NodeType.FREE).tolist()), offsets)
+    return _REST_PARTS[hierarchy]
 
 
 def _mix(columns, matrix):
