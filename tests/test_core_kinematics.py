@@ -10,6 +10,8 @@ from trackcore.errors import EditError, HierarchyError
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Hierarchy, Node, NodeType
 from trackcore.rotations import cross_matrices
 
+from kinematics_helpers import values_for, world_by_products
+
 
 @st.composite
 def figures(draw):
@@ -35,19 +37,7 @@ def figures(draw):
             nodes.append(Node(f"n{i}", NodeType.JOINT, parent, offset, axis=axis,
                               kind=TRANSLATIONAL if kind == "trans" else ROTATIONAL))
     figure = Hierarchy(nodes)
-    frames = draw(st.integers(1, 4))
-    values = np.array(draw(st.lists(st.floats(-3, 3), min_size=frames * len(figure.dofs),
-                                    max_size=frames * len(figure.dofs)))).reshape(frames, len(figure.dofs))
-    return figure, values
-
-
-def naive_world(figure, values):
-    """World matrices by multiplying 4x4 local matrices down the tree, one frame at a time."""
-    local = kinematics.local_matrices(figure, values)
-    world = np.empty_like(local)
-    for i, parent in enumerate(figure.parent):
-        world[:, i] = local[:, i] if parent < 0 else world[:, parent] @ local[:, i]
-    return world
+    return figure, draw(values_for(figure, draw(st.integers(1, 4))))
 
 
 def rodrigues(axis, angle):
@@ -60,7 +50,7 @@ def rodrigues(axis, angle):
 @settings(max_examples=120, deadline=None)
 def test_forward_equals_the_product_of_local_matrices(data):
     figure, values = data
-    assert np.allclose(kinematics.forward(figure, values), naive_world(figure, values), atol=1e-9)
+    assert np.allclose(kinematics.forward(figure, values), world_by_products(figure, values), atol=1e-9)
 
 
 @given(figures())

@@ -7,7 +7,9 @@ from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 from trackcore.hierarchy import ROTATIONAL, TRANSLATIONAL, Hierarchy, Node, NodeType
-from trackcore.kinematics import MotionRoot, forward_transforms, local_matrices, positions
+from trackcore.kinematics import MotionRoot, forward_transforms, positions
+
+from kinematics_helpers import values_for, world_by_products
 
 axes = st.sampled_from([(1.0, 0, 0), (0, -1.0, 0), (0, 0, 1.0), (0.6, 0.0, -0.8), (0.48, 0.6, 0.64)])
 lengths = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(tuple)
@@ -31,19 +33,7 @@ def figures(draw):
             nodes.append(Node(f"n{k}", NodeType.JOINT, parent, draw(lengths), draw(axes),
                               ROTATIONAL if kind == "rotation" else TRANSLATIONAL))
     h = Hierarchy(nodes)
-    frames = draw(st.integers(1, 3))
-    values = np.array(draw(st.lists(st.floats(-3, 3), min_size=frames * len(h.dofs),
-                                    max_size=frames * len(h.dofs)))).reshape(frames, len(h.dofs))
-    return h, values
-
-
-def world_by_products(h, values):
-    """World matrices (F, N, 4, 4) as parent world times local matrix, node by node."""
-    local = local_matrices(h, values)
-    world = np.empty_like(local)
-    for i in range(len(h)):
-        world[:, i] = local[:, i] if h.parent[i] < 0 else world[:, h.parent[i]] @ local[:, i]
-    return world
+    return h, draw(values_for(h, draw(st.integers(1, 3))))
 
 
 @settings(max_examples=80, deadline=None)
