@@ -16,11 +16,16 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED_BVH = ROOT.parent / "shared" / "data" / "bvh"
 
 
-def free_endpoint():
-    """A TCP endpoint on 127.0.0.1 whose port was free a moment ago."""
+def free_port():
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
-        return f"tcp://127.0.0.1:{probe.getsockname()[1]}"
+        return probe.getsockname()[1]
+
+
+def free_endpoint():
+    """A TCP endpoint on 127.0.0.1 whose port was free a moment ago."""
+    return f"tcp://127.0.0.1:{free_port()}"
 
 
 class Processes:

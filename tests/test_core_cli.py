@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bus_helpers import free_endpoint
 from trackcore import kinematics
 from trackcore.cli import build_parser, main
 from trackcore.formats import bvh, native
@@ -613,14 +614,7 @@ def test_every_verbs_json_names_paths_counts_and_units_alike(bvh_dir, tmp_path, 
 def test_the_daemons_json_lines_name_paths_and_units_alike(bvh_dir, tmp_path):
     """play and run (a short file, a short duration: they end by themselves) print JSON lines with the
     rules of every verb's JSON; bus endpoints nobody listens on."""
-    import socket
-
-    def free():
-        with socket.socket() as probe:
-            probe.bind(("127.0.0.1", 0))
-            return probe.getsockname()[1]
-
-    env = dict(os.environ, TRACK_BUS_PUB=f"tcp://127.0.0.1:{free()}", TRACK_BUS_SUB=f"tcp://127.0.0.1:{free()}")
+    env = dict(os.environ, TRACK_BUS_PUB=free_endpoint(), TRACK_BUS_SUB=free_endpoint())
     source = str(bvh_dir / "simple_2joint.bvh")
     for argv, paths in ((["play", source], {"input": source}),
                         (["run", "walking", "--duration", "0.2", "--record", "w.trk"], {"output": "w.trk"})):

@@ -6,19 +6,13 @@ endpoints point at ports nobody listens on, so nothing reaches another test's br
 """
 
 import os
-import socket
 import subprocess
 import sys
 
 import pytest
 
+from bus_helpers import free_endpoint, free_port
 from harness import Outcome, Snapshot, check
-
-
-def _free_port():
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -70,13 +64,12 @@ CASES = {
 
 
 def test_every_daemon_refuses_what_a_user_gets_wrong_at_once_in_one_line(files):
-    env = dict(os.environ, TRACK_BUS_PUB=f"tcp://127.0.0.1:{_free_port()}",
-               TRACK_BUS_SUB=f"tcp://127.0.0.1:{_free_port()}")
+    env = dict(os.environ, TRACK_BUS_PUB=free_endpoint(), TRACK_BUS_SUB=free_endpoint())
     env.pop("TRACK_BUS_CONFIG", None)
     before = Snapshot(files)
     started = {}
     for name, (argv, _) in CASES.items():
-        argv = [a.format(root=files, port=_free_port()) for a in argv]
+        argv = [a.format(root=files, port=free_port()) for a in argv]
         started[name] = (argv, subprocess.Popen([sys.executable, "-m", "trackcore.cli", *argv], cwd=files, env=env,
                                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
     failures = []
