@@ -49,6 +49,13 @@ def streamed(path, scale=1.0):
         return bvh._read_streaming(handle, str(path), scale)
 
 
+def same_error(path, expected):
+    """Reading ``path`` fails with the whole-text parser's error ``expected``: same message, same line."""
+    with pytest.raises(FormatError) as caught:
+        bvh.read(path)
+    assert (str(caught.value), caught.value.line) == (str(expected), expected.line)
+
+
 @pytest.mark.parametrize("name", SHARED)
 def test_every_shared_file_reads_as_its_whole_text_parses(bvh_dir, name):
     same_motion(bvh.read(bvh_dir / name, scale=0.5), whole_text(bvh_dir / name, scale=0.5))
@@ -103,9 +110,7 @@ def test_rows_the_streaming_path_does_not_take_are_read_whole(tmp_path, case):
     try:
         expected = whole_text(path)
     except FormatError as error:
-        with pytest.raises(FormatError) as caught:
-            bvh.read(path)
-        assert (str(caught.value), caught.value.line) == (str(error), error.line)
+        same_error(path, error)
     else:
         same_motion(bvh.read(path), expected)
 
@@ -126,9 +131,7 @@ def test_broken_rows_get_the_whole_text_parsers_error(tmp_path, case):
     path.write_bytes((HEAD + BROKEN[case]).encode())
     with pytest.raises(FormatError) as expected:
         whole_text(path)
-    with pytest.raises(FormatError) as caught:
-        bvh.read(path)
-    assert (str(caught.value), caught.value.line) == (str(expected.value), expected.value.line)
+    same_error(path, expected.value)
 
 
 numbers = st.floats(-1e5, 1e5, allow_nan=False).map(lambda x: round(x, 6)) | st.integers(-999, 999)
