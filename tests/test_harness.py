@@ -372,8 +372,11 @@ def test_demo_refuses_bad_places_and_numbers_in_one_line(tmp_path):
                  ["--duration", "inf"], ["--rate", "1e9"], ["--rate", "-1"]):
         outcome = run(["demo", *argv])
         check(outcome)
+        assert outcome.code == 2, outcome
     assert (tmp_path / "a-file").read_text() == "not a folder"
 
 
 def test_plugins_json_is_plain():
-    check(run(["plugins", "--json"]))
+    outcome = run(["plugins", "--json"])
+    check(outcome)
+    assert outcome.code == 0 and outcome.out.strip(), outcome
