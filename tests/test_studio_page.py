@@ -631,9 +631,10 @@ def test_playback_runs_from_the_clock_at_its_speed_and_loops_and_save_as_changes
     def after(clock, seconds):  # the page's clock past ``clock`` by ``seconds``
         studio.wait(f"performance.now() / 1000 > {clock + seconds}")
 
-    (t0, c0), _ = sample(), None
+    t0, c0 = sample()
     after(c0, 1.0)
-    (t1, c1), _ = sample(), page.select_option("#speed", "2")
+    t1, c1 = sample()
+    page.select_option("#speed", "2")
     t2, c2 = sample()
     after(c2, 0.7)
     t3, c3 = sample()
