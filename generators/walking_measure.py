@@ -74,9 +74,7 @@ def sagittal_angles(figure, values, side):
 def difference_from_model(figure, values, model_values):
     """Per joint (hip, knee, ankle), the RMS and the largest difference (degrees) of both legs'
     sagittal angles from those of the same walk with the model's curves as they are."""
-    out = {}
-    for k, joint in enumerate(JOINTS):
-        d = np.concatenate([sagittal_angles(figure, values, side)[:, k]
-                            - sagittal_angles(figure, model_values, side)[:, k] for side in ("r", "l")])
-        out[joint] = (float(np.sqrt(np.mean(d ** 2))), float(np.abs(d).max()))
-    return out
+    d = np.concatenate([sagittal_angles(figure, values, side) - sagittal_angles(figure, model_values, side)
+                        for side in ("r", "l")])
+    return {joint: (float(np.sqrt(np.mean(d[:, k] ** 2))), float(np.abs(d[:, k]).max()))
+            for k, joint in enumerate(JOINTS)}
