@@ -145,18 +145,23 @@ def check_output(output, inputs, in_place=False, keys=False):
 
 
 def write_motion(args, motion, output=None, keys=False, timing=True, **options):
-    """Write ``motion`` to the verb's output with its --precision, refusing what the format cannot hold.
+    """Write ``motion`` to the verb's output (``args.output`` unless ``output``) with its --precision:
+    :func:`write_checked`."""
+    write_checked(args.output if output is None else output, motion, getattr(args, "precision", None), keys,
+                  timing, **options)
+
+
+def write_checked(output, motion, precision=None, keys=False, timing=True, **options):
+    """Write ``motion`` to ``output`` with ``precision`` digits (None: exact), refusing what the format cannot hold.
 
     ``keys``: the result's keys are the point (compression), so a format that samples frames is refused;
     ``timing``: a start time the format cannot hold is refused (False: the verb documents that it starts
     such a file at 0 s). Scalar tracks or further takes the format does not hold are named in a warning.
     """
-    output = args.output if output is None else output
     fmt = formats.format_for(output)
     lost = formats.cannot_hold(fmt, motion.sequence if timing else None, keys)
     if lost:
         raise ParameterError(f"{output}: {lost}")
-    precision = getattr(args, "precision", None)
     if precision is not None:
         if not getattr(fmt, "text", False):
             raise ParameterError(f"{output}: --precision applies to text formats (.bvh, .csv); "

@@ -1,13 +1,12 @@
 """`track convert`: between .bvh, .trk, .csv, .glb/.gltf (and to .usd*), chosen by extension."""
 
-from argparse import Namespace
 from functools import partial
 from pathlib import Path
 
 from trackcore import formats
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
 from trackcore.commands._common import (add_json, add_output, check_output, check_sampling, positive, print_json,
-                                        read_motion, write_motion)
+                                        read_motion, write_checked)
 from trackcore.errors import ParameterError
 from trackcore.library import Column
 from trackcore.formats.budget import TRACK_BYTES
@@ -83,7 +82,7 @@ def convert_file(source, target, scale=1.0, up="y", rate=None, mesh=None, precis
             options["rate"] = rate
     if mesh:
         options["skin"] = bound_mesh(motion.hierarchy, mesh)
-    write_motion(Namespace(output=str(target), precision=precision), motion, **options)
+    write_checked(str(target), motion, precision, **options)
     sequence = motion.sequence
     return {"frames": int(sequence.frame_times().size), "rate_hz": sequence.rate, "keys": sequence.key_count()}
 

@@ -1,10 +1,9 @@
 """`track correct`: Coach-Trainee correction of a motion against half-space constraints."""
 
-from argparse import Namespace
 
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
 from trackcore.commands._common import (add_output, check_output, check_sampling, length_units, print_json,
-                                        write_motion)
+                                        write_checked)
 from trackcore.library import Column
 
 VERB = "correct"
@@ -105,7 +104,7 @@ def _correct(source, target, constraints, effectors, chains, precision, options)
     # a --rate whose frames would not fit is refused before the work, saying how big
     check_sampling(motion.sequence, options["rate"], TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes))
     correction = coach_trainee(motion.sequence, motion.hierarchy, constraints, effectors, chains, **options)
-    write_motion(Namespace(output=str(target), precision=precision), motion.replace(sequence=correction.sequence))
+    write_checked(str(target), motion.replace(sequence=correction.sequence), precision)
     figures = {"frames": int(correction.times.size), "units": length_units(motion.hierarchy),
                "lookahead_s": options["lookahead"], "effectors": correction.effectors, "chains": correction.chains,
                "constraints": [c.describe() for c in constraints], **correction.summary()}
