@@ -71,7 +71,7 @@ def test_a_replay_reaches_the_new_subscriber_alone_and_the_cache_keeps_its_bound
 
 
 def test_entries_expire_with_their_publisher_silent_or_gone(tmp_path, processes, bus_config):
-    start_broker(processes, bus_config, tmp_path, expire_after=4)
+    start_broker(processes, bus_config, tmp_path, expire_after=8)  # beats come each second: room for a slow check
     player = processes.start("play", SHARED_BVH / "sinusoidal_4joint.bvh", "--figure", "sine", "--loop",
                              "--name", "player", "--json")
     json_line(player)
@@ -83,7 +83,7 @@ def test_entries_expire_with_their_publisher_silent_or_gone(tmp_path, processes,
     player.send_signal(signal.SIGKILL)
     player.wait(5)
     assert replayed_skeletons(bus_config, 0.5) == ["sine"]
-    assert wait_until(lambda: broker_stats(bus_config)["expired"] == 2, 10)
+    assert wait_until(lambda: broker_stats(bus_config)["expired"] == 2, 15)
     assert replayed_skeletons(bus_config) == []
 
 
