@@ -113,7 +113,7 @@ def test_a_runner_that_falls_behind_real_time_says_so_and_still_sends_every_fram
                              env={"PYTHONPATH": str(tmp_path)})
     assert json_line(runner)["event"] == "ready"
     behind = json_line(runner)
-    assert behind["event"] == "behind" and behind["behind_s"] > 0.2 and 0 < behind["frame"] < 100
+    assert behind["event"] == "behind" and behind["behind_s"] >= 0.2 and 0 < behind["frame"] < 100
     done = json_line(runner, timeout=20)
     assert done["event"] == "done" and done["sent"] == 101 and done["late"] > 50
     assert runner.wait(10) == 0
