@@ -19,7 +19,7 @@ from trackcore import edit, formats
 from trackcore.cli import main
 from trackcore.errors import EditError, FormatError, TrackError
 from trackcore.euler import euler_filter
-from trackcore.nodes.studio import operations, scoped
+from trackcore.nodes.studio import operations, protocol, scoped
 from trackcore.nodes.studio.history import History
 from trackcore.nodes.studio.server import Page, Studio
 from trackcore.nodes.studio.session import Session, recover
@@ -177,6 +177,47 @@ def test_an_edit_on_some_tracks_equals_the_same_edit_on_the_whole_sequence(seque
     assert_same_keys(got, expected)
     if np.array_equal(got.times, sequence.times):  # the same instants: untouched tracks are shared, not copied
         assert all(got.channels[n] is sequence.channels[n] for n in sequence.names if n not in names)
+
+
+def _page_tracks(sent):
+    """A page's tracks from ``studio/`` arrays: name -> (times, values, slopes, modes)."""
+    return {name: tuple(np.frombuffer(arrays[k], dtype) for k, dtype in zip("tvsm", ("<f8", "<f8", "<f8", "i1")))
+            for name, arrays in sent.items()}
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sequences(), st.data())
+def test_an_update_sends_exactly_the_tracks_that_changed_and_they_rebuild_the_new_keys(sequence, data):
+    names = data.draw(st.lists(st.sampled_from(sequence.names), min_size=1, max_size=2, unique=True))
+    at = float(data.draw(st.sampled_from(list(sequence.times[sequence.channels[names[0]].index]))))
+    function, args = data.draw(st.sampled_from([
+        (edit.set_value, (0.5,)), (edit.set_slope, (-2.0,)), (edit.set_mode, ("linear",)),
+        (edit.remove_key, ()), (edit.insert_key, ()), (edit.move_key, (at + 0.01,))]))
+    try:
+        edited = scoped.on_tracks(sequence, names, function, at + (0.025 if function is edit.insert_key else 0.0),
+                                  *args)
+    except EditError:
+        return
+    rebuilt = Sequence.from_tracks({n: Track(*keys(edited, n)) for n in edited.names}, rate=edited.rate)
+    for new in (edited, rebuilt):  # the edit's own step (untouched Channels shared) and equal keys built anew
+        tracks, removed = protocol.changes(sequence, new, {}, {})
+        page = _page_tracks(protocol.tracks(sequence, sequence.names, {}))
+        for name, arrays in tracks.items():  # what the page does with an update: a patch replaces keys from "at"
+            got = _page_tracks({name: arrays})[name]
+            if "at" in arrays:
+                first = arrays["at"]
+                got = tuple(np.concatenate([old[:first], part, old[first + part.size:]])
+                            for old, part in zip(page[name], got))
+            page[name] = got
+        assert removed == []
+        assert sorted(tracks) == sorted(n for n in new.names
+                                        if any(not np.array_equal(x, y) for x, y in zip(keys(sequence, n), keys(new, n))))
+        for name in new.names:
+            assert all(np.array_equal(x, y) for x, y in zip(page[name], keys(new, name))), name
+    kept = Sequence.from_tracks({n: Track(*keys(sequence, n)) for n in sequence.names[1:]}, rate=sequence.rate)
+    originals = {sequence.names[1]: keys(sequence, sequence.names[1])[:2]}
+    tracks, removed = protocol.changes(sequence, kept, {}, originals)
+    assert removed == [sequence.names[0]] and list(tracks) == [sequence.names[1]] and "o" in tracks[sequence.names[1]]
 
 
 # -- history ------------------------------------------------------------------------------------------

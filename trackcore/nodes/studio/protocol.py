@@ -43,13 +43,27 @@ def tracks(sequence, names, originals):
     return {name: track(sequence, name, originals) for name in names}
 
 
-def changes(old, new, names, old_originals, new_originals):
-    """The tracks ``names`` of ``new`` for a page that has ``old``: patches where few keys changed."""
-    return {name: _patch(old, new, name) if name in old.channels and old_originals.get(name) is new_originals.get(name)
-            else track(new, name, new_originals) for name in names}
+def changes(old, new, old_originals, new_originals):
+    """What a page that has ``old`` needs for ``new``: ``(tracks, removed)``.
+
+    ``tracks`` maps each track of ``new`` that differs from ``old`` (or whose originals do) to its
+    arrays, a patch where few keys changed; ``removed`` names the tracks of ``old`` gone from ``new``.
+    Each track's keys are compared once.
+    """
+    same_base = old.times is new.times or np.array_equal(old.times, new.times)
+    out = {}
+    for name in new.channels:
+        if name not in old.channels or old_originals.get(name) is not new_originals.get(name):
+            out[name] = track(new, name, new_originals)
+        elif not (same_base and old.channels[name] is new.channels[name]):  # a shared Channel is the same track
+            sent = _difference(old, new, name)
+            if sent is not None:
+                out[name] = sent
+    return out, [name for name in old.channels if name not in new.channels]
 
 
-def _patch(old, new, name):
+def _difference(old, new, name):
+    """The track ``name`` as a patch of the keys that differ, the whole track, or None when none differs."""
     a, b = old.channels[name], new.channels[name]
     if a.index.size != b.index.size:
         return track(new, name, {})
@@ -57,30 +71,14 @@ def _patch(old, new, name):
     differs = ((old.times[a.index] != times) | (a.values != b.values) | (a.slopes != b.slopes)
                | (a.modes != b.modes))
     changed = np.flatnonzero(differs)
+    if changed.size == 0:
+        return None
     first, last = int(changed[0]), int(changed[-1]) + 1
     if 2 * (last - first) > b.index.size:
         return track(new, name, {})
     part = slice(first, last)
     return {"at": first, "t": _bin(times[part], "f8"), "v": _bin(b.values[part], "f8"),
             "s": _bin(b.slopes[part], "f8"), "m": _bin(b.modes[part], "i1")}
-
-
-def _same(old, new, name, same_base):
-    a, b = old.channels[name], new.channels[name]
-    if a is b and same_base:  # Channels never change: one shared by both steps is the same track
-        return True
-    return (a.index.size == b.index.size and np.array_equal(a.values, b.values)
-            and np.array_equal(a.slopes, b.slopes) and np.array_equal(a.modes, b.modes)
-            and np.array_equal(old.times[a.index], new.times[b.index]))
-
-
-def changed(old, new, old_originals, new_originals):
-    """Names of the tracks of ``new`` that differ from ``old`` (or whose originals do), and those gone."""
-    same_base = old.times is new.times or np.array_equal(old.times, new.times)
-    out = [name for name in new.channels
-           if name not in old.channels or not _same(old, new, name, same_base)
-           or (old_originals.get(name) is not new_originals.get(name))]
-    return out, [name for name in old.channels if name not in new.channels]
 
 
 def request(text):

@@ -81,10 +81,9 @@ class Studio:
     def _updated(self, before, page, reply, ms, label):
         history = self.session.history
         after = history.current
-        names, removed = protocol.changed(before.sequence, after.sequence, before.originals, after.originals)
-        fields = {**self.state(),
-                  "tracks": protocol.changes(before.sequence, after.sequence, names, before.originals, after.originals),
-                  "removed": removed, "order": after.sequence.names, "label": label, "ms": ms}
+        tracks, removed = protocol.changes(before.sequence, after.sequence, before.originals, after.originals)
+        fields = {**self.state(), "tracks": tracks, "removed": removed, "order": after.sequence.names,
+                  "label": label, "ms": ms}
         for other in self.pages:
             other.send("update", {**fields, "reply": reply if other is page else None})
         if self.live is not None:
