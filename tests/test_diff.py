@@ -11,6 +11,8 @@ from trackcore import formats
 from trackcore.cli import main
 from trackcore.diff import angle_difference, diff
 from trackcore.edit import all_keys, assemble
+from trackcore.errors import EditError
+from trackcore.same_figure import renamed
 from trackcore.sequence import Motion
 
 
@@ -59,6 +61,8 @@ def test_the_exit_status_follows_the_tolerance(bvh_dir, tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["same"] is False and report["max_distance"] == pytest.approx(3.0)
     assert report["frames"] == walk.sequence.times.size
+    assert set(report) == {"input", "frames", "start_s", "end_s", "max_distance", "mean_distance", "joints",
+                           "dofs", "tolerance", "same", "units"}  # the fields docs/cli.md lists, no others
     assert main(["diff", source, str(raised), "--tolerance", "3.01"]) == 0
     height = report["tolerance"] / 1e-8  # the default is 1e-6 % of the height
     assert main(["diff", source, str(raised), "--tolerance", f"{300.0 / height * 1.01}%"]) == 0
@@ -75,3 +79,11 @@ def test_different_figures_and_bad_tolerances_are_one_line_errors(bvh_dir, capsy
                  "--top", "-1"]) == 2
     error = capsys.readouterr().err
     assert error.startswith("track: error:") and "--top" in error and error.count("\n") == 1
+
+
+def test_the_library_refuses_motions_of_different_figures_naming_the_first_difference(bvh_dir):
+    walk = formats.read(bvh_dir / "walk01_zxy.bvh")
+    other = renamed(walk, {"LeftHand": "Hand"})  # every other joint still matches by name
+    with pytest.raises(EditError, match="diff: not the same figure: .*'LeftHand'.*'Hand'"):
+        diff(walk, other)
+    assert diff(walk, renamed(other, {"Hand": "LeftHand"})).max_distance == 0.0

@@ -39,8 +39,7 @@ def run(args):
     result = diff(first, second, args.rate)
     same = result.max_distance <= tolerance
     if args.json:
-        figures = {k: v for k, v in result.as_dict().items() if not k.startswith("only_in_")}  # one figure
-        print_json({"input": [args.first, args.second], **figures, "tolerance": tolerance, "same": same,
+        print_json({"input": [args.first, args.second], **result.as_dict(), "tolerance": tolerance, "same": same,
                     "units": length_units(first.hierarchy, "rad")})
         return 0 if same else 1
     print(f"{result.frames} frames, {result.start:g}..{result.end:g} s: joint distance max "
