@@ -98,6 +98,17 @@ def test_a_squeeze_makes_the_motion_faster():
     assert out.times[-1] == 4.0
 
 
+def test_a_squeeze_leaves_tracks_without_keys_inside_the_range_as_they_were():
+    sequence = Sequence.from_tracks({"x": Track([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 2.0, 3.0, 4.0]),
+                                     "y": Track([0.0, 4.0], [1.0, 2.0], [0.5, -0.5]),
+                                     "z": Track([0.0, 2.0, 4.0], [1.0, 2.0, 1.0])})
+    out = edit.squeeze_stretch(sequence, 2.0, 1.0, 0.0, 4.0)
+    assert list(out.track("x").times) == [0.0, 0.5, 1.0, 2.5, 4.0] and list(out.track("z").times) == [0.0, 1.0, 4.0]
+    y = out.channels["y"]  # keys only at the limits: nothing of it moves, its arrays are shared, not copied
+    assert y.values is sequence.channels["y"].values and y.slopes is sequence.channels["y"].slopes
+    assert list(out.track("y").times) == [0.0, 4.0] and list(out.track("y").slopes) == [0.5, -0.5]
+
+
 def test_single_moves_one_key_between_its_neighbours():
     sequence = Sequence.from_tracks({"x": Track([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]),
                                      "y": Track([0.0, 1.0, 3.0], [1.0, 2.0, 3.0])})

@@ -308,14 +308,14 @@ def squeeze_stretch(sequence, at, to, left=None, right=None, dofs=None):
     tracks = Edited(sequence)
     for name in _chosen(sequence, dofs):
         times = sequence.times[sequence.channels[name].index]
-        if not ((times > left) & (times < right)).any():
+        inside = (times > left) & (times < right)
+        if not inside.any():  # nothing moves: the track stays the sequence's own
             continue
         keys = tracks[name]
-        inside = (keys.times > left) & (keys.times < right)
-        ratio = np.where(keys.times < at, before, after)
-        ratio[keys.times == at] = np.sqrt(before * after)
+        ratio = np.where(times < at, before, after)
+        ratio[times == at] = np.sqrt(before * after)
         keys.slopes = np.where(inside, keys.slopes * ratio, keys.slopes)
-        keys.times = np.where(inside, remap(keys.times), keys.times)
+        keys.times = np.where(inside, remap(times), times)
     return assemble(sequence, _snap(sequence, tracks))
 
 
