@@ -109,6 +109,28 @@ def test_a_squeeze_leaves_tracks_without_keys_inside_the_range_as_they_were():
     assert list(out.track("y").times) == [0.0, 4.0] and list(out.track("y").slopes) == [0.5, -0.5]
 
 
+def test_a_track_named_twice_is_edited_once():
+    sequence = Sequence.from_tracks({"x": Track([0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 0.0, 1.0]),
+                                     "y": Track([0.0, 3.0], [0.0, 1.0])})
+    for retime in (lambda dofs: edit.shift_keys(sequence, 1.0, 1.5, "before", dofs),
+                   lambda dofs: edit.squeeze_stretch(sequence, 1.0, 1.5, dofs=dofs),
+                   lambda dofs: edit.move_key(sequence, 1.0, 1.5, dofs)):
+        assert list(retime(["x", "x"]).track("x").times) == list(retime(["x"]).track("x").times)
+    assert list(edit.insert_key(sequence, 1.5, ["y", "y"]).track("y").times) == [0.0, 1.5, 3.0]
+
+
+def test_retime_with_a_dof_given_twice_moves_its_keys_once(bvh_dir, tmp_path):
+    source, name = bvh_dir / "walk01_zxy.bvh", "Hips.Xrotation"
+    at, following = map(float, formats.read(source).sequence.times[[12, 13]])
+    to = at + 0.5 * (following - at)  # once moves it halfway to the next frame, twice would pass that frame
+    outputs = {}
+    for given in ([name], [name, name]):
+        outputs[len(given)] = tmp_path / f"out{len(given)}.trk"
+        assert main(["retime", str(source), str(outputs[len(given)]), "--mode", "shift", "--at", repr(at),
+                     "--to", repr(to), "--dofs", ",".join(given)]) == 0
+    assert outputs[1].read_bytes() == outputs[2].read_bytes()
+
+
 def test_single_moves_one_key_between_its_neighbours():
     sequence = Sequence.from_tracks({"x": Track([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]),
                                      "y": Track([0.0, 1.0, 3.0], [1.0, 2.0, 3.0])})

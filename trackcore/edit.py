@@ -123,7 +123,8 @@ def all_keys(sequence):
 
 
 def _chosen(sequence, dofs):
-    names = sequence.names if dofs is None else [dofs] if isinstance(dofs, str) else list(dofs)
+    """The tracks named by ``dofs`` (all when None), each once however often it is named."""
+    names = sequence.names if dofs is None else [dofs] if isinstance(dofs, str) else list(dict.fromkeys(dofs))
     unknown = [n for n in names if n not in sequence.channels]
     if unknown:
         raise EditError(f"no track named {', '.join(map(repr, unknown))}")
