@@ -218,19 +218,43 @@ def test_bad_figure_names_are_dropped_counted_and_never_become_paths(tmp_path, b
     assert stopped_takes(processes, late)[2]["dropped"] == {}
 
 
+def journaled(folder, figure):
+    """Frames in the journal of ``figure`` the recorder is writing into ``folder`` now (0 before it has one)."""
+    from trackcore.nodes import journal
+
+    found = list(folder.glob(f"{figure}-*.journal"))
+    return len(journal.read(found[0]).frames) if found else 0
+
+
 def test_kill_9_mid_take_then_recover_loses_at_most_the_last_second(tmp_path, broker, processes, bus_config):
+    """Killed once the witness saw two seconds of frames and the journal holds all but at most the last
+    second of them (waits on both, however slow the machine); recover then gives every frame written
+    before the kill and none sent after the recorder died."""
     source = SHARED_BVH / "cmu_01_01.bvh"
     rate = 120
-    recorder = processes.start("record", "--out", tmp_path, "--json")
-    json_line(recorder)
+    recorder = recording(processes, tmp_path)
+    probe = Raw(bus_config.pub)  # the recorder's subscription is open before the player's first frame
+    until_heard(bus_config, recorder, lambda: probe.send("skeleton/probe", synthetic_skeleton("probe", 2)))
+    probe.close()
+    seen = []  # (n, stamp) of each frame, as the witness hears them
     with Subscriber(["frame/cmu"], bus_config) as witness:
+        def hear():
+            seen.extend((m["n"], m["stamp"]) for m in witness.messages(0.05) if m.kind == "frame")
+            return seen
+
+        def two_seconds_journaled():
+            return len(hear()) > 2 * rate and journaled(tmp_path, "cmu") >= len(seen) - rate
+
         player = processes.start("play", source, "--figure", "cmu", "--wait", "10", "--json")
-        assert json_line(player)["subscriber"] is True
-        seen = [m["n"] for m in witness.messages(3.0) if m.kind == "frame"]
+        assert json_line(player, timeout=30)["subscriber"] is True
+        assert wait_until(two_seconds_journaled, 60, step=0)
+        before_kill, written = len(seen), journaled(tmp_path, "cmu")
         recorder.send_signal(signal.SIGKILL)
         recorder.wait(5)
-        seen += [m["n"] for m in witness.messages(0.05) if m.kind == "frame"]
+        died = time.time_ns()  # every frame the recorder took in was sent before this
+        assert wait_until(lambda: hear()[-1][1] > died, 20, step=0)  # the witness heard every one of them
     processes.stop(player)
+    sent_alive = sum(stamp <= died for _, stamp in seen)
     (journal,) = tmp_path.glob("cmu-*.journal")
     out = tmp_path / "recovered.trk"
     recover = processes.start("recover", journal, out, "--json")
@@ -239,8 +263,8 @@ def test_kill_9_mid_take_then_recover_loses_at_most_the_last_second(tmp_path, br
     recovered = formats.read(out)
     times, values = formats.read(source).sequence.frames()
     count = summary["frames"]
-    assert seen == list(range(len(seen))) and len(seen) > 2 * rate
-    assert len(seen) - rate <= count <= len(seen)
+    assert [n for n, _ in seen] == list(range(len(seen))) and before_kill > 2 * rate
+    assert max(written, before_kill - rate) <= count <= sent_alive  # kill -9 lost nothing written
     assert recovered.sequence.meta["lost_frames"] == 0
     assert np.array_equal(recovered.sequence.times, times[:count])
     assert np.array_equal(recovered.sequence.sample(times[:count]), values[:count])
