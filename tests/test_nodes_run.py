@@ -4,7 +4,7 @@ import signal
 
 import numpy as np
 
-from bus_helpers import json_line, wait_until
+from bus_helpers import json_line, receive_until, wait_until
 from trackcore import formats
 from trackcore.bus import Publisher, Subscriber, messages
 
@@ -65,8 +65,9 @@ def test_runner_obeys_control_and_input_and_records_what_it_published(tmp_path, 
                  "buttons": 0, "pressed": [], "released": []}
         control.send("input/spaceball", event)
         assert settles((3.5, 2.0))
-        beats = [m for m in subscriber.messages(1.5) if m.kind == "heartbeat"]
-        assert beats and beats[-1]["stats"]["refused"] == 2
+        heard = []  # the next heartbeat, however long a loaded machine takes to send it (one a second)
+        assert receive_until(subscriber, heard, lambda m: m.kind == "heartbeat", 20)
+        assert [m for m in heard if m.kind == "heartbeat"][0]["stats"]["refused"] == 2
     assert processes.stop(runner, signal.SIGINT) == 0
     done = json_line(runner)
     assert done["event"] == "done" and done["refused"] == 2
@@ -108,14 +109,17 @@ class Slow(Generator):
 
 
 def test_a_runner_that_falls_behind_real_time_says_so_and_still_sends_every_frame(tmp_path, broker, processes):
+    """Each line is awaited as it comes (a loaded machine starts the process slowly), and stderr is read to
+    its end before its warning is looked for (the thread reading it may lag behind the process's exit)."""
     (tmp_path / "slow_gen.py").write_text(SLOW)
     runner = processes.start("run", "slow_gen:Slow", "--rate", "100", "--duration", "1", "--json",
                              env={"PYTHONPATH": str(tmp_path)})
-    assert json_line(runner)["event"] == "ready"
-    behind = json_line(runner)
+    assert json_line(runner, timeout=60)["event"] == "ready"
+    behind = json_line(runner, timeout=30)
     assert behind["event"] == "behind" and behind["behind_s"] >= 0.2 and 0 < behind["frame"] < 100
-    done = json_line(runner, timeout=20)
+    done = json_line(runner, timeout=60)
     assert done["event"] == "done" and done["sent"] == 101 and done["late"] > 50
-    assert runner.wait(10) == 0
+    assert runner.wait(30) == 0
+    assert wait_until(lambda: runner.stderr.closed, 30)  # all of stderr has been read
     warnings = [line for line in runner.errors if line.startswith("track: warning: ")]
     assert warnings[0].startswith("track: warning: run slow is ") and "behind real time" in warnings[0]
