@@ -7,6 +7,8 @@ import numpy as np
 from bus_helpers import json_line, receive_until, wait_until
 from trackcore import formats
 from trackcore.bus import Publisher, Subscriber, messages
+from trackcore.generator import Generator
+from trackcore.params import Schema
 
 GENERATOR = '''
 from trackcore.generator import Generator
@@ -123,3 +125,43 @@ def test_a_runner_that_falls_behind_real_time_says_so_and_still_sends_every_fram
     assert wait_until(lambda: runner.stderr.closed, 30)  # all of stderr has been read
     warnings = [line for line in runner.errors if line.startswith("track: warning: ")]
     assert warnings[0].startswith("track: warning: run slow is ") and "behind real time" in warnings[0]
+
+
+class Reaching(Generator):
+    """Reaches for a target that moves along x with time; counts how often its ``targets`` is looked up."""
+
+    name = "reaching"
+    params = Schema()
+    dofs = ["pelvis.tx"]
+    lookups = 0
+
+    def start(self):
+        self.goal = np.eye(4)
+
+    def step(self, t, dt, inputs):
+        self.goal = np.eye(4)
+        self.goal[0, 3] = t
+        return [t]
+
+    @property
+    def targets(self):
+        type(self).lookups += 1
+        return lambda: {"target": self.goal}
+
+
+def test_the_runner_publishes_each_frames_targets_and_asks_the_generator_for_them_once(broker, bus_config):
+    from trackcore.figure import humanoid
+    from trackcore.nodes.runner import Runner
+
+    generator = Reaching(humanoid())
+    with Publisher("reaching", bus_config) as publisher, Subscriber(["control/reaching"], bus_config) as control, \
+            Subscriber(["frame/reaching"], bus_config) as witness:
+        runner = Runner(generator, publisher, control, "reaching", "reaching", rate=100.0)
+        assert publisher.wait_for_subscriber("frame/reaching", 10)
+        sent = runner.run(lambda: False, duration=0.1)
+        frames = []
+        assert receive_until(witness, frames, lambda m: m.kind == "frame" and m["n"] == sent - 1, 20)
+    targets = {m["n"]: np.frombuffer(m["targets"]["target"], "<f8").reshape(4, 4) for m in frames if m.kind == "frame"}
+    assert sent == 11 and sorted(targets) == list(range(sent))
+    assert all(matrix[0, 3] == n / 100.0 for n, matrix in targets.items())  # each frame's own target
+    assert Reaching.lookups == 1

@@ -94,6 +94,7 @@ class Runner:
         self.on_behind = on_behind or (lambda seconds, n: None)
         self._behind = False
         self.kept = [] if keep else None
+        self._targets = getattr(generator, "targets", None)  # optional in the protocol: asked once, not per frame
         hierarchy = generator.hierarchy
         self._dofs = list(generator.dofs)
         self.columns = hierarchy.dof_index(self._dofs)
@@ -158,9 +159,9 @@ class Runner:
         if velocities is not None:
             rates = np.zeros_like(pose)
             rates[self.columns] = velocities
-        targets = getattr(self.generator, "targets", None)
+        targets = self._targets() if self._targets else None
         self.publisher.send(f"frame/{self.figure}", messages.frame(self.figure, self.skeleton["layout"], n, t, pose,
-                                                                   rates, targets=targets() if targets else None))
+                                                                   rates, targets=targets))
         self.pose = pose  # a DOF the generator no longer drives holds its last value
         self.publisher.beat("running", frame=n, refused=self.refused, late=self.late)
         if self.kept is not None:
