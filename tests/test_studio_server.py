@@ -160,3 +160,65 @@ def test_user_errors_are_one_line(tmp_path, capsys):
     help_text = capsys.readouterr().out
     assert exited.value.code == 0
     assert "example: track studio" in help_text and "--bus" in help_text and "--no-browser" in help_text
+
+
+async def _next(ws, wanted, timeout=30):
+    """The first message from the studio for which ``wanted(topic, fields)`` holds (the others pass by)."""
+    async def read():
+        while True:
+            topic, fields = decode((await ws.receive(timeout=timeout)).data)
+            if wanted(topic, fields):
+                return fields
+    return await asyncio.wait_for(read(), timeout)
+
+
+async def _record_walking(url, frames):
+    """Record ``frames`` frames or more of the figure ``walking`` at 0 s and save: the replies to start and save."""
+    async with aiohttp.ClientSession() as client:
+        async with client.ws_connect(url + "ws", max_msg_size=0) as ws:
+            await _next(ws, lambda topic, _: topic == "studio/session")
+            await _next(ws, lambda topic, _: topic == "skeleton/walking")  # the studio sees the figure on the bus
+            await ws.send_str(json.dumps({"id": 1, "op": "record", "action": "start", "figure": "walking", "at": 0.0}))
+            started = await _next(ws, lambda topic, f: f.get("reply") == 1)
+            await _next(ws, lambda topic, f: topic == "studio/live" and (f["recording"] or {}).get("frames", 0) >= frames)
+            await ws.send_str(json.dumps({"id": 2, "op": "record", "action": "stop"}))
+            stopped = await _next(ws, lambda topic, f: f.get("reply") == 2)
+            await ws.send_str(json.dumps({"id": 3, "op": "save"}))
+            return started, stopped, await _next(ws, lambda topic, f: f.get("reply") == 3)
+
+
+def test_record_with_a_joint_map_keys_a_generators_frames_onto_a_figure_of_other_names(tmp_path, broker, processes,
+                                                                                        humanoid, capsys):
+    """`track studio FILE --bus --map FILE` on a figure whose every joint is named otherwise than the humanoid
+    `track run walking` drives: Record keys each published frame, exactly, on the renamed DOFs."""
+    from trackcore.same_figure import renamed
+    from trackcore.sequence import Motion, Sequence
+
+    names = {joint: f"b_{joint}" for joint in humanoid.joint_names}  # bus name -> the open figure's name
+    (tmp_path / "names.toml").write_text("[joints]\n" + "".join(f'{a} = "{b}"\n' for a, b in names.items()))
+    pose = Sequence.from_frames([0.0, 1.0], ["pelvis.ty"], [[0.9], [0.9]], rate=1.0)
+    opened = write(tmp_path / "other.trk", renamed(Motion(humanoid, pose), names))
+    for args, said in ((["--map", tmp_path / "names.toml"], "--map goes with --bus"),
+                       (["--bus", "--map", tmp_path / "missing.toml"], "missing.toml: No such file")):
+        assert main(["studio", str(opened), *map(str, args), "--no-browser"]) == 2  # refused before serving
+        error = capsys.readouterr().err
+        assert error.startswith("track: error:") and said in error and error.count("\n") == 1, error
+    studio = processes.start("studio", opened, "--bus", "--map", tmp_path / "names.toml", "--port", "0",
+                             "--no-browser", "--json")
+    url = json_line(studio, timeout=30)["url"]
+    runner = processes.start("run", "walking", "--rate", "50", "--record", tmp_path / "published.trk", "--json")
+    assert json_line(runner, timeout=30)["event"] == "ready"
+    started, stopped, saved = asyncio.run(_record_walking(url, 40))
+    assert started == {"reply": 1, "recording": "walking", "dofs": len(humanoid.dofs), "left_out": []}
+    assert stopped["label"].startswith("record walking ") and saved["path"] == str(opened)
+    assert processes.stop(runner, signal.SIGINT) == 0  # the runner writes what it published
+    while json_line(runner, timeout=30)["event"] != "done":  # (a loaded machine may have had it say it was behind)
+        pass
+    published, taken = formats.read(tmp_path / "published.trk").sequence, formats.read(opened)
+    assert taken.hierarchy.dofs == renamed(Motion(humanoid, pose), names).hierarchy.dofs
+    assert sorted(taken.sequence.names) == sorted(f"b_{dof}" for dof in humanoid.dofs)
+    frames = published.sample(published.times)
+    keyed = np.array([taken.sequence.channels[f"b_{dof}"].values for dof in published.names]).T
+    first = int(np.flatnonzero(np.all(frames == keyed[0], axis=1))[0])  # where the take began
+    assert len(keyed) >= 40
+    np.testing.assert_array_equal(keyed, frames[first:first + len(keyed)])  # every frame, on the renamed DOFs

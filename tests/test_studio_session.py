@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from studio_helpers import assert_same_keys, keys, short_motion, sparse_motion, write
 from trackcore import edit, formats
 from trackcore.cli import main
-from trackcore.errors import EditError, FormatError, TrackError
+from trackcore.errors import EditError, FormatError, ParameterError, TrackError
 from trackcore.euler import euler_filter
 from trackcore.nodes.studio import operations, protocol, scoped
 from trackcore.nodes.studio.history import History
@@ -321,6 +321,25 @@ def test_record_keys_the_dofs_both_figures_have_and_names_both_figures_when_none
 
 
 # -- requests the page should not have sent -----------------------------------------------------------
+
+def test_a_joint_map_renames_a_bus_figures_dofs_and_names_what_it_cannot_rename(humanoid):
+    from trackcore.bus import messages
+    from trackcore.nodes.studio.live import recordable, renamed_dofs
+    from trackcore.nodes.studio.operations import OperationError
+
+    skeleton = messages.skeleton("walking", humanoid, 50.0)
+    assert renamed_dofs("walking", skeleton, None) == list(humanoid.dofs)
+    dofs = renamed_dofs("walking", skeleton, {"l_knee": "LeftKnee", "pelvis": "Hips"})
+    assert dofs == [d.replace("l_knee.", "LeftKnee.").replace("pelvis.", "Hips.") for d in humanoid.dofs]
+    assert recordable("walking", dofs, "studio", ["LeftKnee.flexion", "Hips.ty"], mapped=True)[0] == [
+        "Hips.ty", "LeftKnee.flexion"]
+    with pytest.raises(ParameterError, match="joint map: 'walking' has no joint 'LeftKnee'"):
+        renamed_dofs("walking", skeleton, {"LeftKnee": "l_knee"})
+    with pytest.raises(ParameterError, match="'walking' would have two DOFs named 'r_knee.flexion'"):
+        renamed_dofs("walking", skeleton, {"l_knee": "r_knee"})
+    with pytest.raises(OperationError, match="rename its joints with `track studio --map FILE`"):
+        recordable("walking", humanoid.dofs, "studio", ["Hips.ty"])
+
 
 def run_requests(session, texts):
     """Feed raw request texts to a studio; return the studio and the frames sent back, decoded."""

@@ -82,13 +82,15 @@ def read_joint_map(path):
     return dict(table)
 
 
-def renamed(motion, mapping):
-    """``motion`` with its joints renamed by ``mapping`` (and their nodes ``<joint>.*``, DOFs, tracks)."""
-    h = motion.hierarchy
-    unknown = sorted(set(mapping) - set(h.joint_names))
+def check_joints(mapping, joints, figure):
+    """A ParameterError naming the joints ``mapping`` renames that figure ``figure`` (its ``joints``) has not."""
+    unknown = sorted(set(mapping) - set(joints))
     if unknown:
-        raise ParameterError(f"joint map: {h.name!r} has no joint {', '.join(map(repr, unknown))}")
+        raise ParameterError(f"joint map: {figure!r} has no joint {', '.join(map(repr, unknown))}")
 
+
+def renamer(mapping):
+    """The function renaming a joint, or a node or DOF ``<joint>.<name>`` of it, by ``mapping``."""
     longest_first = sorted(mapping.items(), key=lambda item: -len(item[0]))
 
     def new_name(name):
@@ -99,6 +101,14 @@ def renamed(motion, mapping):
                 return new + name[len(old):]
         return name
 
+    return new_name
+
+
+def renamed(motion, mapping):
+    """``motion`` with its joints renamed by ``mapping`` (and their nodes ``<joint>.*``, DOFs, tracks)."""
+    h = motion.hierarchy
+    check_joints(mapping, h.joint_names, h.name)
+    new_name = renamer(mapping)
     nodes = [n.replace(name=new_name(n.name), parent=None if n.parent is None else new_name(n.parent))
              for n in h.nodes]
     groups = [g.replace(name=new_name(g.name)) for g in h.groups]

@@ -25,6 +25,10 @@ def add_arguments(parser):
     parser.add_argument("--trackball-daemon", metavar="NODE", type=node,
                         help="with --bus: send Ctrl-drags in the 3D view to this device daemon instead of "
                              "publishing input/trackball")
+    parser.add_argument("--map", metavar="FILE",
+                        help='with --bus: a TOML or JSON file whose [joints] table renames a recorded figure\'s '
+                             'joints to the open figure\'s: name_on_the_bus = "name_in_the_open_figure" (Record '
+                             'and Key pose then take the DOFs it renames onto)')
     parser.add_argument("--json", action="store_true",
                         help='print {"event": "ready", "url": ..., "input": FILE} when serving and {"event": "stopped", '
                              '"input": the open file, "output": where unsaved changes were kept, ...} at the end')
@@ -39,9 +43,12 @@ def run(args):
     from trackcore.nodes.studio.server import serve
     from trackcore.nodes.studio.session import Session, recover
     from trackcore.nodes.viewer.web import run_until_signalled
+    from trackcore.same_figure import read_joint_map
 
-    if args.trackball_daemon and not args.bus:
-        raise ParameterError("--trackball-daemon goes with --bus")
+    for option, given in (("--trackball-daemon", args.trackball_daemon), ("--map", args.map)):
+        if given and not args.bus:
+            raise ParameterError(f"{option} goes with --bus")
+    joint_map = read_joint_map(args.map) if args.map else None
     session = Session.open(args.file) if args.file else Session.empty(humanoid())
     live = None
     if args.bus:
@@ -51,7 +58,7 @@ def run(args):
         config = bus_config.load(args.pub, args.sub)
 
         def on_the_bus(studio, port):
-            return Live(studio, config, f"studio-{port}", daemon=args.trackball_daemon)
+            return Live(studio, config, f"studio-{port}", daemon=args.trackball_daemon, joint_map=joint_map)
 
         live = on_the_bus
 

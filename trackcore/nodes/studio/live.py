@@ -7,7 +7,9 @@
   newest frame only) and are drawn beside the edited figure.
 - Record: every frame of a figure (a deep queue, nothing conflated) from Start to Stop
   becomes keys (values and velocities) of the open sequence at the play head; Key pose keys
-  its newest frame there.
+  its newest frame there. A joint map (``track studio --map FILE``, the verbs' ``[joints]``
+  table ``name_on_the_bus = "name_in_the_open_figure"``) renames the bus figure's joints, with
+  their DOFs ``<joint>.<dof>``, before its DOFs are matched with the open figure's.
 - Controls: ``control/<node>`` messages to running generators, checked against the
   generator's own parameter schema first (the walking sliders, the IK chain and target).
 - Ctrl-drags in the 3D view become trackball input, as in the viewer.
@@ -16,6 +18,7 @@
 import asyncio
 import threading
 import time
+from collections import Counter
 
 import numpy as np
 
@@ -27,6 +30,7 @@ from trackcore.nodes.studio import operations, scoped
 from trackcore.nodes.studio.operations import OperationError, number
 from trackcore.nodes.viewer import pointer
 from trackcore.nodes.viewer.feed import Feed
+from trackcore.same_figure import check_joints, renamer
 from trackcore.sequence import Sequence, dof_values
 
 STATUS_PERIOD = 0.5
@@ -74,9 +78,11 @@ class Take:
     def seconds(self):
         return self.frames[-1][0] - self.frames[0][0] if self.frames else 0.0
 
-    def sequence(self, names):
-        """The take as a Sequence from 0 of the DOFs ``names`` (those of the skeleton), keyed at every frame."""
-        columns = [self.skeleton["dofs"].index(n) for n in names]
+    def sequence(self, names, dofs):
+        """The take as a Sequence from 0 of the DOFs ``names``, keyed at every frame; ``dofs`` names the
+        frames' columns (the skeleton's DOFs as the open figure calls them)."""
+        column = {name: k for k, name in enumerate(dofs)}
+        columns = [column[n] for n in names]
         times = np.array([t for t, _, _ in self.frames]) - self.frames[0][0]
         values = np.array([v[columns] for _, v, _ in self.frames])
         known = all(r is not None for _, _, r in self.frames)
@@ -90,11 +96,12 @@ class Take:
 class Live:
     """The bus side of one studio: a publisher, the feed of live figures, takes and controls."""
 
-    def __init__(self, studio, config, node, daemon=None):
+    def __init__(self, studio, config, node, daemon=None, joint_map=None):
         self.studio = studio
         self.config = config
         self.node = node
         self.daemon = daemon
+        self.joint_map = dict(joint_map or {})
         self.publisher = Publisher(node, config, linger=0.5)
         self.feed = Feed(config, self._deliver)
         self.latest = {}
@@ -174,8 +181,12 @@ class Live:
             raise OperationError(f"no figure named {repr(figure)[:60]} on the bus")
         return figure
 
-    def _names(self, figure, dofs):
-        return recordable(figure, dofs, self.studio.figure, self.studio.session.hierarchy.dofs)[0]
+    def _dofs(self, figure, skeleton):
+        return renamed_dofs(figure, skeleton, self.joint_map)
+
+    def _recordable(self, figure, dofs):
+        return recordable(figure, dofs, self.studio.figure, self.studio.session.hierarchy.dofs,
+                          mapped=bool(self.joint_map))
 
     async def record(self, page, message):
         """``action: start`` (``figure``, ``at``) or ``stop``: the take becomes keys at ``at``."""
@@ -184,8 +195,7 @@ class Live:
             if self.take is not None:
                 raise OperationError(f"already recording {self.take.figure}")
             figure = self._figure(message)
-            dofs = self.feed.skeletons[figure]["dofs"]
-            names, left_out = recordable(figure, dofs, self.studio.figure, self.studio.session.hierarchy.dofs)
+            names, left_out = self._recordable(figure, self._dofs(figure, self.feed.skeletons[figure]))
             self.take = Take(figure, self.config, number(message, "at", 0.0))
             page.send("recorded", {"reply": message.get("id"), "recording": figure, "dofs": len(names),
                                    "left_out": left_out})
@@ -196,7 +206,8 @@ class Live:
         await asyncio.get_running_loop().run_in_executor(None, take.stop)
         if len(take.frames) < 2:
             raise OperationError(f"recorded {len(take.frames)} frame(s) of {take.figure}: nothing to key")
-        sequence = take.sequence(self._names(take.figure, take.skeleton["dofs"]))
+        dofs = self._dofs(take.figure, take.skeleton)
+        sequence = take.sequence(self._recordable(take.figure, dofs)[0], dofs)
         await self.studio.commit(page, message.get("id"), f"record {take.figure} {take.seconds:.1f} s",
                                  lambda base: operations.splice_take(base, sequence, take.at))
 
@@ -206,9 +217,9 @@ class Live:
         raw = self.latest.get(f"frame/{figure}")
         if raw is None:
             raise OperationError(f"no frame of {figure} yet")
-        skeleton = self.feed.skeletons[figure]
-        values = dict(zip(skeleton["dofs"], messages.values_of(wire.decode(raw))))
-        names = self._names(figure, skeleton["dofs"])
+        dofs = self._dofs(figure, self.feed.skeletons[figure])
+        values = dict(zip(dofs, messages.values_of(wire.decode(raw))))
+        names = self._recordable(figure, dofs)[0]
         if message.get("dofs") is not None:
             names = [n for n in operations.names_in(message, "dofs", set(names), "track of that figure")]
         at = number(message, "at")
@@ -251,15 +262,32 @@ class Live:
         self.publisher.close()
 
 
-def recordable(figure, dofs, into, open_dofs):
-    """``(names, left_out)``: the DOFs of bus figure ``figure`` (its skeleton's ``dofs``) the open figure ``into``
-    has too, matched by name, and those it has not; an error naming both figures when none match."""
+def renamed_dofs(figure, skeleton, joint_map):
+    """The DOFs of ``skeleton`` (bus figure ``figure``) in its frames' order, renamed by ``joint_map``
+    (``{joint on the bus: joint of the open figure}``); an error naming a joint the figure has not."""
+    if not joint_map:
+        return list(skeleton["dofs"])
+    check_joints(joint_map, [group["name"] for group in skeleton["hierarchy"]["groups"]], figure)
+    rename = renamer(joint_map)
+    dofs = [rename(name) for name in skeleton["dofs"]]
+    twice = sorted(name for name, count in Counter(dofs).items() if count > 1)
+    if twice:
+        raise ParameterError(f"joint map: {figure!r} would have two DOFs named {', '.join(map(repr, twice))}")
+    return dofs
+
+
+def recordable(figure, dofs, into, open_dofs, mapped=False):
+    """``(names, left_out)``: the DOFs of bus figure ``figure`` (its skeleton's ``dofs``, renamed by the joint
+    map if ``mapped``) the open figure ``into`` has too, matched by name, and those it has not; an error naming
+    both figures when none match."""
     mine = set(open_dofs)
     names = [n for n in dofs if n in mine]
     if not names:
+        hint = "" if mapped else " or rename its joints with `track studio --map FILE`"
         raise OperationError(f"cannot record {figure} into {into}: no DOF of one is a DOF of the other "
                              f"({figure}: {_few(dofs)}; {into}: {_few(open_dofs)}); record into a motion of "
-                             f"{figure}'s figure (`track studio` without FILE edits the humanoid, as `track run` does)")
+                             f"{figure}'s figure (`track studio` without FILE edits the humanoid, as `track run` does)"
+                             f"{hint}")
     return names, [n for n in dofs if n not in mine]
 
 
