@@ -196,7 +196,7 @@ def test_record_with_a_joint_map_keys_a_generators_frames_onto_a_figure_of_other
 
     names = {joint: f"b_{joint}" for joint in humanoid.joint_names}  # bus name -> the open figure's name
     (tmp_path / "names.toml").write_text("[joints]\n" + "".join(f'{a} = "{b}"\n' for a, b in names.items()))
-    pose = Sequence.from_frames([0.0, 1.0], ["pelvis.ty"], [[0.9], [0.9]], rate=1.0)
+    pose = Sequence.from_frames([0.0, 0.02], ["pelvis.ty"], [[0.9], [0.9]], rate=50.0)  # within any take: replaced
     opened = write(tmp_path / "other.trk", renamed(Motion(humanoid, pose), names))
     for args, said in ((["--map", tmp_path / "names.toml"], "--map goes with --bus"),
                        (["--bus", "--map", tmp_path / "missing.toml"], "missing.toml: No such file")):
