@@ -542,6 +542,92 @@ def test_one_spelling_per_option():
     assert len(maps) >= 5 and set(maps.values()) == {"FILE"}, maps  # one meaning: a file of names
 
 
+#: every verb that reads a BVH file offers --scale, but compress (not yet) and studio (it opens files from its page)
+READS_BVH = {"info", "positions", "convert", "edit", "retime", "concat", "blend", "plot", "trim", "diff", "mirror",
+             "correct", "render", "play", "view"}
+
+
+def test_every_verb_that_reads_bvh_scales_its_lengths(bvh_dir, tmp_path, capsys):
+    """--scale on each verb reading BVH; a writing verb's figure and root path come out S times as long
+    (both inputs of concat and blend), and diff's percentage tolerance follows the scaled height."""
+    assert all("--scale" in _options(verb) for verb in READS_BVH), READS_BVH - {
+        v for v in READS_BVH if "--scale" in _options(v)}
+    source = str(bvh_dir / "simple_2joint.bvh")
+    for verb in sorted(_writing_verbs("", "", "")):
+        if verb == "compress":
+            continue
+        outputs = [tmp_path / f"{verb}-{scale}.trk" for scale in (1, 3)]
+        for output, scale in zip(outputs, (1, 3)):
+            assert main([*_writing_verbs(source, source, str(output))[verb], "--scale", str(scale)]) == 0, verb
+        capsys.readouterr()
+        plain, scaled = (native.read(output) for output in outputs)
+        offsets = [np.array([n["offset"] for n in m.hierarchy.to_dict()["nodes"]]) for m in (plain, scaled)]
+        assert np.allclose(offsets[1], 3 * offsets[0]) and np.abs(offsets[0]).max() > 0, verb
+        moved = [name for name in plain.sequence.names if not plain.hierarchy.is_rotational(name)]
+        for name in moved if verb != "edit" else []:  # (edit writes the value it is given, --value 1)
+            assert np.allclose(scaled.sequence.channels[name].values, 3 * plain.sequence.channels[name].values), verb
+    tolerances = []
+    for scale in ("1", "3"):
+        assert main(["diff", source, source, "--tolerance", "1%", "--scale", scale, "--json"]) == 0
+        tolerances.append(json.loads(capsys.readouterr().out)["tolerance"])
+    assert tolerances[1] == pytest.approx(3 * tolerances[0])
+
+
+def test_recover_writes_as_the_writing_verbs_do(tmp_path, capsys):
+    """--precision in text formats (refused for .trk), never onto the journal however it is spelled, what .bvh
+    cannot hold refused naming the limit."""
+    from trackcore import formats
+    from trackcore.bus import messages, wire
+    from trackcore.figure import humanoid
+    from trackcore.nodes import journal
+    from trackcore.sequence import dof_values
+
+    figure = humanoid()
+    poses = np.sin(np.arange(5)[:, None] + np.arange(len(figure.dofs))[None, :]) / 3  # radians and metres
+
+    def journal_of(first):
+        skeleton = messages.skeleton("walker", figure, 10.0)
+        writer = journal.create(tmp_path, "walker", skeleton, "src")
+        for k, pose in enumerate(poses):
+            n = first + k
+            fields = messages.frame("walker", skeleton["layout"], n, n / 10, pose)
+            writer.append(wire.decode(wire.encode("frame/walker", {"v": 1, "src": "src", "seq": n, "stamp": 0,
+                                                                   **fields})), 0)
+        writer.close()
+        return writer.path
+
+    taken = journal_of(0)
+    assert main(["recover", str(taken), str(tmp_path / "exact.bvh")]) == 0
+    assert main(["recover", str(taken), str(tmp_path / "short.bvh"), "--precision", "2"]) == 0
+    assert main(["recover", str(taken), str(tmp_path / "take.trk")]) == 0
+    take, exact, short = (formats.read(tmp_path / name) for name in ("take.trk", "exact.bvh", "short.bvh"))
+    assert np.array_equal(take.sequence.sample(take.sequence.times), poses)
+    joints = take.hierarchy.joint_names
+
+    def where(motion):  # every joint's world position at every frame
+        h = motion.hierarchy
+        values = dof_values(h, motion.sequence, motion.sequence.times)
+        return kinematics.positions(h, values, [h.group(j).frame for j in joints])
+
+    assert np.abs(where(exact) - where(take)).max() < 1e-9  # exact: the same doubles
+    digits = np.abs(short.sequence.sample(short.sequence.times) - exact.sequence.sample(exact.sequence.times))
+    rotational = [short.hierarchy.is_rotational(name) for name in short.sequence.names]
+    assert 0 < digits.max() and digits[:, rotational].max() <= np.radians(0.005) + 1e-12
+    assert digits[:, ~np.array(rotational)].max() <= 0.005 + 1e-12
+    assert (tmp_path / "short.bvh").stat().st_size < (tmp_path / "exact.bvh").stat().st_size
+    capsys.readouterr()
+    (tmp_path / "link.trk").symlink_to(taken)
+    late = journal_of(20)
+    before = taken.read_bytes()
+    for argv, said in (([taken, tmp_path / "x.trk", "--precision", "2"], "--precision applies to text formats"),
+                       ([taken, tmp_path / "link.trk"], f"is the input {taken}; give another output"),
+                       ([late, tmp_path / "late.bvh"], "start at 0 s")):
+        assert main(["recover", *map(str, argv)]) == 2, argv
+        error = capsys.readouterr().err
+        assert error.startswith("track: error:") and said in error and error.count("\n") == 1, error
+    assert taken.read_bytes() == before and not (tmp_path / "late.bvh").exists()
+
+
 def test_json_never_holds_nan_or_infinity_and_csv_quotes_as_rfc_4180(tmp_path, capsys):
     from trackcore.commands._common import print_json
     from trackcore.formats import csv

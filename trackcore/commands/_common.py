@@ -88,6 +88,10 @@ def add_output(parser, name="output", help="where to write the result (.bvh, .tr
     parser.add_argument(name, help=f"{help}; written atomically, never over an input unless --in-place")
     parser.add_argument("--in-place", action="store_true",
                         help="allow the output to be one of the inputs (replaced atomically)")
+    add_precision(parser)
+
+
+def add_precision(parser):
     parser.add_argument("--precision", type=digits, metavar="N",
                         help=".bvh and .csv: N digits after the point (default: exact, the shortest text "
                              "that reads back as the same number)")
@@ -113,12 +117,12 @@ def read_motion(path, scale=1.0):
 
 
 def read_pair(args):
-    """The verb's ``first`` and ``second`` motions, the second renamed by ``--map``; refused unless they
-    are of one figure (the first difference is named)."""
+    """The verb's ``first`` and ``second`` motions (``--scale`` applying to both), the second renamed by
+    ``--map``; refused unless they are of one figure (the first difference is named)."""
     from trackcore.same_figure import read_joint_map, require_same_figure
 
     mapping = read_joint_map(args.map) if getattr(args, "map", None) else None
-    first, second = read_motion(args.first), read_motion(args.second)
+    first, second = read_motion(args.first, args.scale), read_motion(args.second, args.scale)
     return first, require_same_figure(first, second, (args.first, args.second), mapping)
 
 

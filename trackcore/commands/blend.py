@@ -2,7 +2,7 @@
 
 import math
 
-from trackcore.commands._common import (add_json, add_map, add_output, check_output, positive, print_json,
+from trackcore.commands._common import (add_json, add_map, add_output, add_scale, check_output, positive, print_json,
                                         read_pair, write_motion)
 
 VERB = "blend"
@@ -26,6 +26,7 @@ def add_arguments(parser):
                              f"{DEFAULT_TOLERANCE:g} file units, the core's {DEFAULT_TOLERANCE:g} in track units)")
     parser.add_argument("--no-euler-filter", action="store_true", help="blend the rotation tracks as they are")
     add_map(parser)
+    add_scale(parser)
     add_json(parser)
 
 

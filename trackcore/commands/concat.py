@@ -1,7 +1,7 @@
 """`track concat`: one motion after another."""
 
-from trackcore.commands._common import (add_dofs, add_json, add_map, add_output, check_output, finite, print_json,
-                                        read_motion, read_pair, write_motion)
+from trackcore.commands._common import (add_dofs, add_json, add_map, add_output, add_scale, check_output, finite,
+                                        print_json, read_pair, write_motion)
 
 VERB = "concat"
 HELP = ("concatenate B after A (after --delay seconds): 'absolute' keeps B's values, 'relative' makes B's "
@@ -21,6 +21,7 @@ def add_arguments(parser):
                      "(default: the root's X and Z translation and Y rotation)")
     parser.add_argument("--repeat", type=int, default=0, help="concatenate the result with itself N times (0 to 16)")
     add_map(parser)
+    add_scale(parser)
     add_json(parser)
 
 

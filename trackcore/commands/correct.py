@@ -2,8 +2,8 @@
 
 
 from trackcore.commands._batch import add_batch_options, refuse_batch_options, run_folder
-from trackcore.commands._common import (add_output, check_output, check_sampling, length_units, print_json,
-                                        write_checked)
+from trackcore.commands._common import (add_output, add_scale, check_output, check_sampling, length_units,
+                                        print_json, read_motion, write_checked)
 from trackcore.library import Column
 
 VERB = "correct"
@@ -17,6 +17,7 @@ EXAMPLE = ("track correct walk.bvh walk_fixed.bvh --floor 9 --thickness 2 --look
 def add_arguments(parser):
     parser.add_argument("input", help="the motion to correct (.bvh, .trk), or a folder of them")
     add_output(parser, help="where to write the corrected motion (any motion format), or a folder")
+    add_scale(parser)
     parser.add_argument("--floor", type=float, action="append", default=[], metavar="Y",
                         help="keep the effectors above the floor y = Y (file units)")
     parser.add_argument("--plane", action="append", default=[], metavar="PX,PY,PZ,NX,NY,NZ",
@@ -93,13 +94,12 @@ def _names(text):
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
-def _correct(source, target, constraints, effectors, chains, precision, options):
+def _correct(source, target, constraints, effectors, chains, precision, scale, options):
     """Correct one file and write the trainee's motion: (the motion read, the Correction, its figures)."""
-    from trackcore import formats
     from trackcore.correct import coach_trainee
     from trackcore.formats.budget import NODE_BYTES, TRACK_BYTES
 
-    motion = formats.read(source)
+    motion = read_motion(source, scale)
     h = motion.hierarchy
     # a --rate whose frames would not fit is refused before the work, saying how big
     check_sampling(motion.sequence, options["rate"], TRACK_BYTES * len(h.dofs) + NODE_BYTES * len(h.nodes))
@@ -111,9 +111,9 @@ def _correct(source, target, constraints, effectors, chains, precision, options)
     return motion, correction, figures
 
 
-def correct_file(source, target, constraints, effectors, chains=None, precision=None, **options):
+def correct_file(source, target, constraints, effectors, chains=None, precision=None, scale=1.0, **options):
     """One file of a folder, corrected as `track correct` does (``options``: rate, lookahead, max_step); its figures."""
-    return _correct(source, target, constraints, effectors, chains, precision, options)[2]
+    return _correct(source, target, constraints, effectors, chains, precision, scale, options)[2]
 
 
 def run(args):
@@ -138,12 +138,12 @@ def run(args):
         if args.in_place or args.plots:
             raise ParameterError("--in-place and --plots apply to one file, not a folder")
         job = partial(correct_file, constraints=constraints, effectors=_names(args.effectors), chains=chains,
-                      precision=args.precision, **options)
+                      precision=args.precision, scale=args.scale, **options)
         return run_folder(args, job, None, COLUMNS)
     refuse_batch_options(args)
     plots = _plots_folder(args.plots) if args.plots else None
     motion, correction, figures = _correct(args.input, args.output, constraints, _names(args.effectors), chains,
-                                           args.precision, options)
+                                           args.precision, args.scale, options)
     figures = {"input": args.input, "output": args.output, **figures}
     if plots:
         figures["plots"] = _plots(correction, motion.hierarchy, plots)

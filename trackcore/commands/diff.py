@@ -11,7 +11,7 @@ DEFAULT_TOLERANCE = "1e-6%"
 
 
 def add_arguments(parser):
-    from trackcore.commands._common import add_map, count, positive
+    from trackcore.commands._common import add_map, add_scale, count, positive
 
     parser.add_argument("first", help="a motion file")
     parser.add_argument("second", help="a motion file of the same figure")
@@ -22,6 +22,7 @@ def add_arguments(parser):
                         help="compare at this rate (default: the first motion's frames)")
     parser.add_argument("--top", type=count, default=5, metavar="N", help="joints and DOFs listed (default 5)")
     add_map(parser)
+    add_scale(parser)
     parser.add_argument("--json", action="store_true", help="every figure as JSON")
 
 

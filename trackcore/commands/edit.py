@@ -1,6 +1,6 @@
 """`track edit`: insert, remove or change a key of one track or of every track at an instant."""
 
-from trackcore.commands._common import (add_dofs, add_json, add_output, check_output, finite, print_json,
+from trackcore.commands._common import (add_dofs, add_json, add_output, add_scale, check_output, finite, print_json,
                                         read_motion, write_motion)
 
 VERB = "edit"
@@ -13,6 +13,7 @@ EXAMPLE = "track edit walk.bvh walk-edited.trk --dofs LeftKnee.Xrotation --at 1.
 def add_arguments(parser):
     parser.add_argument("input", help="the motion file to edit")
     add_output(parser, help="where to write the edited motion")
+    add_scale(parser)
     add_dofs(parser, "tracks to edit, separated by commas (default: every track keyed at --at)")
     parser.add_argument("--at", type=finite, required=True, help="the key's time in seconds")
     what = parser.add_mutually_exclusive_group(required=True)
@@ -39,7 +40,7 @@ def run(args):
     from trackcore.errors import EditError
 
     check_output(args.output, [args.input], args.in_place)
-    motion = read_motion(args.input)
+    motion = read_motion(args.input, args.scale)
     sequence, hierarchy = motion.sequence, motion.hierarchy
     dofs = args.dofs
     if args.insert_value is not None and not args.insert:

@@ -1,6 +1,6 @@
 """`track mirror`: a motion reflected left to right, joints paired by name."""
 
-from trackcore.commands._common import add_output, check_output, write_motion
+from trackcore.commands._common import add_output, add_scale, check_output, write_motion
 
 VERB = "mirror"
 HELP = ("mirror a motion through the plane normal to --axis (x: the figure's left-right), swapping left and "
@@ -11,6 +11,7 @@ EXAMPLE = "track mirror walk.bvh walk-mirrored.bvh --map pairs.toml"
 def add_arguments(parser):
     parser.add_argument("input", help="a motion file")
     add_output(parser, help="where to write the mirrored motion")
+    add_scale(parser)
     parser.add_argument("--axis", choices=("x", "y", "z"), default="x",
                         help="the world axis the reflection flips (default x)")
     parser.add_argument("--map", metavar="FILE",
@@ -23,7 +24,7 @@ def run(args):
     from trackcore.mirror import joint_pairs, mirror, read_map
 
     check_output(args.output, [args.input] + ([args.map] if args.map else []), args.in_place)
-    motion = read_motion(args.input)
+    motion = read_motion(args.input, args.scale)
     pairs = read_map(args.map) if args.map else None
     mirrored = mirror(motion, args.axis, pairs)
     write_motion(args, mirrored)

@@ -1,6 +1,6 @@
 """`track plot`: value (and slope) curves of tracks as a PNG."""
 
-from trackcore.commands._common import add_dofs, add_json, add_map, check_output, print_json, read_motion
+from trackcore.commands._common import add_dofs, add_json, add_map, add_scale, check_output, print_json, read_motion
 
 VERB = "plot"
 HELP = ("draw tracks of a motion file as a PNG: value curves with keys marked, optionally slopes, "
@@ -15,6 +15,7 @@ def add_arguments(parser):
     parser.add_argument("--slopes", action="store_true", help="add a column of slope curves")
     parser.add_argument("--compare", metavar="OTHER", help="a second motion of the same figure, drawn over the first")
     add_map(parser)
+    add_scale(parser)
     parser.add_argument("--no-keys", action="store_true", help="do not mark the keys")
     parser.add_argument("--width", type=int, default=1200, help="width in pixels (default 1200)")
     parser.add_argument("--height", type=int, help="height in pixels (default: 100 + 220 per track)")
@@ -36,11 +37,11 @@ def run(args):
         raise ParameterError("--map goes with --compare")
     inputs = [args.input] + ([args.compare] if args.compare else [])
     check_output(args.out, inputs, None)
-    first = read_motion(args.input)
+    first = read_motion(args.input, args.scale)
     motions = {Path(args.input).name: first}
     if args.compare:
         mapping = read_joint_map(args.map) if args.map else None
-        other = require_same_figure(first, read_motion(args.compare), (args.input, args.compare), mapping)
+        other = require_same_figure(first, read_motion(args.compare, args.scale), (args.input, args.compare), mapping)
         label = Path(args.compare).name
         motions[label if label not in motions else args.compare] = other
     info = plot_tracks(motions, args.dofs, args.out, slopes=args.slopes, keys=not args.no_keys,

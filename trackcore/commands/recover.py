@@ -2,33 +2,37 @@
 
 VERB = "recover"
 HELP = ("rebuild a take from a recorder's journal (after a crash, kill -9 or a full disk): every complete "
-        "frame whose checksum holds, written as OUT (.trk or .bvh); records that fail it are skipped and counted")
+        "frame whose checksum holds, written as OUT (.trk, .bvh or any motion format, atomically); records that "
+        "fail it are skipped and counted")
 EXAMPLE = "track recover takes/walker-20260101-120000-1.journal walker.trk"
 
 
 def add_arguments(parser):
+    from trackcore.commands._common import add_precision
+
     parser.add_argument("journal", help="the .journal file the recorder left")
-    parser.add_argument("out", help="motion file to write (.trk, .bvh)")
+    parser.add_argument("out", help="motion file to write (.trk, .bvh); never the journal (no --in-place: "
+                                    "a journal is no motion file to replace)")
+    add_precision(parser)
     parser.add_argument("--json", action="store_true", help="print what was recovered as JSON")
 
 
 def run(args):
-    import os
-
-    from trackcore.commands._common import print_json
+    from trackcore.commands._common import check_output, print_json, write_checked
     from trackcore.errors import FormatError
-    from trackcore.nodes.recorder import write_take
+    from trackcore.nodes.recorder import take_of
 
-    if os.path.exists(args.out) and os.path.exists(args.journal) and os.path.samefile(args.out, args.journal):
-        raise FormatError("is the journal itself: give another output file", args.out)
+    check_output(args.out, [args.journal], in_place=None)
     try:
-        paths, motion = write_take(args.journal, args.out)
+        motion = take_of(args.journal)
     except (ValueError, KeyError, TypeError) as error:
         raise FormatError(f"damaged journal: {error}", args.journal) from None
+    try:
+        write_checked(args.out, motion, args.precision)
     except OSError as error:
         raise FormatError(f"cannot write: {error.strerror or error}", args.out) from None
     meta = motion.meta
-    summary = {"input": str(args.journal), "output": str(paths[0]), "figure": meta["figure"],
+    summary = {"input": str(args.journal), "output": str(args.out), "figure": meta["figure"],
                "source": meta["source"], "frames": meta["frames"], "lost_frames": meta["lost_frames"],
                "corrupt_records": meta["corrupt_records"], "clean_end": meta["journal_clean"]}
     if args.json:

@@ -1,6 +1,6 @@
 """`track retime`: move key times: single, shift, or squeeze and stretch."""
 
-from trackcore.commands._common import (add_dofs, add_json, add_output, check_output, finite, print_json,
+from trackcore.commands._common import (add_dofs, add_json, add_output, add_scale, check_output, finite, print_json,
                                         read_motion, write_motion)
 
 VERB = "retime"
@@ -13,6 +13,7 @@ EXAMPLE = "track retime walk.bvh walk-fast.trk --mode squeeze-stretch --at 2.0 -
 def add_arguments(parser):
     parser.add_argument("input", help="the motion file")
     add_output(parser, help="where to write the retimed motion (.bvh only when it still starts at 0 s)")
+    add_scale(parser)
     parser.add_argument("--mode", choices=("single", "shift", "squeeze-stretch"), required=True)
     parser.add_argument("--at", type=finite, required=True, help="the instant to move (seconds)")
     parser.add_argument("--to", type=finite, required=True, help="where it goes (seconds)")
@@ -29,7 +30,7 @@ def run(args):
     from trackcore.errors import EditError
 
     check_output(args.output, [args.input], args.in_place)
-    motion = read_motion(args.input)
+    motion = read_motion(args.input, args.scale)
     sequence = motion.sequence
     dofs = args.dofs
     if args.mode != "squeeze-stretch" and (args.left is not None or args.right is not None):

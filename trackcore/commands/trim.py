@@ -1,6 +1,6 @@
 """`track trim`: keep a span of a motion, the curves unchanged on it."""
 
-from trackcore.commands._common import add_output, check_output, write_motion
+from trackcore.commands._common import add_output, add_scale, check_output, write_motion
 
 VERB = "trim"
 HELP = ("keep the span --from T --to T (seconds) or --frames A:B of a motion; keys are inserted at the cuts "
@@ -11,6 +11,7 @@ EXAMPLE = "track trim walk.bvh step.bvh --from 1.2 --to 2.4"
 def add_arguments(parser):
     parser.add_argument("input", help="a motion file")
     add_output(parser, help="where to write the trimmed motion (any motion format)")
+    add_scale(parser)
     parser.add_argument("--from", dest="start", type=float, metavar="T", help="first instant kept (seconds)")
     parser.add_argument("--to", dest="end", type=float, metavar="T", help="last instant kept (seconds)")
     parser.add_argument("--frames", metavar="A:B",
@@ -25,7 +26,7 @@ def run(args):
     from trackcore.trim import trim
 
     check_output(args.output, [args.input], args.in_place)
-    motion = read_motion(args.input)
+    motion = read_motion(args.input, args.scale)
     sequence = motion.sequence
     if args.frames is not None:
         if args.start is not None or args.end is not None:

@@ -239,16 +239,22 @@ def _check_writable(out):
         raise FormatError(f"cannot record here: {error.strerror or error}", out) from None
 
 
-def write_take(journal_path, out, also_bvh=False, compress=None):
-    """Turn a journal into a motion file ``out`` (any writable format), plus a .bvh if asked.
-
-    ``compress`` (Motion -> Motion) is applied first. Returns the paths written and the motion,
-    whose meta says ``journal_clean`` and ``corrupt_records`` (skipped: checksum failed).
-    """
+def take_of(journal_path):
+    """The take a journal holds, as a Motion whose meta says ``journal_clean`` and ``corrupt_records``
+    (skipped: checksum failed); a FormatError when it holds no complete frame."""
     read = journal.read(journal_path)
     if not read.frames:
         raise FormatError("the journal holds no complete frame", journal_path)
-    motion = journal.motion(read, {"journal_clean": read.clean, "corrupt_records": read.corrupt})
+    return journal.motion(read, {"journal_clean": read.clean, "corrupt_records": read.corrupt})
+
+
+def write_take(journal_path, out, also_bvh=False, compress=None):
+    """Turn a journal into a motion file ``out`` (any writable format), plus a .bvh if asked.
+
+    ``compress`` (Motion -> Motion) is applied first. Returns the paths written and the motion
+    (:func:`take_of`).
+    """
+    motion = take_of(journal_path)
     if compress is not None:
         motion = compress(motion)
     out = Path(out)
