@@ -210,8 +210,9 @@ def test_an_update_sends_exactly_the_tracks_that_changed_and_they_rebuild_the_ne
                             for old, part in zip(page[name], got))
             page[name] = got
         assert removed == []
-        assert sorted(tracks) == sorted(n for n in new.names
-                                        if any(not np.array_equal(x, y) for x, y in zip(keys(sequence, n), keys(new, n))))
+        differ = [n for n in new.names
+                  if any(not np.array_equal(x, y) for x, y in zip(keys(sequence, n), keys(new, n)))]
+        assert sorted(tracks) == sorted(differ)
         for name in new.names:
             assert all(np.array_equal(x, y) for x, y in zip(page[name], keys(new, name))), name
     kept = Sequence.from_tracks({n: Track(*keys(sequence, n)) for n in sequence.names[1:]}, rate=sequence.rate)
