@@ -110,7 +110,7 @@ class Group:
 def _numbers(values, count, name, what):
     """``values`` as a tuple of ``count`` floats, or a HierarchyError naming the node."""
     try:
-        numbers = tuple(float(x) for x in values)
+        numbers = tuple(map(float, values))
     except (TypeError, ValueError):
         numbers = ()
     if len(numbers) != count:
@@ -124,12 +124,16 @@ def _read_only(array, dtype=None):
     return out
 
 
-def _unit(axis, name):
-    axis = np.asarray(axis, dtype=float)
-    norm = np.linalg.norm(axis)
-    if axis.shape != (3,) or not np.isfinite(norm) or norm == 0:
-        raise HierarchyError(f"joint {name!r}: axis {axis.tolist()} is not a non-zero 3-vector")
-    return axis / norm
+def _units(joints):
+    """The unit axes (J, 3) of JOINT nodes, or a HierarchyError naming the first whose axis is zero or
+    not finite."""
+    axes = np.array([nd.axis for nd in joints], dtype=float).reshape(len(joints), 3)
+    norms = np.sqrt(np.einsum("ij,ij->i", axes, axes))
+    bad = ~np.isfinite(norms) | (norms == 0)
+    if bad.any():
+        nd = joints[int(np.argmax(bad))]
+        raise HierarchyError(f"joint {nd.name!r}: axis {list(nd.axis)} is not a non-zero 3-vector")
+    return axes / norms[:, None]
 
 
 class Hierarchy:
@@ -203,19 +207,21 @@ class Hierarchy:
         self.rest[:, :3, 3] = self.offset
         dof_position = {name: i for i, name in enumerate(self.dofs)}
         self.limits = np.tile([-np.inf, np.inf], (len(self.dofs), 1))
+        joints = [i for i, nd in enumerate(self.nodes) if nd.type == NodeType.JOINT]
+        for i in joints:
+            nd = self.nodes[i]
+            if nd.kind not in (ROTATIONAL, TRANSLATIONAL):
+                raise HierarchyError(f"joint {nd.name!r}: kind must be rotational or translational")
+            if nd.limits is not None:
+                low, high = nd.limits
+                if not low <= high:
+                    raise HierarchyError(f"joint {nd.name!r}: limits {nd.limits} are reversed")
+                self.limits[dof_position[nd.name]] = (low, high)
+        self.axis[joints] = _units([self.nodes[i] for i in joints])
+        self.translational[joints] = [self.nodes[i].kind == TRANSLATIONAL for i in joints]
+        self.dof_of_node[joints] = [dof_position[self.nodes[i].name] for i in joints]
         for i, nd in enumerate(self.nodes):
-            if nd.type == NodeType.JOINT:
-                if nd.kind not in (ROTATIONAL, TRANSLATIONAL):
-                    raise HierarchyError(f"joint {nd.name!r}: kind must be rotational or translational")
-                self.axis[i] = _unit(nd.axis, nd.name)
-                self.translational[i] = nd.kind == TRANSLATIONAL
-                self.dof_of_node[i] = dof_position[nd.name]
-                if nd.limits is not None:
-                    low, high = nd.limits
-                    if not low <= high:
-                        raise HierarchyError(f"joint {nd.name!r}: limits {nd.limits} are reversed")
-                    self.limits[dof_position[nd.name]] = (low, high)
-            elif nd.type == NodeType.FREE and nd.transform is not None:
+            if nd.type == NodeType.FREE and nd.transform is not None:
                 self.rest[i] = self.rest[i] @ _rigid(nd.transform, nd.name)
             elif nd.type == NodeType.FIGURE:
                 _check_mesh(nd)
@@ -227,14 +233,12 @@ class Hierarchy:
         self.rotational = ~self.translational[self.node_of_dof]
         self.rest_pose = np.zeros(len(self.dofs))
         self.cardinal, self.axis_index, self.axis_sign = cardinal_axes(self.axis)
-        self.depth = np.zeros(n, dtype=np.int64)
-        for i in range(n):
-            if self.parent[i] >= 0:
-                self.depth[i] = self.depth[self.parent[i]] + 1
-        children = [[] for _ in range(n)]
-        for i, p in enumerate(self.parent):
+        depth, children = [0] * n, [[] for _ in range(n)]
+        for i, p in enumerate(self.parent.tolist()):  # a parent comes before its children
             if p >= 0:
+                depth[i] = depth[p] + 1
                 children[p].append(i)
+        self.depth = np.array(depth, dtype=np.int64)
         self.children = FrozenList(tuple(c) for c in children)
 
     # -- lookup -------------------------------------------------------------------
@@ -303,12 +307,11 @@ class Hierarchy:
     def to_dict(self) -> dict:
         """Plain data (lists, floats, strings) for files and bus messages."""
         nodes = []
-        for nd in self.nodes:
-            item = {"name": nd.name, "type": nd.type.name, "parent": nd.parent,
-                    "offset": [float(x) for x in nd.offset]}
-            if nd.type == NodeType.JOINT:
-                item.update(axis=[float(x) for x in nd.axis], kind=nd.kind,
-                            limits=None if nd.limits is None else [float(x) for x in nd.limits])
+        type_names = {t: t.name for t in NodeType}
+        for nd in self.nodes:  # a Node's numbers are tuples of floats already
+            item = {"name": nd.name, "type": type_names[nd.type], "parent": nd.parent, "offset": list(nd.offset)}
+            if nd.type is NodeType.JOINT:
+                item.update(axis=list(nd.axis), kind=nd.kind, limits=None if nd.limits is None else list(nd.limits))
             if nd.transform is not None:
                 item["transform"] = np.asarray(nd.transform, float).tolist()
             if nd.mesh is not None:

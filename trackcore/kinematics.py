@@ -114,130 +114,229 @@ def _plan(parent_key, root):
 
 
 @functools.lru_cache(maxsize=256)
+def _plan_arrays(parent_key, root):
+    """The steps of :func:`_plan` as three arrays: nodes, vias and whether each steps up."""
+    steps = _plan(parent_key, root)
+    return (np.array([s[0] for s in steps], dtype=np.int64), np.array([s[1] for s in steps], dtype=np.int64),
+            np.array([s[2] for s in steps], dtype=bool))
+
+
+@functools.lru_cache(maxsize=256)
 def _needed(parent_key, root, wanted):
     """Which nodes the ``wanted`` ones (a tuple, or None for all) need placed, and which turned:
     (world translations to compute, world rotations to compute), as masks over the nodes."""
     n = len(parent_key) // 8
     if wanted is None:
         return np.ones(n, dtype=bool), np.ones(n, dtype=bool)
-    place, turn = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-    place[list(wanted)] = True
+    place, turn = [False] * n, [False] * n
+    for node in wanted:
+        place[node] = True
     for node, via, up in reversed(_plan(parent_key, root)):
         if place[node]:
             turn[node] |= up  # a step up places the parent through its own rotation
             if via >= 0:
                 place[via] = turn[via] = True
-    return place, turn
+    return np.array(place), np.array(turn)
 
 
-class _Pose:
-    """What propagation needs of the local transforms at given values, computed once for every node.
+KEEP, AXIS, MATRIX, HELD = 0, 1, 2, -1  # how a part of a stage turns (see _Part)
 
-    A world rotation is held as its three columns, each (3, F) with frames last, so that
-    turning about a signed x, y or z axis mixes two columns with whole-array products and
-    leaves the third shared, and a translation is (3, F).
+
+class _Part:
+    """Nodes of one stage placed alike: by the same kind of local rotation, in one direction.
+
+    ``kind`` is KEEP (no rotation, or one nobody needs), AXIS (about a signed x, y or z: ``axis``;
+    ``trig`` its rows of the plan's cosines and sines), MATRIX (about any other axis, or a FREE node's
+    rest rotation) or HELD (the motion root, its world given). ``local`` are the nodes whose local
+    transforms place these: the nodes themselves or, on a step up (child to parent), the child, inverted.
+    ``sources`` are the positions in the previous stage they are placed from (None: from the world).
     """
 
-    def __init__(self, hierarchy, values, turned):
-        h = self.h = hierarchy
-        self.values = values
-        rotating = np.nonzero((h.dof_of_node >= 0) & ~h.translational & turned)[0]
-        angles = values.T[h.dof_of_node[rotating]]
-        cos, sin = np.cos(angles), np.sin(angles)
-        self.turns = {}  # node -> (cos, sin, axis index or -1 when not cardinal) of its rotation
-        for k, (node, cardinal, axis, sign) in enumerate(zip(rotating.tolist(), h.cardinal[rotating].tolist(),
-                                                             h.axis_index[rotating].tolist(),
-                                                             h.axis_sign[rotating].tolist())):
-            self.turns[node] = (cos[k], -sin[k] if cardinal and sign < 0 else sin[k], axis if cardinal else -1)
-        self.free, self.offsets = _rest_parts(h)
-        self.slides = {int(node): ([(int(k), float(h.axis[node, k])) for k in np.flatnonzero(h.axis[node])],
-                                   values[:, h.dof_of_node[node]]) for node in np.flatnonzero(h.translational)}
-
-    def rotate(self, columns, node, inverse):
-        """``columns`` times the node's local rotation (or its inverse); the same columns when identity."""
-        turn = self.turns.get(node)
-        if turn is not None:
-            cos, sin, a = turn
-            if inverse:
-                sin = -sin
-            if a >= 0:
-                b, c = (a + 1) % 3, (a + 2) % 3
-                out = list(columns)
-                out[b] = columns[b] * cos + columns[c] * sin
-                out[c] = columns[c] * cos - columns[b] * sin
-                return tuple(out)
-            local = axis_rotations(self.h.axis[node][None], np.arctan2(sin, cos)[None])[0]
-            return _mix(columns, local.transpose(1, 2, 0))
-        if node in self.free:  # a constant rest rotation
-            rest = self.h.rest[node, :3, :3]
-            return _mix(columns, rest.T if inverse else rest)
-        return columns
-
-    def moved(self, columns, origin, node, sign):
-        """``origin`` (3, F) plus (``sign`` 1) or minus (-1) ``columns`` times the node's local translation."""
-        out = origin
-        for k, length in self.offsets.get(node, ()):
-            out = out + columns[k] * (sign * length)
-        if node in self.slides:
-            axis, amount = self.slides[node]
-            along = sum(columns[k] * component for k, component in axis)
-            out = out + along * (sign * amount)
-        return out
+    def __init__(self, h, nodes, local, up, kind, sources, trig):
+        self.nodes, self.up, self.kind, self.size = nodes, up, kind, nodes.size
+        self.sources = sources if sources is None or np.any(np.diff(sources) != 1) \
+            else slice(int(sources[0]), int(sources[-1]) + 1)  # a run of the previous stage: a view
+        rest = h.rest[local, :3, 3]
+        self.offsets = [(k, rest[:, k, None]) for k in range(3) if rest[:, k].any()]
+        sliding = h.translational[local]
+        self.slides = None
+        if sliding.any():
+            axes = np.where(sliding[:, None], h.axis[local], 0.0)
+            self.slides = ([(k, axes[:, k, None]) for k in range(3) if axes[:, k].any()],
+                           np.where(sliding, h.dof_of_node[local], 0))
+        if kind == AXIS:
+            self.axis, self.trig = int(h.axis_index[local[0]]), trig
+        elif kind == MATRIX:
+            self.rest = np.where(h.type[local, None, None] == NodeType.FREE, h.rest[local, :3, :3], np.eye(3))
+            self.turning = np.flatnonzero(h.dof_of_node[local] >= 0)
+            self.columns = h.dof_of_node[local[self.turning]]
+            self.axes = h.axis[local[self.turning]]
 
 
-_REST_PARTS = weakref.WeakKeyDictionary()
+class _Plan:
+    """How to propagate a hierarchy from a motion root (or the world) to the wanted nodes: ``stages``, each
+    a list of :class:`_Part` placed from the previous stage's arrays; ``stage`` and ``position`` of each
+    node (-1 when not placed); the DOF columns and axis signs of every AXIS part's rows of cosines and
+    sines (``trig_columns``, ``trig_signs``), computed for a whole chunk of frames at once."""
+
+    def __init__(self, h, root, wanted):
+        key = (h.parent.tobytes(), root)
+        place, turn = _needed(*key, wanted)
+        node, via, up = _plan_arrays(*key)
+        placed = place[node]
+        node, via, up = node[placed], via[placed], up[placed]
+        if root is not None:
+            node, via, up = np.append(node, root), np.append(via, -1), np.append(up, False)
+        self.stage = np.full(len(h), -1, dtype=np.int64)
+        if root is not None:
+            self.stage[root] = 0
+        stage = self.stage
+        for i, j in zip(node.tolist(), via.tolist()):  # breadth first: a node's via is placed before it
+            stage[i] = 0 if j < 0 else stage[j] + 1
+        local = np.where(up, via, node)
+        rotational = (h.type[local] == NodeType.JOINT) & ~h.translational[local]
+        kind = np.where(rotational & h.cardinal[local], AXIS,
+                        np.where(rotational | (h.type[local] == NodeType.FREE), MATRIX, KEEP))
+        kind = np.where(turn[node], kind, KEEP)
+        if root is not None:
+            kind[-1] = HELD
+        axis = np.where(kind == AXIS, h.axis_index[local], 0)
+        order = np.lexsort((axis, kind, up, stage[node]))
+        node, via, up, local, kind, axis = (a[order] for a in (node, via, up, local, kind, axis))
+        stages_of = stage[node]
+        first = np.searchsorted(stages_of, np.arange(stages_of[-1] + 2 if node.size else 1))
+        self.position = np.full(len(h), -1, dtype=np.int64)
+        self.position[node] = np.arange(node.size) - first[stages_of]
+        cut = np.flatnonzero(np.diff(stages_of) | np.diff(up) | np.diff(kind) | np.diff(axis)) + 1
+        bounds = np.concatenate(([0], cut, [node.size])).tolist() if node.size else [0]
+        self.stages = [[] for _ in range(len(first) - 1)]
+        trig, count = [], 0
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            part_kind = int(kind[a])
+            rows = slice(count, count + b - a) if part_kind == AXIS else None
+            if part_kind == AXIS:
+                trig.append(local[a:b])
+                count += b - a
+            sources = None if via[a] < 0 else self.position[via[a:b]]
+            self.stages[stages_of[a]].append(_Part(h, node[a:b], local[a:b], bool(up[a]), part_kind, sources,
+                                                   rows))
+        trig = np.concatenate(trig) if trig else np.zeros(0, dtype=np.int64)
+        self.trig_columns, self.trig_signs = h.dof_of_node[trig], h.axis_sign[trig, None]
+        self.picks = None  # filled by _collect
 
 
-def _rest_parts(hierarchy):
-    """(the FREE nodes, node -> [(axis, length)] of its constant local translation) of ``hierarchy``, found
-    once per Hierarchy (it never changes; propagation asks on every call, each chunk of a long take)."""
-    if hierarchy not in _REST_PARTS:
-        rest = hierarchy.rest
-        offsets = {}
-        for node, k in zip(*np.nonzero(rest[:, :3, 3])):
-            offsets.setdefault(int(node), []).append((int(k), float(rest[node, k, 3])))
-        _REST_PARTS[hierarchy] = (frozenset(np.flatnonzero(hierarchy.type == NodeType.FREE).tolist()), offsets)
-    return _REST_PARTS[hierarchy]
+_PLANS = weakref.WeakKeyDictionary()  # Hierarchy -> its propagation plans (a Hierarchy never changes)
 
 
-def _mix(columns, matrix):
-    """The columns of (rotation given by ``columns``) times ``matrix``: (3, 3), or (3, 3, F) per frame."""
-    return tuple(sum(columns[k] * matrix[k, j] for k in range(3)) for j in range(3))
+def _planned(hierarchy, root, wanted):
+    """The :class:`_Plan` of ``hierarchy`` from ``root`` (a node index or None) for the ``wanted`` nodes
+    (a tuple, or None for all), made once."""
+    cache = _PLANS.setdefault(hierarchy, {})
+    if (root, wanted) not in cache:
+        cache[root, wanted] = _Plan(hierarchy, root, wanted)
+    return cache[root, wanted]
 
 
 def _propagate(hierarchy, values, root, wanted=None):
-    """Per-node world rotations (as three (3, F) columns) and translations (3, F), held fixed at ``root``.
+    """World rotations and translations, stage by stage, held fixed at ``root``: yields each stage's
+    (nodes, rotation columns, translations), the columns three (3, n, F) arrays (column k of the n nodes'
+    rotations, frames last) and the translations (3, n, F).
 
-    Only what the ``wanted`` nodes (default: all) depend on is computed; a node whose local
-    rotation (or translation) is the identity shares its neighbour's arrays.
+    Only what the ``wanted`` nodes (default: all) depend on is computed; a stage's arrays are shared with
+    the previous one's where its nodes' local rotation (or translation) is the identity.
     """
     frames = values.shape[0]
-    n = len(hierarchy)
-    key = (hierarchy.parent.tobytes(), None if root is None else int(root.node))
-    place, turn = _needed(*key, None if wanted is None else tuple(int(i) for i in wanted))
-    pose = _Pose(hierarchy, values, turn)
-    world_r, world_t = [None] * n, [None] * n
-    identity = tuple(np.broadcast_to(np.eye(3)[:, k, None], (3, frames)) for k in range(3))
-    origin = np.broadcast_to(np.zeros((3, 1)), (3, frames))
-    if root is not None:
+    plan = _planned(hierarchy, None if root is None else int(root.node), wanted)
+    rows = values.T  # one row per DOF
+    cos, sin = _cos_sin(rows[plan.trig_columns], plan.trig_signs)
+    previous = None
+    for parts in plan.stages:
+        done = [_place(part, previous, rows, cos, sin, root, frames) for part in parts]
+        if len(done) == 1:
+            (columns, translations), nodes = done[0], parts[0].nodes
+        else:
+            columns = tuple(np.concatenate([d[0][k] for d in done], axis=1) for k in range(3))
+            translations = np.concatenate([d[1] for d in done], axis=1)
+            nodes = np.concatenate([part.nodes for part in parts])
+        yield nodes, columns, translations
+        previous = columns, translations
+
+
+def _place(part, previous, rows, cos, sin, root, frames):
+    """The rotation columns and translations of one part of a stage, from the previous stage's."""
+    if part.kind == HELD:
         held = np.broadcast_to(np.asarray(root.world, dtype=float), (frames, 4, 4))
-        world_r[root.node] = tuple(held[:, :3, k].T for k in range(3))
-        world_t[root.node] = held[:, :3, 3].T
-    for node, via, up in _plan(*key):
-        if not place[node]:
-            continue
-        if via < 0:
-            parent_r, parent_t = identity, origin
-        else:
-            parent_r, parent_t = world_r[via], world_t[via]
-        if not up:
-            if turn[node]:
-                world_r[node] = pose.rotate(parent_r, node, inverse=False)
-            world_t[node] = pose.moved(parent_r, parent_t, node, 1.0)
-        else:
-            world_r[node] = pose.rotate(parent_r, via, inverse=True)
-            world_t[node] = pose.moved(world_r[node], parent_t, via, -1.0)
-    return world_r, world_t
+        return tuple(held[:, :3, k].T[:, None] for k in range(3)), held[:, :3, 3].T[:, None]
+    if part.sources is None:  # from the world
+        parent = tuple(np.broadcast_to(np.eye(3)[:, k, None, None], (3, part.size, frames)) for k in range(3))
+        origin = np.zeros((3, part.size, frames))
+    else:
+        parent = tuple(column[:, part.sources] for column in previous[0])
+        origin = previous[1][:, part.sources]
+    if not part.up:
+        return _rotated(part, parent, rows, cos, sin, False), _moved(part, parent, origin, rows, 1.0)
+    columns = _rotated(part, parent, rows, cos, sin, True)
+    return columns, _moved(part, columns, origin, rows, -1.0)
+
+
+def _rotated(part, columns, rows, cos, sin, inverse):
+    """``columns`` times each node's local rotation (or its inverse): the same arrays when identity."""
+    if part.kind == AXIS:
+        cos, sin = cos[part.trig], sin[part.trig]
+        if inverse:
+            sin = -sin
+        a = part.axis
+        b, c = (a + 1) % 3, (a + 2) % 3
+        out = list(columns)
+        term = np.multiply(columns[c], sin)
+        out[b] = np.multiply(columns[b], cos)
+        out[b] += term
+        np.multiply(columns[b], sin, out=term)
+        out[c] = np.multiply(columns[c], cos)
+        out[c] -= term
+        return tuple(out)
+    if part.kind == MATRIX:
+        local = np.broadcast_to(part.rest[:, None], (part.size, rows.shape[1], 3, 3)).copy()
+        if part.turning.size:
+            local[part.turning] = axis_rotations(part.axes, rows[part.columns])
+        if inverse:
+            local = np.swapaxes(local, -1, -2)
+        return tuple(sum(columns[k] * local[:, :, k, j] for k in range(3)) for j in range(3))
+    return columns
+
+
+def _cos_sin(angles, signs):
+    """cos and ``signs`` times sin of ``angles`` (n, F), from the tangent of their halves:
+    cos = 2 / (1 + t^2) - 1, sin = 2 t / (1 + t^2), within a few units of 1e-16 of np.cos and np.sin.
+
+    numpy's tangent is vectorized and its sine and cosine are not: this is a quarter of their time,
+    the larger part of forward kinematics on a BVH skeleton before.
+    """
+    t = np.tan(angles * 0.5)
+    q = t * t
+    q += 1.0
+    np.divide(2.0, q, out=q)
+    t *= q
+    q -= 1.0
+    if (signs < 0).any():
+        t *= signs
+    return q, t
+
+
+def _moved(part, columns, origin, rows, sign):
+    """``origin`` (3, n, F) plus (``sign`` 1) or minus (-1) ``columns`` times each local translation."""
+    terms = [(columns[k], sign * length) for k, length in part.offsets]
+    if part.slides is not None:
+        axes, dofs = part.slides
+        amount = rows[dofs] * sign
+        terms += [(columns[k], component * amount) for k, component in axes]
+    if not terms:
+        return origin
+    out = np.add(origin, np.multiply(*terms[0]))
+    term = np.empty_like(out) if len(terms) > 1 else None
+    for factors in terms[1:]:
+        out += np.multiply(*factors, out=term)
+    return out
 
 
 def forward_transforms(hierarchy: Hierarchy, values: ArrayLike,
@@ -245,11 +344,12 @@ def forward_transforms(hierarchy: Hierarchy, values: ArrayLike,
     """World rotations (F, N, 3, 3) and translations (F, N, 3) at ``values`` (F, D)."""
     values = pose_values(hierarchy, values)
     frames = values.shape[0]
-    world_r, world_t = _propagate(hierarchy, values, root)
     rotation = np.empty((len(hierarchy), 3, 3, frames))  # node, column, row, frame
-    for i, columns in enumerate(world_r):
-        rotation[i] = columns
-    return rotation.transpose(3, 0, 2, 1).copy(), _frames_first(world_t, range(len(hierarchy)), frames)
+    translation = np.empty((len(hierarchy), 3, frames))
+    for nodes, columns, translations in _propagate(hierarchy, values, root):
+        rotation[nodes] = np.stack(columns).transpose(2, 0, 1, 3)
+        translation[nodes] = translations.transpose(1, 0, 2)
+    return rotation.transpose(3, 0, 2, 1).copy(), translation.transpose(2, 0, 1).copy()
 
 
 def forward(hierarchy: Hierarchy, values: ArrayLike, root: MotionRoot | None = None) -> np.ndarray:
@@ -274,24 +374,28 @@ def positions(hierarchy: Hierarchy, values: ArrayLike, nodes: Iterable[str | int
         index = np.array([hierarchy.index(n) for n in nodes], dtype=np.int64)
     values = pose_values(hierarchy, values)
     frames = values.shape[0]
-    if frames <= CHUNK_FRAMES:
-        return _frames_first(_propagate(hierarchy, values, root, index)[1], index, frames)
-    out = np.empty((frames, len(index), 3))
+    wanted = tuple(index.tolist())
+    out = np.empty((len(index), 3, frames))
     per_frame = root is not None and np.ndim(root.world) == 3
-    for start in range(0, frames, CHUNK_FRAMES):
+    for start in range(0, max(frames, 1), CHUNK_FRAMES):
         part = slice(start, start + CHUNK_FRAMES)
         held = MotionRoot(root.node, root.world[part]) if per_frame else root
-        out[part] = _frames_first(_propagate(hierarchy, values[part], held, index)[1], index,
-                                  values[part].shape[0])
-    return out
-
-
-def _frames_first(translations, index, frames):
-    """The (3, F) translations of the nodes ``index`` as one (F, K, 3) array."""
-    out = np.empty((len(index), 3, frames))
-    for k, i in enumerate(index):
-        out[k] = translations[i]
+        _collect(_propagate(hierarchy, values[part], held, wanted), hierarchy, held, wanted, out[:, :, part])
     return out.transpose(2, 0, 1).copy()
+
+
+def _collect(stages, hierarchy, root, wanted, out):
+    """Fill ``out`` (K, 3, F) with the translations of the ``wanted`` nodes as the stages yield them."""
+    plan = _planned(hierarchy, None if root is None else int(root.node), wanted)
+    if plan.picks is None:  # per stage, (rows of the result, positions in the stage) of the wanted nodes
+        index = np.array(wanted, dtype=np.int64)
+        stage = plan.stage[index]
+        plan.picks = {int(s): (np.flatnonzero(stage == s), plan.position[index[stage == s]])
+                      for s in np.unique(stage)}
+    for s, (_, _, translations) in enumerate(stages):
+        if s in plan.picks:
+            rows, positions = plan.picks[s]
+            out[rows] = translations[:, positions].transpose(1, 0, 2)
 
 
 def forward_with_root_changes(hierarchy: Hierarchy, values: ArrayLike, changes: Iterable[tuple[int, str | int]],

@@ -37,6 +37,9 @@ class FrozenList(list):
         return FrozenList, (list(self),)
 
 
+_SCALARS = frozenset((type(None), bool, int, float, str))  # plain as they are: no path to name for them
+
+
 def frozen(value, where="meta"):
     """``value`` as read-only plain data, or an EditError naming the first part that is not plain data."""
     if value is None or isinstance(value, (bool, int, float, str)):
@@ -49,9 +52,11 @@ def frozen(value, where="meta"):
         for key in value:
             if not isinstance(key, str):
                 raise EditError(f"{where}: key {key!r} is not a string")
-        return FrozenDict({key: frozen(item, f"{where}[{key!r}]") for key, item in value.items()})
+        return FrozenDict({key: item if type(item) in _SCALARS else frozen(item, f"{where}[{key!r}]")
+                           for key, item in value.items()})
     if isinstance(value, (list, tuple)):
-        return FrozenList(frozen(item, f"{where}[{k}]") for k, item in enumerate(value))
+        return FrozenList(item if type(item) in _SCALARS else frozen(item, f"{where}[{k}]")
+                          for k, item in enumerate(value))
     raise EditError(f"{where}: a {type(value).__name__} is not plain data (numbers, strings, lists, maps)")
 
 

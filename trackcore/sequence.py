@@ -108,6 +108,16 @@ class Channel:
             raise EditError(f"a channel's key arrays differ in length ({self.index.size} indices, "
                             f"{self.values.size} values, {self._slopes.size} slopes, {self.modes.size} modes)")
 
+    @classmethod
+    def _made(cls, index, values, slopes, modes):
+        """A Channel of arrays its maker made read-only, of the right types and sizes (no checks: a
+        sequence of frames builds one per track from rows of one array it checked)."""
+        channel = object.__new__(cls)
+        for name, value in (("index", index), ("values", values), ("_slopes", slopes), ("modes", modes),
+                            ("tension", 0.0)):
+            object.__setattr__(channel, name, value)
+        return channel
+
     @property
     def slopes(self):
         """The slope of every key (resolved from the frames on first use for a sequence made of frames)."""
@@ -211,7 +221,7 @@ class Sequence:
         modes = np.full(times.size, mode, np.int8)
         index = np.arange(times.size)
         index.flags.writeable = modes.flags.writeable = False
-        channels = {name: Channel(index, rows[j], slopes[j], modes) for j, name in enumerate(names)}
+        channels = {name: Channel._made(index, rows[j], slopes[j], modes) for j, name in enumerate(names)}
         return cls(times, channels, rate=rate, meta=meta)
 
     @classmethod
@@ -280,8 +290,7 @@ class Sequence:
             at = self._key_instants(times)
             if at is not None:  # every time is a key's: its values (or slopes), no curve needed
                 pick = self._slopes if derivative else (lambda channel: channel.values)
-                return np.column_stack([pick(self._channels[n])[at] for n in names]) if names \
-                    else np.empty((times.size, 0))
+                return _side_by_side([pick(self._channels[n])[at] for n in names], times.size)
         by_index, keys = {}, {}  # tracks keyed at the same instants, found once per distinct index array
         for j, name in enumerate(names):
             ch = self.channel(name)
@@ -400,6 +409,16 @@ def dof_values(hierarchy: Hierarchy, sequence: Sequence, times: ArrayLike, deriv
     if columns and times.size:
         out[:, columns] = sequence.sample(times, [hierarchy.dofs[j] for j in columns], derivative)
     return out
+
+
+def _side_by_side(columns, count):
+    """Arrays of ``count`` values as the columns of one (count, len(columns)) array, each column's values
+    next to each other in memory (the layout of the rows they are copied from: a copy as fast as memcpy,
+    and each DOF's values a contiguous row for forward kinematics)."""
+    out = np.empty((len(columns), count))
+    for j, column in enumerate(columns):
+        out[j] = column
+    return out.T
 
 
 class Source(Protocol):

@@ -7,7 +7,6 @@ first, then rotations in the order listed (intrinsic). Angles are radians inside
 An End Site becomes a NEUTRAL node ``<joint>.end``.
 """
 
-import gc
 import io
 import itertools
 import math
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trackcore import collector
 from trackcore.errors import FormatError, HierarchyError
 from trackcore.formats import read_bytes
 from trackcore.formats.atomic import atomic_writer
@@ -28,7 +28,7 @@ from trackcore.sequence import Motion, Sequence, dof_values, frame_times
 
 CHANNELS = {"xposition": (0, TRANSLATIONAL), "yposition": (1, TRANSLATIONAL), "zposition": (2, TRANSLATIONAL),
             "xrotation": (0, ROTATIONAL), "yrotation": (1, ROTATIONAL), "zrotation": (2, ROTATIONAL)}
-_UNIT_AXES = np.eye(3)
+_UNIT_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 MIN_FRAME_TIME = 1e-6  # seconds: a shorter frame time is a broken file, not a motion
 
 
@@ -62,27 +62,13 @@ def read(path, scale=1.0):
     (wrapped frames, a bad number, old Mac line ends) is read whole by :func:`parse`,
     which also says what is wrong and where.
     """
-    with _collector_paused():
+    with collector.paused():
         try:
             with open(path, "rb") as handle:
                 motion = _read_streaming(handle, str(path), scale)
         except (OSError, FormatError):  # parse() reads it again and names the error
             motion = None
         return motion if motion is not None else parse(_decode(read_bytes(path)), path=str(path), scale=scale)
-
-
-class _collector_paused:
-    """Python's cyclic garbage collector held off while a file is read: reading makes objects in the
-    hundreds of thousands for a wide figure (joints, nodes, channels) and no cycles, and each collection
-    walks them all, which made the reading of 20,000 joints cost twice as much per joint as of 1,000."""
-
-    def __enter__(self):
-        self.enabled = gc.isenabled()
-        gc.disable()
-
-    def __exit__(self, *exc):
-        if self.enabled:
-            gc.enable()
 
 
 def parse(text, path="<bvh>", scale=1.0):
@@ -109,7 +95,7 @@ def _parse_head(text, lines, path, scale):
     motion = re.search(_MOTION, text, re.M | re.I)
     if motion is None:
         raise FormatError("no MOTION section", path, len(lines.starts))
-    joints = _parse_hierarchy(text[:motion.start()], lines, path)
+    joints = _parse_hierarchy(text[:motion.start()], path)
     hierarchy = _build_hierarchy(joints, path, scale)
     header = re.compile(_HEADER, re.I).match(text, motion.end())
     if header is None:
@@ -127,9 +113,9 @@ def _parse_head(text, lines, path, scale):
     return hierarchy, int(frames_text), frame_time, header
 
 
-def _parse_hierarchy(text, lines, path):
+def _parse_hierarchy(text, path):
     """Joints as dicts (name, parent, offset, channels, line, ends) in file order."""
-    tokens = [(m.group(), lines.at(m.start())) for m in re.finditer(r"\S+", text)]
+    tokens = [(word, line) for line, row in enumerate(text.split("\n"), 1) for word in row.split()]
     joints, stack = [], []
     pending = None  # a joint or end site whose '{' is expected next
     if not tokens or tokens[0][0].upper() != "HIERARCHY":
@@ -237,35 +223,34 @@ def _build_hierarchy(joints, path, scale):
         if name in seen:
             raise FormatError(f"duplicate joint name {name!r}", path, joint["line"])
         seen.add(name)
-        offset = np.array(joint["offset"], dtype=float) * scale
-        placed = offset.copy()
+        offset = [float(x * scale) for x in joint["offset"]]
+        placed = list(offset)
         translations, rotations = [], []
-        for channel in joint["channels"]:
+        channels = joint["channels"]
+        for channel in channels:
             axis, kind = CHANNELS[channel.lower()]
             if kind == TRANSLATIONAL:
                 placed[axis] = 0.0
-                translations.append((channel, axis))
+                translations.append((channel, axis, kind))
             else:
-                rotations.append((channel, axis))
-        if len(set(c.lower() for c in joint["channels"])) != len(joint["channels"]):
+                rotations.append((channel, axis, kind))
+        if len(set(c.lower() for c in channels)) != len(channels):
             raise FormatError(f"joint {name!r} repeats a channel", path, joint["line"])
         parent = frame_of.get(joint["parent"])
         first = len(nodes)
-        nodes.append(Node(name, NodeType.NEUTRAL, None if parent is None else nodes[parent].name,
-                          tuple(placed)))
-        for channel, axis in translations + rotations:
-            kind = TRANSLATIONAL if channel.lower().endswith("position") else ROTATIONAL
-            nodes.append(Node(f"{name}.{channel}", NodeType.JOINT, nodes[-1].name,
-                              axis=tuple(_UNIT_AXES[axis]), kind=kind))
-        dofs.extend(f"{name}.{channel}" for channel in joint["channels"])
+        nodes.append(Node(name, NodeType.NEUTRAL, None if parent is None else nodes[parent].name, tuple(placed)))
+        for channel, axis, kind in translations + rotations:
+            nodes.append(Node(f"{name}.{channel}", NodeType.JOINT, nodes[-1].name, axis=_UNIT_AXES[axis],
+                              kind=kind))
+        dofs.extend(f"{name}.{channel}" for channel in channels)
         frame_of[name] = len(nodes) - 1
         if parent is not None and _is_site(joint, parents):
             continue
-        groups.append(Group(name, list(range(first, len(nodes))), len(nodes) - 1,
-                            {"offset": [float(x) for x in offset], "channels": list(joint["channels"])}))
+        groups.append(Group(name, range(first, len(nodes)), len(nodes) - 1,
+                            {"offset": offset, "channels": list(channels)}))
         for k, end in enumerate(joint["ends"]):
             nodes.append(Node(end_site_name(name, k), NodeType.NEUTRAL, nodes[frame_of[name]].name,
-                              tuple(np.array(end) * scale)))
+                              tuple(float(x * scale) for x in end)))
     try:
         return Hierarchy(nodes, groups, dofs=dofs, name=Path(path).stem, units="",
                          meta={"format": "bvh", "scale": scale})

@@ -10,6 +10,7 @@ The first sequence is the motion; ``meta`` holds the motion's metadata.
 import msgpack
 import numpy as np
 
+from trackcore import collector
 from trackcore.errors import FormatError, TrackError
 from trackcore.formats import plain, read_bytes
 from trackcore.formats.atomic import atomic_writer
@@ -61,10 +62,12 @@ def sequence_from_dict(data, path):
 def write(path, motion, extra_sequences=()):
     """Write a Motion, its further sequences (and any given here) as .trk, atomically."""
     sequences = (motion.sequence, *motion.extra_sequences, *extra_sequences)
-    payload = {"format": MAGIC, "version": VERSION, "hierarchy": motion.hierarchy.to_dict(),
-               "meta": motion.meta, "sequences": [sequence_to_dict(s) for s in sequences]}
+    with collector.paused():  # the plain data of a wide figure is objects in the hundreds of thousands
+        payload = {"format": MAGIC, "version": VERSION, "hierarchy": motion.hierarchy.to_dict(),
+                   "meta": motion.meta, "sequences": [sequence_to_dict(s) for s in sequences]}
+        data = msgpack.packb(payload, use_bin_type=True, default=plain)
     with atomic_writer(path) as handle:
-        handle.write(msgpack.packb(payload, use_bin_type=True, default=plain))
+        handle.write(data)
 
 
 def read(path):
