@@ -61,10 +61,11 @@ class Node:
         keep = functools.partial(object.__setattr__, self)
         if not isinstance(self.name, str) or not self.name:
             raise HierarchyError(f"a node's name must be a non-empty string, not {self.name!r}")
-        try:
-            keep("type", NodeType(self.type))
-        except ValueError:
-            raise HierarchyError(f"node {self.name!r}: no node type {self.type!r}") from None
+        if type(self.type) is not NodeType:
+            try:
+                keep("type", NodeType(self.type))
+            except ValueError:
+                raise HierarchyError(f"node {self.name!r}: no node type {self.type!r}") from None
         keep("offset", _numbers(self.offset, 3, self.name, "offset"))
         keep("axis", _numbers(self.axis, 3, self.name, "axis"))
         if self.limits is not None:
@@ -95,7 +96,7 @@ class Group:
 
     def __post_init__(self):
         try:
-            object.__setattr__(self, "nodes", tuple(operator.index(i) for i in self.nodes))
+            object.__setattr__(self, "nodes", tuple(map(operator.index, self.nodes)))
             object.__setattr__(self, "frame", operator.index(self.frame))
         except TypeError:
             raise HierarchyError(f"group {self.name!r}: its nodes and frame are node indices (whole numbers)") \

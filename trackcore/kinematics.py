@@ -375,27 +375,28 @@ def positions(hierarchy: Hierarchy, values: ArrayLike, nodes: Iterable[str | int
     values = pose_values(hierarchy, values)
     frames = values.shape[0]
     wanted = tuple(index.tolist())
-    out = np.empty((len(index), 3, frames))
+    out = np.empty((frames, len(index), 3))
     per_frame = root is not None and np.ndim(root.world) == 3
     for start in range(0, max(frames, 1), CHUNK_FRAMES):
         part = slice(start, start + CHUNK_FRAMES)
         held = MotionRoot(root.node, root.world[part]) if per_frame else root
-        _collect(_propagate(hierarchy, values[part], held, wanted), hierarchy, held, wanted, out[:, :, part])
-    return out.transpose(2, 0, 1).copy()
+        _collect(_propagate(hierarchy, values[part], held, wanted), hierarchy, held, wanted, out[part])
+    return out
 
 
 def _collect(stages, hierarchy, root, wanted, out):
-    """Fill ``out`` (K, 3, F) with the translations of the ``wanted`` nodes as the stages yield them."""
+    """Fill ``out`` (F, K, 3) with the translations of the ``wanted`` nodes as the stages yield them (each
+    chunk of a long take into its own frames: no transposing copy of the whole result after)."""
     plan = _planned(hierarchy, None if root is None else int(root.node), wanted)
-    if plan.picks is None:  # per stage, (rows of the result, positions in the stage) of the wanted nodes
+    if plan.picks is None:  # per stage, (columns of the result, positions in the stage) of the wanted nodes
         index = np.array(wanted, dtype=np.int64)
         stage = plan.stage[index]
         plan.picks = {int(s): (np.flatnonzero(stage == s), plan.position[index[stage == s]])
                       for s in np.unique(stage)}
     for s, (_, _, translations) in enumerate(stages):
         if s in plan.picks:
-            rows, positions = plan.picks[s]
-            out[rows] = translations[:, positions].transpose(1, 0, 2)
+            columns, positions = plan.picks[s]
+            out[:, columns] = translations[:, positions].transpose(2, 1, 0)
 
 
 def forward_with_root_changes(hierarchy: Hierarchy, values: ArrayLike, changes: Iterable[tuple[int, str | int]],

@@ -353,7 +353,8 @@ class Sequence:
         return at if np.array_equal(self.times[at], times) else None
 
     def _keyed_everywhere(self, names):
-        return all(n in self._channels and self._channels[n].index.size == self.times.size for n in names)
+        channels, count = self._channels, self.times.size
+        return all(n in channels and channels[n].index.size == count for n in names)
 
     def frame_times(self, rate: float | None = None) -> np.ndarray:
         """Instants from the first to the last at ``rate`` (default: the nominal rate; without one, the time base)."""
@@ -405,7 +406,8 @@ def dof_values(hierarchy: Hierarchy, sequence: Sequence, times: ArrayLike, deriv
     times = query_times(times).reshape(-1)
     rest = np.zeros(len(hierarchy.dofs)) if derivative else hierarchy.rest_pose
     out = np.tile(rest, (times.size, 1))
-    columns = [j for j, name in enumerate(hierarchy.dofs) if name in sequence.channels]
+    channels = sequence.channels
+    columns = [j for j, name in enumerate(hierarchy.dofs) if name in channels]
     if columns and times.size:
         out[:, columns] = sequence.sample(times, [hierarchy.dofs[j] for j in columns], derivative)
     return out

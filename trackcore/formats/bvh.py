@@ -299,6 +299,7 @@ def _in_radians(values, rotational, scale):
 
 _BLOCK_VALUES = 1 << 19  # MOTION values parsed at a time (some 4 MiB of text)
 _HEAD_START = 1 << 16  # bytes first read for the header, doubled until it is whole
+_HEAD_OVERLAP = 1 << 12  # bytes before a new read where a header across it may begin
 _HEAD_BYTES = re.compile((_MOTION + _HEADER).encode(), re.M | re.I)
 
 
@@ -335,15 +336,22 @@ def _read_streaming(handle, path, scale):
 
 
 def _read_head(handle):
-    """The bytes up to the end of the ``Frame Time`` value, or None when there is no such header."""
+    """The bytes up to the end of the ``Frame Time`` value, or None when there is no such header.
+
+    Each read doubles what is held and the header is looked for in what is new (and the last
+    :data:`_HEAD_OVERLAP` bytes before it), so a wide figure's hierarchy is searched once, not once per
+    read; a header spread over more than that (whitespace) is left to :func:`parse`.
+    """
     data = handle.read(_HEAD_START)
+    start = 0
     while True:
-        found = _HEAD_BYTES.search(data)
-        more = b"" if found is not None and found.end() < len(data) else handle.read(max(len(data), _HEAD_START))
-        if found is not None and (found.end() < len(data) or not more):
+        found = _HEAD_BYTES.search(data, start)
+        if found is not None and found.end() < len(data):
             return data[:found.end()]
+        more = handle.read(max(len(data), _HEAD_START))
         if not more:
-            return None
+            return None if found is None else data[:found.end()]
+        start = found.start() if found is not None else max(0, len(data) - _HEAD_OVERLAP)
         data += more
 
 

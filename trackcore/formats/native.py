@@ -22,8 +22,11 @@ VERSION = 1
 _LIMIT = 1 << 30
 
 
+_LITTLE = {code: np.dtype(code).newbyteorder("<") for code in ("f8", "i8", "i1")}
+
+
 def _pack_array(array, dtype):
-    return np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tobytes()
+    return np.ascontiguousarray(array, dtype=_LITTLE[dtype]).tobytes()
 
 
 def _unpack_array(data, dtype, what, path):
@@ -33,9 +36,16 @@ def _unpack_array(data, dtype, what, path):
 
 
 def sequence_to_dict(sequence):
+    shared = {}  # the bytes of an index or modes array many channels share, packed once
+
+    def packed(array, dtype):
+        if id(array) not in shared:
+            shared[id(array)] = _pack_array(array, dtype)
+        return shared[id(array)]
+
     return {"times": _pack_array(sequence.times, "f8"), "rate": sequence.rate, "meta": sequence.meta,
-            "tracks": {name: {"index": _pack_array(ch.index, "i8"), "values": _pack_array(ch.values, "f8"),
-                              "slopes": _pack_array(ch.slopes, "f8"), "modes": _pack_array(ch.modes, "i1"),
+            "tracks": {name: {"index": packed(ch.index, "i8"), "values": _pack_array(ch.values, "f8"),
+                              "slopes": _pack_array(ch.slopes, "f8"), "modes": packed(ch.modes, "i1"),
                               "tension": float(ch.tension)}
                        for name, ch in sequence.channels.items()}}
 
