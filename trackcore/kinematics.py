@@ -147,30 +147,22 @@ class _Part:
 
     ``kind`` is KEEP (no rotation, or one nobody needs), AXIS (about a signed x, y or z: ``axis``;
     ``trig`` its rows of the plan's cosines and sines), MATRIX (about any other axis, or a FREE node's
-    rest rotation) or HELD (the motion root, its world given). ``local`` are the nodes whose local
-    transforms place these: the nodes themselves or, on a step up (child to parent), the child, inverted.
-    ``sources`` are the positions in the previous stage they are placed from (None: from the world).
+    rest rotation) or HELD (the motion root, its world given). The nodes are placed through their own
+    local transforms or, on a step ``up`` (child to parent), through the child's, inverted; ``sources``
+    are the positions in the previous stage they are placed from (a slice when a run; None: the world);
+    ``offsets`` the (axis, lengths) of their constant translations, ``slides`` those along DOF axes.
     """
 
-    def __init__(self, h, nodes, local, up, kind, sources, trig):
+    def __init__(self, nodes, up, kind, sources, offsets, slides):
         self.nodes, self.up, self.kind, self.size = nodes, up, kind, nodes.size
-        self.sources = sources if sources is None or np.any(np.diff(sources) != 1) \
-            else slice(int(sources[0]), int(sources[-1]) + 1)  # a run of the previous stage: a view
-        rest = h.rest[local, :3, 3]
-        self.offsets = [(k, rest[:, k, None]) for k in range(3) if rest[:, k].any()]
-        sliding = h.translational[local]
-        self.slides = None
-        if sliding.any():
-            axes = np.where(sliding[:, None], h.axis[local], 0.0)
-            self.slides = ([(k, axes[:, k, None]) for k in range(3) if axes[:, k].any()],
-                           np.where(sliding, h.dof_of_node[local], 0))
-        if kind == AXIS:
-            self.axis, self.trig = int(h.axis_index[local[0]]), trig
-        elif kind == MATRIX:
-            self.rest = np.where(h.type[local, None, None] == NodeType.FREE, h.rest[local, :3, :3], np.eye(3))
-            self.turning = np.flatnonzero(h.dof_of_node[local] >= 0)
-            self.columns = h.dof_of_node[local[self.turning]]
-            self.axes = h.axis[local[self.turning]]
+        self.sources, self.offsets, self.slides = sources, offsets, slides
+
+    def turning_about(self, h, local):
+        """Its MATRIX rotations: FREE nodes' rest rotations, JOINTs' rotations about their axes."""
+        self.rest = np.where(h.type[local, None, None] == NodeType.FREE, h.rest[local, :3, :3], np.eye(3))
+        self.turning = np.flatnonzero(h.dof_of_node[local] >= 0)
+        self.columns = h.dof_of_node[local[self.turning]]
+        self.axes = h.axis[local[self.turning]]
 
 
 class _Plan:
@@ -207,22 +199,41 @@ class _Plan:
         first = np.searchsorted(stages_of, np.arange(stages_of[-1] + 2 if node.size else 1))
         self.position = np.full(len(h), -1, dtype=np.int64)
         self.position[node] = np.arange(node.size) - first[stages_of]
-        cut = np.flatnonzero(np.diff(stages_of) | np.diff(up) | np.diff(kind) | np.diff(axis)) + 1
-        bounds = np.concatenate(([0], cut, [node.size])).tolist() if node.size else [0]
         self.stages = [[] for _ in range(len(first) - 1)]
+        self.picks = None  # filled by _collect
+        cut = np.flatnonzero(np.diff(stages_of) | np.diff(up) | np.diff(kind) | np.diff(axis)) + 1
+        starts = np.concatenate(([0], cut)) if node.size else np.zeros(0, dtype=np.int64)
+        ends = np.append(starts[1:], node.size)
+        # what each part needs, found for all at once: every node's sources, constant and sliding translations
+        source = np.where(via >= 0, self.position[via], -1)
+        run = np.concatenate(([0], np.cumsum(np.diff(source) != 1)))  # one number per run of sources
+        rest = h.rest[local, :3, 3]
+        sliding = h.translational[local]
+        slide_axes = np.where(sliding[:, None], h.axis[local], 0.0)
+        slide_dofs = np.where(sliding, h.dof_of_node[local], 0)
+        moves = np.logical_or.reduceat(rest != 0, starts).tolist() if starts.size else []
+        slides = np.logical_or.reduceat(slide_axes != 0, starts).tolist() if starts.size else []
         trig, count = [], 0
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            part_kind = int(kind[a])
-            rows = slice(count, count + b - a) if part_kind == AXIS else None
-            if part_kind == AXIS:
+        for p, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())):
+            if source[a] < 0:
+                sources = None
+            elif run[b - 1] == run[a]:
+                sources = slice(int(source[a]), int(source[a]) + b - a)
+            else:
+                sources = source[a:b]
+            part = _Part(node[a:b], bool(up[a]), int(kind[a]), sources,
+                         [(k, rest[a:b, k, None]) for k in range(3) if moves[p][k]],
+                         ([(k, slide_axes[a:b, k, None]) for k in range(3) if slides[p][k]], slide_dofs[a:b])
+                         if any(slides[p]) else None)
+            if part.kind == AXIS:
+                part.axis, part.trig = int(axis[a]), slice(count, count + b - a)
                 trig.append(local[a:b])
                 count += b - a
-            sources = None if via[a] < 0 else self.position[via[a:b]]
-            self.stages[stages_of[a]].append(_Part(h, node[a:b], local[a:b], bool(up[a]), part_kind, sources,
-                                                   rows))
+            elif part.kind == MATRIX:
+                part.turning_about(h, local[a:b])
+            self.stages[stages_of[a]].append(part)
         trig = np.concatenate(trig) if trig else np.zeros(0, dtype=np.int64)
         self.trig_columns, self.trig_signs = h.dof_of_node[trig], h.axis_sign[trig, None]
-        self.picks = None  # filled by _collect
 
 
 _PLANS = weakref.WeakKeyDictionary()  # Hierarchy -> its propagation plans (a Hierarchy never changes)

@@ -286,13 +286,13 @@ def _parse_motion(body, lines, header, frames, hierarchy, path):
     return numbers.reshape(frames, channels)
 
 
-def _in_radians(values, rotational, scale):
-    """``values`` with the angle columns turned from degrees to radians and lengths scaled, in place.
+def _in_radians(values, rotational, scale, out=None):
+    """``values`` with the angle columns turned from degrees to radians and lengths scaled, in place (or
+    into ``out``).
 
     One product per value: ``d * (pi / 180)`` is exactly ``np.radians(d)``, which the writer inverts.
     """
-    values *= np.where(rotational, np.pi / 180.0, scale)
-    return values
+    return np.multiply(values, np.where(rotational, np.pi / 180.0, scale), out=values if out is None else out)
 
 
 # -- reading as the file streams in ------------------------------------------------------
@@ -325,7 +325,7 @@ def _read_streaming(handle, path, scale):
             rows = _block_rows(block, channels)
             if rows is None or filled + rows.shape[0] > frames:
                 return None
-            columns[:, filled:filled + rows.shape[0]] = _in_radians(rows, hierarchy.rotational, scale).T
+            _in_radians(rows, hierarchy.rotational, scale, out=columns[:, filled:filled + rows.shape[0]].T)
             filled += rows.shape[0]
     except UnicodeDecodeError:
         return None
