@@ -75,7 +75,7 @@ class Figure:
         self.points = _points(self.hierarchy)
         self.reference = positions(self.hierarchy, self.values, nodes=self.points)
         self.bound = 0.01 * body_height(self.hierarchy)
-        weights = position_weights(self.hierarchy, self.hierarchy.dofs, self.values)[0]
+        weights = position_weights(self.hierarchy, self.hierarchy.dofs, self.values)
         self.scales = {"standard": np.where(self.hierarchy.rotational, np.radians(1.0), 1.0),
                        "scaled": np.where(weights > 0, self.bound / np.maximum(weights, 1e-12), 10.0 * self.bound)}
 

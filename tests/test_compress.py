@@ -10,7 +10,7 @@ from scipy.integrate import simpson
 
 from trackcore import formats
 from trackcore.cli import main
-from trackcore.compress import body_height, compress, measure, position_error
+from trackcore.compress import _span_edges, body_height, compress, measure, position_error
 from trackcore.display import resolve_tolerance
 from trackcore.errors import ParameterError
 from trackcore.sequence import Sequence
@@ -46,10 +46,11 @@ def signals(draw):
 
 
 @settings(max_examples=40, deadline=None)
-@given(signals(), st.sampled_from([1e-3, 1e-2, 0.1]), st.sampled_from(["refit", "track1994"]))
-def test_the_max_metric_is_a_guaranteed_bound(signal, tolerance, method):
+@given(signals(), st.sampled_from([1e-3, 1e-2, 0.1]), st.sampled_from(["refit", "track1994"]),
+       st.sampled_from([1024, 16]))
+def test_the_max_metric_is_a_guaranteed_bound(signal, tolerance, method, span):
     sequence = sampled(signal)
-    out = compress(sequence, tolerance, method=method, metric="max")
+    out = compress(sequence, tolerance, method=method, metric="max", span=span)
     error = np.abs(out.sample(sequence.times, ["t0"])[:, 0] - signal)
     assert error.max() <= tolerance * (1 + 1e-9)
     assert out.key_count() <= sequence.key_count()
@@ -59,10 +60,10 @@ def test_the_max_metric_is_a_guaranteed_bound(signal, tolerance, method):
 
 
 @settings(max_examples=25, deadline=None)
-@given(signals(), st.sampled_from([1e-3, 1e-2]))
-def test_track1994_meets_the_area_criterion_on_every_segment(signal, tolerance):
+@given(signals(), st.sampled_from([1e-3, 1e-2]), st.sampled_from([1024, 16]))
+def test_track1994_meets_the_area_criterion_on_every_segment(signal, tolerance, span):
     sequence = sampled(signal)
-    out = compress(sequence, tolerance, method="track1994", metric="area")
+    out = compress(sequence, tolerance, method="track1994", metric="area", span=span)
     times = sequence.times
     error = np.abs(out.sample(times, ["t0"])[:, 0] - signal)
     keys = np.searchsorted(times, out.track("t0").times)
@@ -119,6 +120,39 @@ def test_the_position_metric_bounds_every_joint_of_the_figure(cmu):
         names = [cmu.hierarchy.nodes[i].name for i in group.nodes if cmu.hierarchy.dof_of_node[i] >= 0]
         instants = [tuple(out.track(n).times) for n in names]
         assert all(i == instants[0] for i in instants)
+
+
+def test_a_long_take_compressed_in_spans_keeps_the_bound_with_c1_keys_across_them(cmu):
+    h, sequence = cmu.hierarchy, cmu.sequence
+    bound = 0.01 * body_height(h)
+    whole = compress(sequence, bound, metric="position", hierarchy=h, span=10 ** 6)
+    spans = compress(sequence, bound, metric="position", hierarchy=h, span=256)  # 11 spans of 250 frames
+    report = measure(sequence, spans, h)
+    assert report.max_position_error <= bound
+    assert 0.8 * whole.key_count() <= spans.key_count() <= 1.05 * whole.key_count()  # as few keys as in one span
+    edges = _span_edges(sequence.times.size, 256)
+    assert edges.size == 12
+    inner = sequence.times[edges[1:-1]]
+    for name in sequence.names:  # every track keyed at every boundary, with the sample's value and slope
+        track = spans.track(name)
+        at = np.searchsorted(track.times, inner)
+        assert np.array_equal(track.times[at], inner) and np.all(track.modes[at] == SlopeMode.FREE)
+        assert np.array_equal(track.values[at], sequence.channels[name].values[edges[1:-1]])
+        assert np.array_equal(track.slopes[at], sequence.channels[name].slopes[edges[1:-1]])
+    step = 1e-6 * np.diff(sequence.times[:2])  # the curves' slope on either side of each boundary: C1
+    before = spans.sample(inner - step, sequence.names, derivative=True)
+    after = spans.sample(inner + step, sequence.names, derivative=True)
+    scale = np.abs(spans.sample(inner, sequence.names, derivative=True)).max(axis=0) + 1.0
+    assert np.abs(after - before).max(axis=0).max() < 1e-3 * scale.min()
+
+
+def test_a_compression_measured_in_spans_gives_the_figures_of_one_pass(cmu):
+    out = compress(cmu.sequence, 0.01 * body_height(cmu.hierarchy), metric="position", hierarchy=cmu.hierarchy)
+    one, spans = measure(cmu.sequence, out, cmu.hierarchy, span=10 ** 6), measure(cmu.sequence, out, cmu.hierarchy,
+                                                                                   span=300)
+    assert spans.max_position_error == one.max_position_error > 0
+    assert spans.max_value_error == one.max_value_error
+    assert spans.mean_value_error == pytest.approx(one.mean_value_error, rel=1e-12)
 
 
 def test_tolerances_as_people_give_them(walk):

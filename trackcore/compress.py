@@ -36,6 +36,7 @@ _CUT_POWER = 0.25  # a cubic's error falls as the fourth power of its length
 _LEVER_STRIDE = 4  # frames apart at which lever arms are measured
 _ROUNDS = 8  # rounds of tightening of the position metric before the last resort
 _REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
+SPAN = 1024  # samples compressed at a time: a long take needs the working memory of about a thousand frames
 
 
 # -- the engine ------------------------------------------------------------------------------
@@ -195,8 +196,10 @@ def _refit_slopes(problem, layout, pinned):
     return out
 
 
-def _refine(problem, method, criterion, pin_ends=False, mask=None, active=None):
+def _refine(problem, method, criterion, pins=(False, False), mask=None, active=None):
     """Key masks (G, N), slopes and LINEAR flags (D, N), and the keyed curves at the samples.
+
+    ``pins`` (first, last): whether the first and last keys keep their sampled slopes (and FREE mode).
 
     The refinement goes on from ``mask`` when given (keys are only ever added), for the
     ``active`` groups only (default: all; the others' rows are returned as sampled).
@@ -213,7 +216,7 @@ def _refine(problem, method, criterion, pin_ends=False, mask=None, active=None):
         rows = active[problem.member]
         sub = problem.subset(active)
         sub_mask = mask[active]
-        fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pin_ends)
+        fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pins)
         slopes[rows], linear[rows], approx[rows] = fitted, lines, curve
         groups = np.flatnonzero(active)
         sub_mask.ravel()[split] = True
@@ -223,7 +226,7 @@ def _refine(problem, method, criterion, pin_ends=False, mask=None, active=None):
     return mask, slopes, linear, approx
 
 
-def _pass(problem, mask, method, criterion, pin_ends):
+def _pass(problem, mask, method, criterion, pins):
     """One refinement pass: slopes, LINEAR flags and curves for ``mask``, and where to split."""
     n = problem.times.size
     starts, ends = _segments(mask)
@@ -231,14 +234,16 @@ def _pass(problem, mask, method, criterion, pin_ends):
     linear = np.zeros(problem.values.shape, dtype=bool)
     if method == "refit":
         pinned = None
-        if pin_ends:
+        if any(pins):
             pinned = np.zeros(problem.values.shape, dtype=bool)
-            pinned[:, [0, -1]] = True
+            pinned[:, [end for end, pin in zip((0, -1), pins) if pin]] = True
         slopes = _refit_slopes(problem, layout, pinned)
     else:
         chord = layout.evaluate(problem.slopes, ~linear)
         straight = _segment_max(_group_error(problem, problem.values - chord), starts) \
             <= problem.tolerance[starts // n]
+        if pins[0]:  # a LINEAR first key would take its chord's slope, not the sampled one
+            straight[starts % n == 0] = False
         flags = np.zeros(mask.size, dtype=bool)
         flags[starts[straight & (ends > starts)]] = True
         linear = flags.reshape(mask.shape)[problem.member]
@@ -341,33 +346,107 @@ def sample_times(sequence):
 
 
 def compress(sequence, tolerance, method="refit", metric="max", hierarchy=None, names=None,
-             pin_ends=False):
+             pin_ends=False, span=SPAN):
     """A new Sequence with few keys reproducing ``sequence`` within ``tolerance``.
 
     ``tolerance`` is a number or a mapping track name -> number for the value metrics,
     a length (file units) for ``metric="position"``, which needs ``hierarchy``. Tracks
     not in ``names`` (default: all) are kept as they are. ``pin_ends`` keeps the sampled
     slopes of the first and last keys (for splicing a compressed zone between others).
+
+    A long sequence is compressed in spans of about ``span`` samples, one after the
+    other, so its working memory is a span's. Consecutive spans share a sample, which is
+    a key of every track with its sampled value and slope (pinned ends, as above): the
+    curves stay C1 across spans, and each span meets the bound on its own.
     """
     if method not in METHODS:
         raise ParameterError(f"unknown compression method {method!r} (one of {', '.join(METHODS)})")
     if metric not in METRICS:
         raise ParameterError(f"unknown compression metric {metric!r} (one of {', '.join(METRICS)})")
+    if int(span) < 4:
+        raise ParameterError(f"a compression span of {span} samples is too short (at least 4)")
     names = sequence.names if names is None else list(names)
     times = sample_times(sequence)
     if times.size < 3 or not names:
         return sequence
-    values, slopes = _samples(sequence, names, times)
     if metric == "position":
         if hierarchy is None:
             raise ParameterError("the position metric needs the figure's hierarchy")
-        out = _compress_positions(sequence, names, times, values, slopes, hierarchy, float(tolerance),
-                                  method, pin_ends)
+        if not float(tolerance) > 0:
+            raise ParameterError("a position tolerance must be a positive length")
+        figure = _PositionFigure(hierarchy, names)
+        names = figure.names
+
+        def solve(instants, values, slopes, pins):
+            return figure.compress(sequence, float(tolerance), method, instants, values, slopes, pins)
     else:
-        problem = _value_problem(names, times, values, slopes, tolerance)
-        mask, fitted, linear, _ = _refine(problem, method, metric, pin_ends)
-        out = _build(sequence, names, problem, mask, fitted, linear)
-    return _no_worse(sequence, out)
+        bound = _value_bounds(names, tolerance)
+        member = np.arange(len(names))
+
+        def solve(instants, values, slopes, pins):
+            problem = _Problem(instants, values, slopes, member, np.ones(member.size), bound)
+            mask, fitted, linear, _ = _refine(problem, method, metric, pins)
+            return member, mask, fitted, linear
+    samples, keys = _Samples(sequence, names, times), _Keys()
+    edges = _span_edges(times.size, int(span))
+    for first, last in zip(edges[:-1], edges[1:]):
+        values, slopes = samples.span(first, last + 1)
+        pins = (pin_ends or first > 0, pin_ends or last < times.size - 1)
+        member, mask, fitted, linear = solve(times[first:last + 1], values, slopes, pins)
+        keys.add(first, member, mask, values, fitted, linear)
+    return _no_worse(sequence, _build(sequence, times, dict(zip(names, keys.per_track(len(names))))))
+
+
+def _span_edges(count, span):
+    """First sample of every span of about ``span`` samples (from 0.75 to 1.5 times), and the last sample."""
+    pieces = max(1, int(round((count - 1) / span)))
+    return np.linspace(0, count - 1, pieces + 1).round().astype(np.int64)
+
+
+class _Samples:
+    """Values and derivatives (D, n) of tracks at runs of the instants ``times``: the keys' own values and
+    slopes where every track is keyed at every instant (a take read from frames), else the curves'."""
+
+    def __init__(self, sequence, names, times):
+        self.sequence, self.names, self.times = sequence, names, times
+        self.channels = [sequence.channels[n] for n in names]
+        modes = {id(c.modes): c.modes for c in self.channels}.values()  # frames share one modes array
+        self.keyed = (np.array_equal(times, sequence.times) and all(c.index.size == times.size for c in self.channels)
+                      and not any(np.isin(m, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any() for m in modes))
+
+    def span(self, start, stop):
+        """Samples ``start`` to ``stop`` (excluded)."""
+        if self.keyed:
+            return (np.stack([c.values[start:stop] for c in self.channels]),
+                    np.stack([c.slopes[start:stop] for c in self.channels]))
+        instants = self.times[start:stop]
+        return (np.ascontiguousarray(self.sequence.sample(instants, self.names).T),
+                np.ascontiguousarray(self.sequence.sample(instants, self.names, derivative=True).T))
+
+
+class _Keys:
+    """The keys chosen span by span: sample indices, values, slopes and LINEAR flags of every track."""
+
+    def __init__(self):
+        self.parts = []
+
+    def add(self, offset, member, mask, values, slopes, linear):
+        """A span's keys (its masks (G, n) and rows (D, n)), starting at sample ``offset``; its first sample is
+        the previous span's last key (the same value and pinned slope) unless it is the first span."""
+        keyed = mask[member]
+        if self.parts:
+            keyed[:, 0] = False
+        rows, columns = np.nonzero(keyed)
+        self.parts.append((rows, columns + offset, values[rows, columns], slopes[rows, columns],
+                           linear[rows, columns]))
+
+    def per_track(self, count):
+        """For each of ``count`` tracks: (sample indices, values, slopes, LINEAR flags)."""
+        rows, *columns = (np.concatenate(part) for part in zip(*self.parts))
+        order = np.argsort(rows, kind="stable")  # spans came in order: each track's keys stay in time order
+        bounds = np.searchsorted(rows[order], np.arange(count + 1))
+        columns = [c[order] for c in columns]
+        return [tuple(c[a:b] for c in columns) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def _no_worse(sequence, out):
@@ -379,19 +458,8 @@ def _no_worse(sequence, out):
     return Sequence.from_tracks(tracks, sequence.rate, dict(sequence.meta))
 
 
-def _samples(sequence, names, times):
-    """Values and derivatives (D, N) of tracks at ``times``; a key's own slope where keyed everywhere."""
-    keyed = np.array_equal(times, sequence.times) and all(
-        sequence.channels[n].index.size == times.size for n in names)
-    if keyed:
-        modes = np.stack([sequence.channels[n].modes for n in names])
-        if not np.isin(modes, (SlopeMode.LINEAR, SlopeMode.STEPPED)).any():
-            return (np.stack([sequence.channels[n].values for n in names]),
-                    np.stack([sequence.channels[n].slopes for n in names]))
-    return sequence.sample(times, names).T, sequence.sample(times, names, derivative=True).T
-
-
-def _value_problem(names, times, values, slopes, tolerance):
+def _value_bounds(names, tolerance):
+    """Each track's value tolerance (G,), one group per track."""
     if isinstance(tolerance, dict):
         missing = [n for n in names if n not in tolerance]
         if missing:
@@ -401,28 +469,24 @@ def _value_problem(names, times, values, slopes, tolerance):
         bound = np.full(len(names), float(tolerance))
     if not np.all(bound > 0):
         raise ParameterError("a compression tolerance must be a positive number")
-    count = len(names)
-    return _Problem(times, values, slopes, np.arange(count), np.ones(count), bound)
+    return bound
 
 
-def _build(sequence, names, problem, mask, slopes, linear):
-    """The Sequence keyed where ``mask`` says, the other tracks copied."""
-    times = problem.times
-    keyed = mask[problem.member]
-    base = np.union1d(times[keyed.any(axis=0)],
-                      np.concatenate([sequence.times[c.index] for n, c in sequence.channels.items()
-                                      if n not in names] or [np.zeros(0)]))
+def _build(sequence, times, keys):
+    """The Sequence keyed as ``keys`` says (name -> sample indices into ``times``, values, slopes, LINEAR
+    flags), its other tracks copied."""
+    chosen = np.unique(np.concatenate([index for index, *_ in keys.values()]))
+    base = np.union1d(times[chosen], np.concatenate([sequence.times[c.index] for n, c in sequence.channels.items()
+                                                     if n not in keys] or [np.zeros(0)]))
     channels = {}
     for name, ch in sequence.channels.items():
-        if name not in names:
+        if name in keys:
+            index, values, slopes, linear = keys[name]
+            modes = np.where(linear, SlopeMode.LINEAR, SlopeMode.FREE).astype(np.int8)
+            channels[name] = Channel(np.searchsorted(base, times[index]), values, slopes, modes)
+        else:
             channels[name] = replace(ch, index=np.searchsorted(base, sequence.times[ch.index]))
-    for row, name in enumerate(names):
-        keys = np.flatnonzero(keyed[row])
-        modes = np.where(linear[row, keys], SlopeMode.LINEAR, SlopeMode.FREE).astype(np.int8)
-        channels[name] = Channel(np.searchsorted(base, times[keys]), problem.values[row, keys], slopes[row, keys],
-                                 modes)
-    ordered = {name: channels[name] for name in sequence.channels}
-    return Sequence(base, ordered, sequence.rate, dict(sequence.meta))
+    return Sequence(base, channels, sequence.rate, dict(sequence.meta))
 
 
 # -- the position metric ------------------------------------------------------------------------
@@ -460,42 +524,45 @@ def _dof_groups(hierarchy, names):
     return np.array(member, dtype=np.int64)
 
 
+class _Levers:
+    """Which points each track's DOF moves (joints and bone tips below it), found once per figure."""
+
+    def __init__(self, hierarchy, names):
+        self.hierarchy, self.points = hierarchy, _points(hierarchy)
+        chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
+                  for p in self.points}
+        position, points = hierarchy.dof_position, set(self.points.tolist())
+        self.node = np.array([hierarchy.node_of_dof[position[n]] if n in position else -1 for n in names])
+        self.below = [tuple(int(p) for p in self.points if node in chains[int(p)]) if node >= 0 else ()
+                      for node in self.node.tolist()]
+        self.translation = np.array([node >= 0 and bool(hierarchy.translational[node]) for node in self.node])
+        self.fixed = np.array([bool(below) or node in points for below, node in zip(self.below, self.node.tolist())])
+        self.moving = [np.array([j for j, node in enumerate(self.node.tolist()) if node >= 0
+                                 and (node in chains[int(p)] or node == int(p))
+                                 and (self.translation[j] or node != int(p))], dtype=np.int64) for p in self.points]
+
+    def weights(self, frames):
+        """Per track: the farthest distance its DOF moves a point, per unit of value error, over the poses
+        ``frames`` (F, D). A rotation moves a point below it by at most (angle) x (distance from its pivot,
+        the largest over the frames), a translation by the translation itself; tracks that move no point
+        get 0."""
+        some = positions(self.hierarchy, frames[::_LEVER_STRIDE], nodes=np.arange(len(self.hierarchy)))
+        weights = np.where(self.translation & self.fixed, 1.0, 0.0)
+        reach = {}  # the DOFs of one joint share a pivot and the points below it
+        for j in np.flatnonzero(~self.translation & (self.node >= 0)):
+            node, below = int(self.node[j]), self.below[j]
+            if below:
+                key = (below, some[:, node].tobytes())
+                if key not in reach:
+                    reach[key] = float(np.sqrt(((some[:, below] - some[:, [node]]) ** 2).sum(axis=2).max()))
+                weights[j] = reach[key]
+        return weights
+
+
 def position_weights(hierarchy, names, values):
-    """Per track: the farthest distance its DOF moves a point, per unit of value error.
-
-    A rotation moves a point below it by at most (angle) x (distance from its pivot,
-    the largest over the frames), a translation by the translation itself; tracks that
-    move no point get 0. Also returns the points, the ancestors of each point and the
-    points' world positions at ``values`` (F, D).
-    """
-    points = _points(hierarchy)
-    some = positions(hierarchy, values[::_LEVER_STRIDE], nodes=np.arange(len(hierarchy)))  # every node, some frames
-    chains = {int(p): set(_ancestors(hierarchy, int(hierarchy.parent[p])) if hierarchy.parent[p] >= 0 else [])
-              for p in points}
-    weights = np.zeros(len(names))
-    reach = {}  # the DOFs of one joint share a pivot and the points below it
-    for j, name in enumerate(names):
-        if name not in hierarchy.dof_position:
-            continue
-        node = int(hierarchy.node_of_dof[hierarchy.dof_position[name]])
-        below = tuple(int(p) for p in points if node in chains[int(p)])
-        if hierarchy.translational[node]:
-            weights[j] = 1.0 if below or node in points else 0.0
-        elif below:
-            key = (below, some[:, node].tobytes())
-            if key not in reach:
-                reach[key] = float(np.sqrt(((some[:, below] - some[:, [node]]) ** 2).sum(axis=2).max()))
-            weights[j] = reach[key]
-    return weights, points, chains, positions(hierarchy, values, nodes=points)
-
-
-def _movers(hierarchy, member, names, points, chains, weights):
-    """For every point, the groups whose tracks move it."""
-    position = hierarchy.dof_position
-    node_of = {j: int(hierarchy.node_of_dof[position[n]]) for j, n in enumerate(names) if n in position}
-    return [sorted({int(member[j]) for j, node in node_of.items()
-                    if weights[j] > 0 and (node in chains[int(p)] or node == int(p))
-                    and (hierarchy.translational[node] or node != int(p))}) for p in points]
+    """Per track of ``names``: the farthest distance its DOF moves a point, per unit of value error, over
+    the poses ``values`` (F, D) (see :meth:`_Levers.weights`)."""
+    return _Levers(hierarchy, names).weights(values)
 
 
 def position_error(hierarchy, reference, values):
@@ -508,60 +575,68 @@ def position_error(hierarchy, reference, values):
     return np.linalg.norm(delta, axis=2).max(axis=0)
 
 
-def _compress_positions(sequence, names, times, values, slopes, hierarchy, bound, method, pin_ends):
-    """Joint-wise keys such that no joint or bone tip moves more than ``bound``.
+class _PositionFigure:
+    """The position metric on one figure: its tracks in group order (a joint's DOFs together), and what
+    each span's compression needs of the hierarchy, found once."""
 
-    A joint's error is the largest of its tracks' value errors, each weighted by the
-    farthest distance it can move a point (its lever arm). Every joint starts with the
-    whole bound; the result is checked by forward kinematics, and the joints above any
-    point still out of bound are tightened (most those whose error is largest where the
-    point is worst), the refinement going on from the keys already chosen. After a few
-    rounds they are held to zero error (every sample kept), so the bound is always met
-    at the samples.
-    """
-    if not bound > 0:
-        raise ParameterError("a position tolerance must be a positive length")
-    frames = dof_values(hierarchy, sequence, times)
-    member = _dof_groups(hierarchy, names)
-    order = np.argsort(member, kind="stable")
-    names, member, values, slopes = [names[k] for k in order], member[order], values[order], slopes[order]
-    weights, points, chains, reference = position_weights(hierarchy, names, frames)
-    movers = _movers(hierarchy, member, names, points, chains, weights)
-    groups = int(member.max()) + 1
-    tolerance = np.full(groups, bound)
-    moves = np.zeros(groups, dtype=bool)
-    moves[[g for moving in movers for g in moving]] = True
-    tolerance[~moves] = np.inf  # moves no point: two keys are enough
-    dofs = hierarchy.dof_position
-    scalar = np.array([n not in dofs for n in names])
-    tolerance[np.unique(member[scalar])] = bound  # tracks that are not DOFs: held to the bound as values
-    weights = np.where(scalar | (weights == 0), 1.0, weights)
-    dof_names = [n for n in names if n in dofs]
-    columns = hierarchy.dof_index(dof_names)
-    rows = [j for j, n in enumerate(names) if n in dofs]
-    mask, active = None, None
-    slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
-    for attempt in range(_ROUNDS + 1):
-        problem = _Problem(times, values, slopes, member, weights, tolerance)
-        mask, fitted, linear, approx = _refine(problem, method, "max", pin_ends, mask, active)
-        rows_done = np.ones(member.size, bool) if active is None else active[member]
-        slopes_out[rows_done], linear_out[rows_done], approx_out[rows_done] = \
-            fitted[rows_done], linear[rows_done], approx[rows_done]
-        pose = frames.copy()
-        pose[:, columns] = approx_out[rows].T
-        distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
-        error = distance.max(axis=0)
-        if np.all(error <= bound):
-            break
-        if attempt < _ROUNDS - 1:
-            margin = 0.8 if attempt == 0 else 0.7  # then a little more, to end in fewer rounds
-            factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound, margin)
-        else:  # the last resort: every joint moving a point out of bound keeps all its samples
-            factor = np.ones(groups)
-            factor[[g for k in np.flatnonzero(error > bound) for g in movers[k]]] = 0.0
-        tolerance = tolerance * factor
-        active = factor < 1.0
-    return _build(sequence, names, problem, mask, slopes_out, linear_out)
+    def __init__(self, hierarchy, names):
+        member = _dof_groups(hierarchy, names)
+        order = np.argsort(member, kind="stable")
+        self.hierarchy, self.names, self.member = hierarchy, [names[k] for k in order], member[order]
+        self.levers = _Levers(hierarchy, self.names)
+        dofs = hierarchy.dof_position
+        self.scalar = np.array([n not in dofs for n in self.names])
+        self.columns = hierarchy.dof_index([n for n in self.names if n in dofs])
+        self.rows = np.flatnonzero(~self.scalar)
+
+    def compress(self, sequence, bound, method, times, values, slopes, pins):
+        """Joint-wise keys of one span such that no joint or bone tip moves more than ``bound``: the
+        groups (D,), key masks (G, n), slopes and LINEAR flags (D, n).
+
+        A joint's error is the largest of its tracks' value errors, each weighted by the
+        farthest distance it can move a point (its lever arm). Every joint starts with the
+        whole bound; the result is checked by forward kinematics, and the joints above any
+        point still out of bound are tightened (most those whose error is largest where the
+        point is worst), the refinement going on from the keys already chosen. After a few
+        rounds they are held to zero error (every sample kept), so the bound is always met
+        at the samples.
+        """
+        hierarchy, member, points = self.hierarchy, self.member, self.levers.points
+        frames = dof_values(hierarchy, sequence, times)
+        weights = self.levers.weights(frames)
+        reference = positions(hierarchy, frames, nodes=points)
+        movers = [np.unique(member[moving[weights[moving] > 0]]) for moving in self.levers.moving]
+        groups = int(member.max()) + 1
+        tolerance = np.full(groups, bound)
+        moves = np.zeros(groups, dtype=bool)
+        moves[np.concatenate(movers or [np.zeros(0, np.int64)])] = True
+        tolerance[~moves] = np.inf  # moves no point: two keys are enough
+        tolerance[np.unique(member[self.scalar])] = bound  # tracks that are not DOFs: held to the bound as values
+        weights = np.where(self.scalar | (weights == 0), 1.0, weights)
+        mask, active = None, None
+        slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
+        for attempt in range(_ROUNDS + 1):
+            problem = _Problem(times, values, slopes, member, weights, tolerance)
+            mask, fitted, linear, approx = _refine(problem, method, "max", pins, mask, active)
+            rows_done = np.ones(member.size, bool) if active is None else active[member]
+            slopes_out[rows_done], linear_out[rows_done], approx_out[rows_done] = \
+                fitted[rows_done], linear[rows_done], approx[rows_done]
+            pose = frames.copy()
+            pose[:, self.columns] = approx_out[self.rows].T
+            distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
+            error = distance.max(axis=0)
+            if np.all(error <= bound):
+                break
+            if attempt < _ROUNDS - 1:
+                margin = 0.8 if attempt == 0 else 0.7  # then a little more, to end in fewer rounds
+                factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound,
+                                     margin)
+            else:  # the last resort: every joint moving a point out of bound keeps all its samples
+                factor = np.ones(groups)
+                factor[[g for k in np.flatnonzero(error > bound) for g in movers[k]]] = 0.0
+            tolerance = tolerance * factor
+            active = factor < 1.0
+        return member, mask, slopes_out, linear_out
 
 
 def _tightening(group_error, distance, error, movers, bound, margin):
@@ -592,20 +667,26 @@ def body_height(hierarchy):
     return _HEIGHTS[hierarchy]
 
 
-def measure(original, compressed, hierarchy=None, names=None):
-    """A Compression comparing ``compressed`` with ``original`` at the original's samples."""
+def measure(original, compressed, hierarchy=None, names=None, span=SPAN):
+    """A Compression comparing ``compressed`` with ``original`` at the original's samples (``span`` samples at
+    a time, so a long take is measured in the memory of a few thousand frames)."""
     names = original.names if names is None else list(names)
     times = sample_times(original)
-    before = original.sample(times, names)
-    after = compressed.sample(times, names)
-    error = np.abs(before - after)
-    result = Compression(compressed, original.key_count(), compressed.key_count(),
-                         dict(zip(names, error.max(axis=0).tolist())) if times.size else {},
-                         dict(zip(names, error.mean(axis=0).tolist())) if times.size else {})
-    if hierarchy is not None and times.size:
-        result.max_position_error = float(position_error(
-            hierarchy, dof_values(hierarchy, original, times), dof_values(hierarchy, compressed, times)).max())
-        result.body_height = body_height(hierarchy)
+    result = Compression(compressed, original.key_count(), compressed.key_count())
+    if not times.size:
+        return result
+    worst, total, moved = np.zeros(len(names)), np.zeros(len(names)), 0.0
+    for start in range(0, times.size, span):
+        instants = times[start:start + span]
+        error = np.abs(original.sample(instants, names) - compressed.sample(instants, names))
+        worst, total = np.maximum(worst, error.max(axis=0, initial=0.0)), total + error.sum(axis=0)
+        if hierarchy is not None:
+            moved = max(moved, float(position_error(hierarchy, dof_values(hierarchy, original, instants),
+                                                    dof_values(hierarchy, compressed, instants)).max(initial=0.0)))
+    result.max_value_error = dict(zip(names, worst.tolist()))
+    result.mean_value_error = dict(zip(names, (total / times.size).tolist()))
+    if hierarchy is not None:
+        result.max_position_error, result.body_height = moved, body_height(hierarchy)
     return result
 
 
