@@ -542,10 +542,7 @@ class _Levers:
                                  and (self.translation[j] or node != int(p))], dtype=np.int64) for p in self.points]
 
     def weights(self, frames):
-        """Per track: the farthest distance its DOF moves a point, per unit of value error, over the poses
-        ``frames`` (F, D). A rotation moves a point below it by at most (angle) x (distance from its pivot,
-        the largest over the frames), a translation by the translation itself; tracks that move no point
-        get 0."""
+        """Per track: its lever arm over the poses ``frames`` (F, D) (see :func:`position_weights`)."""
         some = positions(self.hierarchy, frames[::_LEVER_STRIDE], nodes=np.arange(len(self.hierarchy)))
         weights = np.where(self.translation & self.fixed, 1.0, 0.0)
         reach = {}  # the DOFs of one joint share a pivot and the points below it
@@ -561,7 +558,12 @@ class _Levers:
 
 def position_weights(hierarchy, names, values):
     """Per track of ``names``: the farthest distance its DOF moves a point, per unit of value error, over
-    the poses ``values`` (F, D) (see :meth:`_Levers.weights`)."""
+    the poses ``values`` (F, D).
+
+    A rotation moves a point below it by at most (angle) x (distance from its pivot,
+    the largest over the frames), a translation by the translation itself; tracks that
+    move no point get 0.
+    """
     return _Levers(hierarchy, names).weights(values)
 
 
