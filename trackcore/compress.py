@@ -75,36 +75,38 @@ class _Problem:
                         self.weight[rows], self.tolerance[groups])
 
 
-def _neighbour_keys(mask):
-    """For every sample, the last key at or before it and the first key after it."""
-    n = mask.shape[1]
-    index = np.arange(n)
-    left = np.maximum.accumulate(np.where(mask, index, 0), axis=1)
-    following = np.minimum.accumulate(np.where(mask, index, n - 1)[:, ::-1], axis=1)[:, ::-1]
-    right = np.empty_like(following)
-    right[:, :-1] = following[:, 1:]
-    right[:, -1] = n - 1
-    return left, right
-
-
 class _Layout:
-    """Where every sample lies between its group's keys: neighbour keys and Hermite basis (D, N)."""
+    """Where every sample lies between its group's keys: the keys (G, N) and the tracks' (D, N) segments,
+    and the Hermite basis at every sample (D, N).
+
+    Segment j of a row runs from its key j to the sample before key j + 1 (a row's last key is a segment
+    of one sample); the tracks of a group share its keys, so the basis is computed per group.
+    """
 
     def __init__(self, problem, mask):
         times, n = problem.times, mask.shape[1]
-        left, right = _neighbour_keys(mask)
-        start = times[left]
-        width = times[right] - start
+        rows = problem.member
+        self.n, self.mask = n, mask
+        group_keys, group_next = _segments(mask)
+        self.group_keys = group_keys
+        group_lengths = np.diff(group_keys, append=mask.size)
+        start = times[group_keys % n]
+        width = np.repeat(times[group_next % n] - start, group_lengths).reshape(mask.shape)
+        start = np.repeat(start, group_lengths).reshape(mask.shape)
         safe = np.where(width > 0, width, 1.0)
         u = np.where(width > 0, (times - start) / safe, 0.0)
         u2 = u * u
-        h11 = (u2 * u - u2) * safe
-        rows = problem.member
-        offset = (np.arange(rows.size) * n)[:, None]
-        self.keyed = mask[rows]
-        self.left_flat, self.right_flat = left[rows] + offset, right[rows] + offset
-        self.h10 = (u * safe - 2.0 * u2 * safe + u2 * u * safe)[rows]
-        self.h11 = h11[rows]
+        self.g10 = u * safe - 2.0 * u2 * safe + u2 * u * safe
+        self.g11 = (u2 * u - u2) * safe
+        counts = np.count_nonzero(mask, axis=1)
+        per_row = counts[rows]
+        row_first = np.cumsum(per_row) - per_row
+        self.of_group = np.arange(per_row.sum()) + np.repeat((np.cumsum(counts) - counts)[rows] - row_first, per_row)
+        row_of_key = np.repeat(np.arange(rows.size) * n, per_row)
+        self.keys = row_of_key + group_keys[self.of_group] % n  # flat (D, N) position of every track key
+        self.next = row_of_key + group_next[self.of_group] % n
+        self.lengths = group_lengths[self.of_group]
+        self.h10, self.h11 = self.g10[rows], self.g11[rows]
         self._u, self._rows = u, rows
         self.p0, self.p1 = self.ends(problem.values)
         self.through = self.p0 + (self.p1 - self.p0) * (3.0 * u2 - 2.0 * u2 * u)[rows]  # the value part
@@ -113,10 +115,18 @@ class _Layout:
     def u(self):
         return self._u[self._rows]
 
+    def at_keys(self, array):
+        """``array`` (D, N) at every track key."""
+        return array.ravel()[self.keys]
+
+    def spread(self, per_key):
+        """A value per track key (or per its next key) given to every sample of its segment: (D, N)."""
+        return np.repeat(per_key, self.lengths).reshape(self.h10.shape)
+
     def ends(self, array):
         """``array`` (D, N) at every sample's left and right key."""
         flat = array.ravel()
-        return flat.take(self.left_flat), flat.take(self.right_flat)
+        return self.spread(flat[self.keys]), self.spread(flat[self.next])
 
     def evaluate(self, slopes, linear):
         """The keyed curves at every sample: Hermite segments, or lines after LINEAR keys."""
@@ -124,7 +134,7 @@ class _Layout:
         curve = self.through + s0 * self.h10 + s1 * self.h11
         if not linear.any():
             return curve
-        return np.where(linear.ravel().take(self.left_flat), self.p0 + (self.p1 - self.p0) * self.u, curve)
+        return np.where(self.spread(self.at_keys(linear)), self.p0 + (self.p1 - self.p0) * self.u, curve)
 
 
 def _group_error(problem, deviation):
@@ -164,65 +174,70 @@ def _refit_slopes(problem, layout, pinned):
 
     Each track's error is linear in its key slopes and each sample involves the two
     slopes of its segment, so the normal equations are tridiagonal (one banded solve).
+    Their matrix depends on the keys only, so it is summed once per group.
     """
-    keyed = layout.keyed
-    starts = np.flatnonzero(keyed.ravel())  # segment j runs from key j to key j + 1 of its track
-    a_left, a_right = layout.h10.ravel(), layout.h11.ravel()
-    target = (problem.values - layout.through).ravel()
-    unknowns = starts.size
-    spacing = np.median(np.diff(problem.times))
-    pull = np.full(unknowns, _REGULARIZATION * spacing ** 2)
-    sampled = problem.slopes[keyed]
+    group_keys, tracks = layout.group_keys, layout.of_group
+
+    def per_group_segment(weights):
+        return np.add.reduceat(weights.ravel(), group_keys)
 
     def per_segment(weights):
-        return np.add.reduceat(weights, starts)
+        return np.add.reduceat(weights.ravel(), layout.keys)
 
-    diagonal = per_segment(a_left * a_left)
-    diagonal[1:] += per_segment(a_right * a_right)[:-1]
-    upper = per_segment(a_left * a_right)
-    rhs = per_segment(a_left * target)
-    rhs[1:] += per_segment(a_right * target)[:-1]
+    diagonal = per_group_segment(layout.g10 * layout.g10)
+    diagonal[1:] += per_group_segment(layout.g11 * layout.g11)[:-1]
+    diagonal, upper = diagonal[tracks], per_group_segment(layout.g10 * layout.g11)[tracks]
+    target = problem.values - layout.through
+    rhs = per_segment(layout.h10 * target)
+    rhs[1:] += per_segment(layout.h11 * target)[:-1]
+    unknowns = rhs.size
+    spacing = np.median(np.diff(problem.times))
+    pull = np.full(unknowns, _REGULARIZATION * spacing ** 2)
+    sampled = layout.at_keys(problem.slopes)
     if pinned is not None:
-        pull[pinned[keyed]] = 1e8 * max(float(diagonal.max(initial=0.0)), spacing ** 2)
+        pull[layout.at_keys(pinned)] = 1e8 * max(float(diagonal.max(initial=0.0)), spacing ** 2)
     diagonal += pull
     rhs += pull * sampled
     banded = np.zeros((2, unknowns))
     banded[0, 1:] = upper[:-1]
     banded[1] = diagonal
     out = problem.slopes.copy()
-    out[keyed] = solveh_banded(banded, rhs, check_finite=False)
+    out.ravel()[layout.keys] = solveh_banded(banded, rhs, check_finite=False)
     if pinned is not None:
         out[pinned] = problem.slopes[pinned]
     return out
 
 
-def _refine(problem, method, criterion, pins=(False, False), mask=None, active=None):
-    """Key masks (G, N), slopes and LINEAR flags (D, N), and the keyed curves at the samples.
+def _refine(problem, method, criterion, pins=(False, False), mask=None, active=None, out=None):
+    """Key masks (G, N), and slopes, LINEAR flags and the keyed curves at the samples (D, N).
 
     ``pins`` (first, last): whether the first and last keys keep their sampled slopes (and FREE mode).
 
     The refinement goes on from ``mask`` when given (keys are only ever added), for the
-    ``active`` groups only (default: all; the others' rows are returned as sampled).
-    Groups are independent, so a group that meets the criterion is set aside for good.
+    ``active`` groups only (default: all), whose rows it writes in ``out`` (slopes, flags,
+    curves) when given (the other rows are left as they are). Groups are independent, so
+    a group that meets the criterion is set aside for good.
     """
     g, n = problem.groups, problem.times.size
     mask = np.zeros((g, n), dtype=bool) if mask is None else mask.copy()
     mask[:, [0, -1]] = True
-    slopes = problem.slopes.copy()
-    linear = np.zeros(problem.values.shape, dtype=bool)
-    approx = np.empty_like(problem.values)
+    if out is None:
+        out = (problem.slopes.copy(), np.zeros(problem.values.shape, dtype=bool), problem.values.copy())
+    slopes, linear, approx = out
     active = np.ones(g, dtype=bool) if active is None else active.copy()
     while active.any():
-        rows = active[problem.member]
-        sub = problem.subset(active)
-        sub_mask = mask[active]
-        fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pins)
-        slopes[rows], linear[rows], approx[rows] = fitted, lines, curve
         groups = np.flatnonzero(active)
+        sub = problem.subset(active)
+        sub_mask = mask[groups]
+        fitted, lines, curve, split = _pass(sub, sub_mask, method, criterion, pins)
         sub_mask.ravel()[split] = True
-        mask[active] = sub_mask
-        active[groups] = False
-        active[groups[np.unique(split // n)]] = True
+        mask[groups] = sub_mask
+        again = np.zeros(groups.size, dtype=bool)
+        again[split // n] = True
+        done = ~again[sub.member]  # the rows of the groups met: this pass's curves are theirs
+        rows = np.flatnonzero(active[problem.member])[done]
+        slopes[rows], linear[rows], approx[rows] = fitted[done], lines[done], curve[done]
+        active[groups[~again]] = False
     return mask, slopes, linear, approx
 
 
@@ -269,8 +284,7 @@ def _pass(problem, mask, method, criterion, pins):
 def _chord_slopes(problem, layout):
     """At every key, the slope of the chord to the track's next key."""
     y, t = problem.values, problem.times
-    following = y.ravel().take(layout.right_flat)
-    return (following - y) / np.maximum(t[layout.right_flat % t.size] - t, 1e-300)
+    return (layout.p1 - y) / np.maximum(layout.spread(t[layout.next % t.size]) - t, 1e-300)
 
 
 def _even_cuts(starts, ends, ratio, failing):
@@ -616,28 +630,27 @@ class _PositionFigure:
         tolerance[np.unique(member[self.scalar])] = bound  # tracks that are not DOFs: held to the bound as values
         weights = np.where(self.scalar | (weights == 0), 1.0, weights)
         mask, active = None, None
-        slopes_out, linear_out, approx_out = slopes.copy(), np.zeros(values.shape, bool), values.copy()
+        out = slopes.copy(), np.zeros(values.shape, bool), values.copy()  # each round rewrites the groups it refines
         for attempt in range(_ROUNDS + 1):
             problem = _Problem(times, values, slopes, member, weights, tolerance)
-            mask, fitted, linear, approx = _refine(problem, method, "max", pins, mask, active)
-            rows_done = np.ones(member.size, bool) if active is None else active[member]
-            slopes_out[rows_done], linear_out[rows_done], approx_out[rows_done] = \
-                fitted[rows_done], linear[rows_done], approx[rows_done]
+            mask, slopes_out, linear_out, approx_out = _refine(problem, method, "max", pins, mask, active, out)
             pose = frames.copy()
             pose[:, self.columns] = approx_out[self.rows].T
             distance = np.sqrt(((reference - positions(hierarchy, pose, nodes=points)) ** 2).sum(axis=2))
             error = distance.max(axis=0)
             if np.all(error <= bound):
                 break
+            group_error = _group_error(problem, values - approx_out)
             if attempt < _ROUNDS - 1:
                 margin = 0.8 if attempt == 0 else 0.7  # then a little more, to end in fewer rounds
-                factor = _tightening(_group_error(problem, values - approx_out), distance, error, movers, bound,
-                                     margin)
+                factor = _tightening(group_error, distance, error, movers, bound, margin)
             else:  # the last resort: every joint moving a point out of bound keeps all its samples
                 factor = np.ones(groups)
                 factor[[g for k in np.flatnonzero(error > bound) for g in movers[k]]] = 0.0
             tolerance = tolerance * factor
             active = factor < 1.0
+            if method == "refit":  # its curves depend on the keys only: a group within its new tolerance is done
+                active &= group_error.max(axis=1) > tolerance
         return member, mask, slopes_out, linear_out
 
 
