@@ -62,8 +62,9 @@ def run_library(job, source, target, suffix=None, jobs=None, scheduler=None, res
     path (with the extension ``suffix``, default each file's own); a list of FileResult in file order.
 
     ``jobs`` local worker processes (default: every core), or ``scheduler`` the address of a Dask
-    scheduler (``tcp://host:port``) to send the files to; ``resume`` counts a file whose output exists
-    as done; ``progress(done, total, result)`` is called as each file finishes.
+    scheduler (``tcp://host:port``) to send the files to (the largest first, in either case); ``resume``
+    counts a file whose output exists as done; ``progress(done, total, result)`` is called as each file
+    finishes.
     """
     source, target = Path(source), Path(target)
     files = motion_files(source)
@@ -75,7 +76,8 @@ def run_library(job, source, target, suffix=None, jobs=None, scheduler=None, res
         raise ParameterError(f"{target}: cannot make the output folder: {error.strerror or error}") from None
     tasks = [(str(f), str((target / f.relative_to(source)).with_suffix(suffix or f.suffix))) for f in files]
     results = {src: FileResult(src, dst, "done") for src, dst in tasks if resume and Path(dst).is_file()}
-    todo = [(src, dst) for src, dst in tasks if src not in results]
+    # the largest files first: a long take started last would leave the other workers idle at the end
+    todo = sorted(((src, dst) for src, dst in tasks if src not in results), key=lambda t: -os.path.getsize(t[0]))
     runner = _on_cluster(job, todo, scheduler) if scheduler else _on_local_cores(job, todo, jobs)
     for finished, result in enumerate(itertools.chain(list(results.values()), runner), 1):
         results[result.input] = result
