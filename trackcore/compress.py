@@ -46,7 +46,8 @@ class _Problem:
     """Samples of D tracks on N instants, in G groups that share key instants.
 
     ``member`` (D,) is each track's group, ``weight`` (D,) the factor turning its value
-    error into the group's error, ``tolerance`` (G,) each group's bound.
+    error into the group's error, ``tolerance`` (G,) each group's bound; ``spacing`` is
+    the instants' typical interval (their median, found when not given).
     """
 
     times: np.ndarray
@@ -55,11 +56,14 @@ class _Problem:
     member: np.ndarray
     weight: np.ndarray
     tolerance: np.ndarray
+    spacing: float | None = None
 
     def __post_init__(self):
         if np.any(np.diff(self.member) < 0):
             raise ValueError("tracks of a group must be contiguous")
         self.first = np.flatnonzero(np.diff(self.member, prepend=-1))
+        if self.spacing is None:
+            self.spacing = float(np.median(np.diff(self.times)))
 
     @property
     def groups(self):
@@ -72,7 +76,7 @@ class _Problem:
         rows = groups[self.member]
         renumber = np.cumsum(groups) - 1
         return _Problem(self.times, self.values[rows], self.slopes[rows], renumber[self.member[rows]],
-                        self.weight[rows], self.tolerance[groups])
+                        self.weight[rows], self.tolerance[groups], self.spacing)
 
 
 class _Layout:
@@ -83,11 +87,11 @@ class _Layout:
     of one sample); the tracks of a group share its keys, so the basis is computed per group.
     """
 
-    def __init__(self, problem, mask):
+    def __init__(self, problem, mask, group_keys, group_next):
+        """``group_keys``, ``group_next``: the flat positions of the keys of ``mask`` and of the key after
+        each (:func:`_segments`)."""
         times, n = problem.times, mask.shape[1]
         rows = problem.member
-        self.n, self.mask = n, mask
-        group_keys, group_next = _segments(mask)
         self.group_keys = group_keys
         group_lengths = np.diff(group_keys, append=mask.size)
         start = times[group_keys % n]
@@ -191,7 +195,7 @@ def _refit_slopes(problem, layout, pinned):
     rhs = per_segment(layout.h10 * target)
     rhs[1:] += per_segment(layout.h11 * target)[:-1]
     unknowns = rhs.size
-    spacing = np.median(np.diff(problem.times))
+    spacing = problem.spacing
     pull = np.full(unknowns, _REGULARIZATION * spacing ** 2)
     sampled = layout.at_keys(problem.slopes)
     if pinned is not None:
@@ -245,7 +249,7 @@ def _pass(problem, mask, method, criterion, pins):
     """One refinement pass: slopes, LINEAR flags and curves for ``mask``, and where to split."""
     n = problem.times.size
     starts, ends = _segments(mask)
-    layout = _Layout(problem, mask)
+    layout = _Layout(problem, mask, starts, ends)
     linear = np.zeros(problem.values.shape, dtype=bool)
     if method == "refit":
         pinned = None
@@ -539,7 +543,9 @@ def _dof_groups(hierarchy, names):
 
 
 class _Levers:
-    """Which points each track's DOF moves (joints and bone tips below it), found once per figure."""
+    """Which points each track's DOF moves (joints and bone tips below it), found once per figure, and the
+    nodes whose world positions its lever arms and the position metric need (``nodes``: the points, then
+    the rotations' pivots)."""
 
     def __init__(self, hierarchy, names):
         self.hierarchy, self.points = hierarchy, _points(hierarchy)
@@ -554,19 +560,24 @@ class _Levers:
         self.moving = [np.array([j for j, node in enumerate(self.node.tolist()) if node >= 0
                                  and (node in chains[int(p)] or node == int(p))
                                  and (self.translation[j] or node != int(p))], dtype=np.int64) for p in self.points]
+        self.turning = np.flatnonzero(~self.translation & (self.node >= 0) & np.array([bool(b) for b in self.below]))
+        pivots = np.setdiff1d(self.node[self.turning], self.points)
+        self.nodes = np.concatenate([self.points, pivots]).astype(np.int64)
+        column = dict(zip(self.nodes.tolist(), range(self.nodes.size)))
+        self.pivot = {int(j): column[int(self.node[j])] for j in self.turning}
+        self.reached = {int(j): [column[p] for p in self.below[j]] for j in self.turning}
 
-    def weights(self, frames):
-        """Per track: its lever arm over the poses ``frames`` (F, D) (see :func:`position_weights`)."""
-        some = positions(self.hierarchy, frames[::_LEVER_STRIDE], nodes=np.arange(len(self.hierarchy)))
+    def weights(self, world):
+        """Per track: its lever arm over the world positions ``world`` (F, K, 3) of ``nodes`` at some poses
+        (see :func:`position_weights`)."""
         weights = np.where(self.translation & self.fixed, 1.0, 0.0)
         reach = {}  # the DOFs of one joint share a pivot and the points below it
-        for j in np.flatnonzero(~self.translation & (self.node >= 0)):
-            node, below = int(self.node[j]), self.below[j]
-            if below:
-                key = (below, some[:, node].tobytes())
-                if key not in reach:
-                    reach[key] = float(np.sqrt(((some[:, below] - some[:, [node]]) ** 2).sum(axis=2).max()))
-                weights[j] = reach[key]
+        for j in self.turning.tolist():
+            pivot, below = self.pivot[j], self.reached[j]
+            key = (self.below[j], world[:, pivot].tobytes())
+            if key not in reach:
+                reach[key] = float(np.sqrt(((world[:, below] - world[:, [pivot]]) ** 2).sum(axis=2).max()))
+            weights[j] = reach[key]
         return weights
 
 
@@ -578,7 +589,8 @@ def position_weights(hierarchy, names, values):
     the largest over the frames), a translation by the translation itself; tracks that
     move no point get 0.
     """
-    return _Levers(hierarchy, names).weights(values)
+    levers = _Levers(hierarchy, names)
+    return levers.weights(positions(hierarchy, values[::_LEVER_STRIDE], nodes=levers.nodes))
 
 
 def position_error(hierarchy, reference, values):
@@ -619,8 +631,9 @@ class _PositionFigure:
         """
         hierarchy, member, points = self.hierarchy, self.member, self.levers.points
         frames = dof_values(hierarchy, sequence, times)
-        weights = self.levers.weights(frames)
-        reference = positions(hierarchy, frames, nodes=points)
+        world = positions(hierarchy, frames, nodes=self.levers.nodes)  # the points', then the pivots'
+        weights = self.levers.weights(world[::_LEVER_STRIDE])
+        reference = world[:, :points.size]
         movers = [np.unique(member[moving[weights[moving] > 0]]) for moving in self.levers.moving]
         groups = int(member.max()) + 1
         tolerance = np.full(groups, bound)
