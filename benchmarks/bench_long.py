@@ -3,11 +3,10 @@ take, measured in the same run: load, world positions of every joint, compress a
 publishing each cost about as much per frame (bar: within 1.5x of the 10-second take's), and the peak
 memory of each step stays within 3x the float64 array of the values.
 
-The takes are cmu_01_01.bvh's frames repeated (its header, its MOTION rows over and over).
-Compress is measured on a 10-minute take: it holds some 30 copies of the values (every joint's world
-positions, the fitted curves, per-segment tables), about 10 GB at one hour, which this shared machine
-cannot spare; its memory is not yet within the bar (docs/performance.md).
-``python bench_long.py SECONDS`` runs a shorter long take (a quick look; the bars are judged at 3600).
+The takes are cmu_01_01.bvh's frames repeated (its header, its MOTION rows over and over). Compress works
+in spans of about a thousand frames (trackcore.compress.SPAN), so its working memory is a span's.
+``python bench_long.py SECONDS [STEP]`` runs a shorter long take (a quick look; the bars are judged at
+3600), and only the load and STEP (positions, compress or play) when given.
 """
 
 import sys
@@ -21,7 +20,7 @@ from _timing import report
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "bvh"
 SOURCE = DATA / "cmu_01_01.bvh"
 RATE = 120
-SHORT_S, LONG_S, COMPRESS_S = 10, 3600, 600
+SHORT_S, LONG_S = 10, 3600
 PER_FRAME_BAR, MEMORY_BAR = 1.5, 3.0
 
 
@@ -88,7 +87,7 @@ def _height(motion):
 
 
 def measure(path, memory, only=None):
-    """Seconds (or, with ``memory``, peak traced bytes) of each step (or the ``only`` one, after the load)
+    """Seconds (or, with ``memory``, peak traced bytes) of each step (or of the load and the ``only`` one)
     on the take at ``path``."""
     found, motion = {}, None
     for name, step in steps(path).items():
@@ -105,31 +104,28 @@ def measure(path, memory, only=None):
         if name == "load":
             motion = result
         del result
-    return found if not only else {only: found[only]}
+    return found
 
 
 def main(argv):
     long_s = float(argv[0]) if argv else LONG_S
-    lengths = {"short": int(SHORT_S * RATE), "long": int(long_s * RATE),
-               "compress": int(min(long_s, COMPRESS_S) * RATE)}
+    only = argv[1] if len(argv) > 1 else None
+    lengths = {"short": int(SHORT_S * RATE), "long": int(long_s * RATE)}
     with tempfile.TemporaryDirectory() as scratch:
         paths = {k: Path(scratch) / f"{k}.bvh" for k in lengths}
         for k, path in paths.items():
             write_take(path, lengths[k])
         short = {}
         for _ in range(3):  # the short take's best of 3; the long ones once (they are 60 to 360 times longer)
-            for name, seconds in measure(paths["short"], memory=False).items():
+            for name, seconds in measure(paths["short"], memory=False, only=only).items():
                 short[name] = min(short.get(name, float("inf")), seconds)
-        long = {k: v for k, v in measure(paths["long"], memory=False).items() if k != "compress"}
-        peaks = {k: v for k, v in measure(paths["long"], memory=True).items() if k != "compress"}
-        long.update(measure(paths["compress"], memory=False, only="compress"))
-        peaks.update(measure(paths["compress"], memory=True, only="compress"))
-    frames_of = {name: lengths["compress" if name == "compress" else "long"] for name in short}
+        long = measure(paths["long"], memory=False, only=only)
+        peaks = measure(paths["long"], memory=True, only=only)
     print(f"long takes: cmu_01_01.bvh's skeleton (96 channels) at {RATE} Hz, {lengths['short']} frames "
-          f"({SHORT_S} s) against {lengths['long']} frames ({long_s:g} s; compress {lengths['compress']})")
+          f"({SHORT_S} s) against {lengths['long']} frames ({long_s:g} s)")
     results = []
     for name in short:
-        frames = frames_of[name]
+        frames = lengths["long"]
         values_bytes = frames * 96 * 8
         per_short, per_long = short[name] / lengths["short"], long[name] / frames
         print(f"  {name:<10} {per_short * 1e6:8.2f} us/frame short, {per_long * 1e6:8.2f} us/frame long "
