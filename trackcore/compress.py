@@ -36,7 +36,7 @@ _CUT_POWER = 0.25  # a cubic's error falls as the fourth power of its length
 _LEVER_STRIDE = 4  # frames apart at which lever arms are measured
 _ROUNDS = 8  # rounds of tightening of the position metric before the last resort
 _REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
-SPAN = 1024  # samples compressed at a time: a long take needs the working memory of about a thousand frames
+SPAN = 768  # samples compressed at a time: a long take needs the working memory of several hundred frames
 
 
 # -- the engine ------------------------------------------------------------------------------
