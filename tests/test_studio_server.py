@@ -173,7 +173,8 @@ async def _next(ws, wanted, timeout=30):
 
 
 async def _record_walking(url, frames):
-    """Record ``frames`` frames or more of the figure ``walking`` at 0 s and save: the replies to start and save."""
+    """Record ``frames`` frames or more of the figure ``walking`` at 0 s, key its newest pose at 60 s and save:
+    the replies to start, stop and save."""
     async with aiohttp.ClientSession() as client:
         async with client.ws_connect(url + "ws", max_msg_size=0) as ws:
             await _next(ws, lambda topic, _: topic == "studio/session")
@@ -183,14 +184,17 @@ async def _record_walking(url, frames):
             await _next(ws, lambda topic, f: topic == "studio/live" and (f["recording"] or {}).get("frames", 0) >= frames)
             await ws.send_str(json.dumps({"id": 2, "op": "record", "action": "stop"}))
             stopped = await _next(ws, lambda topic, f: f.get("reply") == 2)
-            await ws.send_str(json.dumps({"id": 3, "op": "save"}))
-            return started, stopped, await _next(ws, lambda topic, f: f.get("reply") == 3)
+            await ws.send_str(json.dumps({"id": 3, "op": "key_pose", "figure": "walking", "at": 60.0}))
+            await _next(ws, lambda topic, f: f.get("reply") == 3)
+            await ws.send_str(json.dumps({"id": 4, "op": "save"}))
+            return started, stopped, await _next(ws, lambda topic, f: f.get("reply") == 4)
 
 
 def test_record_with_a_joint_map_keys_a_generators_frames_onto_a_figure_of_other_names(tmp_path, broker, processes,
                                                                                         humanoid, capsys):
     """`track studio FILE --bus --map FILE` on a figure whose every joint is named otherwise than the humanoid
-    `track run walking` drives: Record keys each published frame, exactly, on the renamed DOFs."""
+    `track run walking` drives: Record keys each published frame, exactly, on the renamed DOFs, and Key pose
+    one of them."""
     from trackcore.same_figure import renamed
     from trackcore.sequence import Motion, Sequence
 
@@ -218,7 +222,9 @@ def test_record_with_a_joint_map_keys_a_generators_frames_onto_a_figure_of_other
     assert taken.hierarchy.dofs == renamed(Motion(humanoid, pose), names).hierarchy.dofs
     assert sorted(taken.sequence.names) == sorted(f"b_{dof}" for dof in humanoid.dofs)
     frames = published.sample(published.times)
-    keyed = np.array([taken.sequence.channels[f"b_{dof}"].values for dof in published.names]).T
+    posed = taken.sequence.sample([60.0], [f"b_{dof}" for dof in published.names])[0]
+    assert np.all(frames == posed, axis=1).any()  # Key pose: a frame the runner published, on the renamed DOFs
+    keyed = np.array([taken.sequence.channels[f"b_{dof}"].values[:-1] for dof in published.names]).T
     first = int(np.flatnonzero(np.all(frames == keyed[0], axis=1))[0])  # where the take began
     assert len(keyed) >= 40
     np.testing.assert_array_equal(keyed, frames[first:first + len(keyed)])  # every frame, on the renamed DOFs
