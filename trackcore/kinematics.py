@@ -273,17 +273,21 @@ def _propagate(hierarchy, values, root, wanted=None):
         previous = columns, translations
 
 
+_AXES = tuple(np.eye(3)[:, k, None, None] for k in range(3))  # the world's rotation columns
+
+
 def _place(part, previous, rows, cos, sin, root, frames):
     """The rotation columns and translations of one part of a stage, from the previous stage's."""
     if part.kind == HELD:
         held = np.broadcast_to(np.asarray(root.world, dtype=float), (frames, 4, 4))
         return tuple(held[:, :3, k].T[:, None] for k in range(3)), held[:, :3, 3].T[:, None]
     if part.sources is None:  # from the world
-        parent = tuple(np.broadcast_to(np.eye(3)[:, k, None, None], (3, part.size, frames)) for k in range(3))
-        origin = np.zeros((3, part.size, frames))
+        parent = tuple(np.broadcast_to(_AXES[k], (3, part.size, frames)) for k in range(3))
+        origin = np.broadcast_to(0.0, (3, part.size, frames))
     else:
-        parent = tuple(column[:, part.sources] for column in previous[0])
-        origin = previous[1][:, part.sources]
+        columns, sources = previous[0], part.sources
+        parent = (columns[0][:, sources], columns[1][:, sources], columns[2][:, sources])
+        origin = previous[1][:, sources]
     if not part.up:
         return _rotated(part, parent, rows, cos, sin, False), _moved(part, parent, origin, rows, 1.0)
     columns = _rotated(part, parent, rows, cos, sin, True)
@@ -358,7 +362,8 @@ def forward_transforms(hierarchy: Hierarchy, values: ArrayLike,
     rotation = np.empty((len(hierarchy), 3, 3, frames))  # node, column, row, frame
     translation = np.empty((len(hierarchy), 3, frames))
     for nodes, columns, translations in _propagate(hierarchy, values, root):
-        rotation[nodes] = np.stack(columns).transpose(2, 0, 1, 3)
+        for k in range(3):
+            rotation[nodes, k] = columns[k].transpose(1, 0, 2)
         translation[nodes] = translations.transpose(1, 0, 2)
     return rotation.transpose(3, 0, 2, 1).copy(), translation.transpose(2, 0, 1).copy()
 
