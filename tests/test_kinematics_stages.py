@@ -61,3 +61,13 @@ def test_a_wide_figure_is_placed_as_the_product_of_local_matrices_from_the_world
     some = [5, leaf, 0, 5, 400]
     assert np.allclose(kinematics.positions(figure, values, some), world[:, some][..., :3, 3], atol=1e-9)
     assert np.allclose(kinematics.positions(figure, values, some, root=held), world[:, some][..., :3, 3], atol=1e-9)
+
+
+def test_plans_kept_per_hierarchy_are_bounded_and_still_right(monkeypatch):
+    figure = wide_figure(20)
+    values = np.random.default_rng(2).uniform(-3, 3, (2, len(figure.dofs)))
+    world = world_by_products(figure, values)
+    monkeypatch.setattr(kinematics, "_PLANS_KEPT", 4)
+    for node in range(len(figure)):
+        assert np.allclose(kinematics.positions(figure, values, [node])[:, 0], world[:, node, :3, 3], atol=1e-9)
+    assert len(kinematics._PLANS[figure]) == 4

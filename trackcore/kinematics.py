@@ -237,6 +237,7 @@ class _Plan:
 
 
 _PLANS = weakref.WeakKeyDictionary()  # Hierarchy -> its propagation plans (a Hierarchy never changes)
+_PLANS_KEPT = 64  # plans kept per hierarchy
 
 
 def _planned(hierarchy, root, wanted):
@@ -244,6 +245,8 @@ def _planned(hierarchy, root, wanted):
     (a tuple, or None for all), made once."""
     cache = _PLANS.setdefault(hierarchy, {})
     if (root, wanted) not in cache:
+        if len(cache) >= _PLANS_KEPT:  # the oldest goes: a caller asking for ever new sets of nodes
+            del cache[next(iter(cache))]
         cache[root, wanted] = _Plan(hierarchy, root, wanted)
     return cache[root, wanted]
 
