@@ -59,9 +59,10 @@ class _Problem:
     spacing: float | None = None
 
     def __post_init__(self):
-        if np.any(np.diff(self.member) < 0):
+        step = np.diff(self.member, prepend=-1)
+        if np.any(step < 0):
             raise ValueError("tracks of a group must be contiguous")
-        self.first = np.flatnonzero(np.diff(self.member, prepend=-1))
+        self.first = np.flatnonzero(step)
         if self.spacing is None:
             self.spacing = float(np.median(np.diff(self.times)))
 
@@ -560,24 +561,26 @@ class _Levers:
         self.moving = [np.array([j for j, node in enumerate(self.node.tolist()) if node >= 0
                                  and (node in chains[int(p)] or node == int(p))
                                  and (self.translation[j] or node != int(p))], dtype=np.int64) for p in self.points]
-        self.turning = np.flatnonzero(~self.translation & (self.node >= 0) & np.array([bool(b) for b in self.below]))
-        pivots = np.setdiff1d(self.node[self.turning], self.points)
+        turning = np.flatnonzero(~self.translation & (self.node >= 0) & np.array([bool(b) for b in self.below]))
+        pivots = np.setdiff1d(self.node[turning], self.points)
         self.nodes = np.concatenate([self.points, pivots]).astype(np.int64)
         column = dict(zip(self.nodes.tolist(), range(self.nodes.size)))
-        self.pivot = {int(j): column[int(self.node[j])] for j in self.turning}
-        self.reached = {int(j): [column[p] for p in self.below[j]] for j in self.turning}
+        arms = {}  # the DOFs of one joint turn about one place (nodes without an offset of their own)
+        for j in turning.tolist():
+            node = int(self.node[j])
+            while hierarchy.parent[node] >= 0 and not hierarchy.rest[node, :3, 3].any() \
+                    and not hierarchy.translational[node]:
+                node = int(hierarchy.parent[node])
+            arms.setdefault((self.below[j], node), (column[int(self.node[j])], [column[p] for p in self.below[j]],
+                                                    []))[2].append(j)
+        self.arms = list(arms.values())  # (pivot column, the columns of the points below, the tracks)
 
     def weights(self, world):
         """Per track: its lever arm over the world positions ``world`` (F, K, 3) of ``nodes`` at some poses
         (see :func:`position_weights`)."""
         weights = np.where(self.translation & self.fixed, 1.0, 0.0)
-        reach = {}  # the DOFs of one joint share a pivot and the points below it
-        for j in self.turning.tolist():
-            pivot, below = self.pivot[j], self.reached[j]
-            key = (self.below[j], world[:, pivot].tobytes())
-            if key not in reach:
-                reach[key] = float(np.sqrt(((world[:, below] - world[:, [pivot]]) ** 2).sum(axis=2).max()))
-            weights[j] = reach[key]
+        for pivot, below, tracks in self.arms:
+            weights[tracks] = np.sqrt(((world[:, below] - world[:, [pivot]]) ** 2).sum(axis=2).max())
         return weights
 
 
