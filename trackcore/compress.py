@@ -37,6 +37,8 @@ _LEVER_STRIDE = 4  # frames apart at which lever arms are measured
 _ROUNDS = 8  # rounds of tightening of the position metric before the last resort
 _REGULARIZATION = 1e-3  # pull of the sampled slope in the refit, relative to one frame interval squared
 SPAN = 768  # samples compressed at a time: a long take needs the working memory of several hundred frames
+MEASURE_SPAN = 16384  # samples measured at a time: each Sequence.sample call groups a compressed take's
+# tracks by their key indices (bytes as long as the take's keys), so few calls, of a bounded size
 
 
 # -- the engine ------------------------------------------------------------------------------
@@ -698,9 +700,9 @@ def body_height(hierarchy):
     return _HEIGHTS[hierarchy]
 
 
-def measure(original, compressed, hierarchy=None, names=None, span=SPAN):
+def measure(original, compressed, hierarchy=None, names=None, span=MEASURE_SPAN):
     """A Compression comparing ``compressed`` with ``original`` at the original's samples (``span`` samples at
-    a time, so a long take is measured in the memory of a few thousand frames)."""
+    a time, so a long take is measured in the memory of some thousands of frames)."""
     names = original.names if names is None else list(names)
     times = sample_times(original)
     result = Compression(compressed, original.key_count(), compressed.key_count())
