@@ -2,8 +2,9 @@
 workers (one process each), measured in the same run against one worker.
 
 The library is what a user's is like: more files than workers, of mixed lengths, tens of seconds of work
-in all (about 25 s on one worker of an idle core): cmu_01_01.bvh (23 s of motion at 120 Hz) copied 12 times,
-6 takes of one minute (its rows repeated) and the other shared files 3 times each. Rounds are interleaved
+in all on a busy machine (13 s on one local process at a load of 6 here, 23 to 46 s on one Dask worker at
+loads of 5 to 16): cmu_01_01.bvh (23 s of motion at 120 Hz) copied 12 times, 6 takes of one minute (its
+rows repeated) and the other shared files 3 times each, 30 files. Rounds are interleaved
 (each round runs every worker count in turn) and each count's best round is kept: the machine is shared.
 """
 
