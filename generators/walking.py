@@ -2,23 +2,24 @@
 
 The model (:mod:`generators.walking_model`) gives every joint curve as a function of the
 cycle phase and the normalized velocity RV. This generator advances the phase by
-``dt / Dc`` (never from absolute time, so speed changes are smooth), moves the pelvis along
-a path at the speed V, and keeps each stance foot planted with a closed-form leg IK
-(:mod:`generators.walking_leg`):
+``dt / Dc`` (never from absolute time, so speed changes are smooth) and, with
+``feet = "planted"`` (the default), plants the feet the way TRACK does: the motion root is
+the stance foot, and the body moves over it.
 
-- a stance foot rolls on its footprint: about the heel while the model's foot pitch is
-  toe-up, then about the ball with the toes flat; its yaw stays that of the footprint; it
-  rolls further onto its toes when the leg cannot reach it, puts its heel down first when
-  the leg would have to bend more than the model's knee;
-- the pelvis height is the one at which the stance leg reaches its foot with the model's
-  knee flexion, so in single support the stance knee follows the model (in double support
-  the preference passes from the trailing leg to the leading one);
-- a swing foot follows the model's foot, eased from where it left the floor, kept a little
-  above the floor, and down onto it at heel strike; before that the pelvis eases down (at
-  most MAX_DROP) to where the leg, as straight as at heel strike, reaches the model's
-  footprint, and the foot lands nearer if it still cannot.
+- The coach is the model's curves corrected by the plan (:mod:`generators.walking_plan`):
+  the least change of the leg curves and of the pelvis's pitch and list that lets a straight
+  walk put its feet down at the timing laws' stride and keep them there.
+- The stance foot that struck last is the root: it rolls on its footprint (about the heel,
+  then about the toe tip) as the coach's leg angles roll it, and the pelvis is placed where
+  that leg, at the coach's hip, knee and ankle, puts it (:func:`walking_leg.stance`). The
+  knee is never solved from a distance, so a straight knee cannot snap.
+- The trailing foot, in double support, is held on its footprint by the closed-form leg IK.
+- What the plan's plane leaves (3D, turns, changes of speed) is taken up in time, by cubic
+  easings of the swinging leg: from its toe-off it eases from where the IK left it back to
+  the coach, and before its heel strike it eases to where its heel meets the floor at rest
+  (predicted at the strike); after the strike that easing fades out of the stance leg.
 
-docs/generators.md has the measured slip, penetration, timing and deviations.
+docs/generators.md has the measured slip, penetration, smoothness and deviations.
 """
 
 import math
@@ -27,6 +28,7 @@ import numpy as np
 
 from . import walking_leg as leg
 from . import walking_model as model
+from . import walking_plan
 from .walking_curves import CurveSet
 from .walking_path import Path
 from trackcore.errors import ParameterError
@@ -40,14 +42,25 @@ TRANSLATIONS = ("vertical", "lateral", "forward")
 SIDES = ("r", "l")
 _PHASE_OF = {"r": 0.0, "l": 0.5}
 GRAVITY = 9.81  # m/s^2
-CLEARANCE = 0.02  # of Ht: how high a swinging foot stays above the floor at mid-swing (ours)
-LIFT_OFF = 0.003  # m: a foot leaving the floor rises at least as far as it moves along, up to this (ours)
-MAX_ROLL = math.radians(60)  # the furthest a foot rolls onto its toes (the toe's limit)
-ROLL_RATE = math.radians(300)  # per second: how fast a roll may leave the model's (ours)
-ROLL_STEPS = 24  # samples searched for the roll nearest the model's (then bisected)
-LANDING = 0.3  # the swing progress from which the pelvis eases down for the heel strike (ours)
-MAX_DROP = 0.03  # of Ht: how far it goes down at most; further, the foot lands nearer (ours)
-TOUCH_DOWN = 0.7  # the swing progress from which the heel heads for the floor (ours)
+RELEASE = 0.3  # of the swing: how long a foot takes after toe-off to ease back onto the coach (ours)
+LANDING = 0.4  # of the swing: how long before its heel strike a foot eases onto its landing (ours)
+SETTLE = 0.12  # of the cycle: how long after the strike the landing's easing fades from the leg (ours)
+PLANE = ("yaw", "roll", "thigh", "shank", "pitch", "toe")  # a leg in plane coordinates (walking_leg.planar)
+LANDED = (0, 1, 2, 3, 5)  # the leg DOFs the landing eases: hip flexion, abduction, rotation, knee, inversion
+LIFT = 0.15  # m a radian: how much a swinging foot rises as its knee bends and its thigh rises by half as much
+CATCH_UP = 0.3  # how much of its lead on (or lag behind) its footprint on the path a landing takes back
+MOST = 0.03  # m: at most
+MAX_ROLL = math.radians(20)  # how far a stance leg's plane may roll to keep the pelvis over the path
+MAX_STEP = 0.05  # rad: the largest change of a landing in one frame
+MAX_LANDING = (1.0, 4.0)  # rad, rad a cycle: and the largest landing, its values and its rates
+_STEP = 1e-4  # of the cycle: the phase step velocities are predicted with
+_TOE_LIMIT = math.radians(60)
+PASS = math.radians(6)  # a stance foot passes flat at rest within about this much of flat at RV 1,
+PASS_GROWTH = 1.7  # and as (Dc at RV 1 / Dc) to this power at other speeds, as its roll quickens (ours)
+LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving from it, stays within 1 mm of
+# the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
+PLANS_KEPT = 64  # plans kept for walks started again with the same parameters and figure
+_PLANS = {}
 
 
 def _schema():
@@ -65,34 +78,45 @@ def _schema():
                                         "(see generators/walking_curves.py)"),
         Param("lean", bool, True, help="lean into turns by atan(V^2 / (g R))"),
         Param("feet", str, "planted", choices=("planted", "model"),
-              help="planted: stance feet held by leg IK; model: the model's joint curves as they are"),
+              help="planted: the stance foot is the motion root, the body moves over it; "
+                   "model: the model's joint curves as they are (the feet slide and sink)"),
         Param("smoothing", float, 0.3, low=0, high=5, unit="s",
               help="time constant with which speed and personification changes take effect"),
         *gains, *offsets)
 
 
-def _smoothstep(u):
-    u = min(max(u, 0.0), 1.0)
-    return u * u * (3 - 2 * u)
+class Ease:
+    """A quintic from (value, rate) at phase ``begin`` to (value, rate) at ``end``, rates per cycle,
+    its second derivative 0 at both ends (so it leaves the curvature of what it is added to there:
+    a heel that meets the floor curving up still does)."""
+
+    def __init__(self, begin, end, start, start_rate, stop, stop_rate):
+        self.begin, self.length = begin, end - begin
+        self.ends = [np.asarray(v, dtype=float) for v in (start, start_rate, stop, stop_rate)]
+
+    def covers(self, phase):
+        return 0.0 <= phase - self.begin <= self.length
+
+    def __call__(self, phase):
+        u = min(max((phase - self.begin) / self.length, 0.0), 1.0)
+        h01 = u ** 3 * (10 - 15 * u + 6 * u ** 2)
+        h00, h10 = 1 - h01, u - u ** 3 * (6 - 8 * u + 3 * u ** 2)
+        h11 = -u ** 3 * (4 - 7 * u + 3 * u ** 2)
+        a, da, b, db = self.ends
+        return h00 * a + h10 * self.length * da + h01 * b + h11 * self.length * db
 
 
-class _Leg:
-    """Where one foot is: its footprint while in stance, what it left behind when in swing."""
+class _Foot:
+    """One foot: its footprint while in stance, the easing it is in, its last solutions."""
 
-    def __init__(self, angles, foot):
+    def __init__(self, side):
+        self.side = side
         self.stance = True
-        self.last = angles  # the leg's angles in the last frame
-        self.ankle_world, self.heel_world, self.model_ankle = foot["ankle"], foot["heel"], foot["ankle"]
-        self.model_yaw, _ = leg.yaw_pitch(foot["foot"])
-        self.yaw = self.model_yaw  # the footprint's yaw
-        self.heel = foot["heel"] * [1.0, 0.0, 1.0]  # the footprint of the heel, on the floor
-        self.lift_offset = np.zeros(3)  # the ankle's offset from the model's when it left the floor
-        self.lift_point = self.ankle_world  # and where it was then
-        self.yaw_offset = 0.0
-        self.model_pitch = self.pitch = leg.yaw_pitch(foot["foot"])[1]
-        self.pitch_offset = 0.0
-        self.roll_change = 0.0  # how much further than the model's the foot has rolled
-        self.toe_at_lift = 0.0
+        self.heel = np.zeros(3)  # the footprint: the heel's place on the floor
+        self.yaw = 0.0
+        self.ease = None  # an Ease over the leg's own phase: of its DOFs in swing, of its plane coordinates in stance
+        self.landing = np.zeros((2, len(leg.LEG_DOFS)))  # the landing's values and rates (DOFs) at the strike
+        self.lean = 0.0  # how its leg's plane was rolled, as the root, at the last step
 
 
 class Walking(Generator):
@@ -114,9 +138,11 @@ class Walking(Generator):
         self.path = Path.parse(self.values["path"])
         self.measured = CurveSet.load(self.values["curves"]) if self.values["curves"] else None
         self.current = self._targets(self.values)
-        self._memo = {}
         self.phase, self.s = 0.0, 0.0
-        self.legs = self._plant_initial_feet()
+        if self.values["feet"] == "planted":
+            self.plan = self._solve_plan(self.current)
+            self._planning = None
+            self._plant_initial_feet()
 
     def set(self, **params):
         """Change parameters while walking; a new ``rv`` replaces a ``speed`` given before."""
@@ -125,8 +151,10 @@ class Walking(Generator):
             raise ParameterError("walking: the path and the curves cannot change while walking; reset instead")
         if "rv" in changes and "speed" not in changes:
             changes["speed"] = None
-        self._targets({**self.values, **changes})
+        targets = self._targets({**self.values, **changes})
         self.values.update(changes)
+        if self.values["feet"] == "planted":
+            self._planning = (self.plan, self._solve_plan(targets), 0.0)
 
     def _targets(self, values):
         """The numeric parameters the walk eases toward; checks the speed against the model's domain."""
@@ -145,9 +173,33 @@ class Walking(Generator):
         targets = self._targets(self.values)
         tau = self.values["smoothing"]
         weight = 1.0 if tau == 0 else 1.0 - math.exp(-dt / tau)
-        eased = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
-        if eased != self.current:
-            self.current, self._memo = eased, {}
+        self.current = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
+        if self.values["feet"] == "planted" and self._planning is not None:
+            start, goal, progress = self._planning
+            progress += (1.0 - progress) * weight
+            self.plan = start.blend(goal, progress)
+            self._planning = None if progress > 1 - 1e-9 else (start, goal, progress)
+
+    def _solve_plan(self, current):
+        """The plan for the parameters ``current`` (see :mod:`generators.walking_plan`), solved once
+        per parameters and figure while the model's own curves are walked."""
+        key = None
+        if self.measured is None:
+            key = (tuple(sorted(current.items())), self.ht,
+                   tuple(np.concatenate([np.ravel(v) for v in vars(self.geom).values()])))
+            if key in _PLANS:
+                return _PLANS[key]
+
+        def curves(phases):
+            return self._curves(phases, current)
+        timing = model.timing(current["rv"], current["step_length"])
+        plan = walking_plan.solve(curves, self.geom, timing, timing.stance_fraction - 2 * LINGER, self.ht,
+                                  _TOE_LIMIT, self._width(timing))
+        if key is not None:
+            if len(_PLANS) >= PLANS_KEPT:
+                del _PLANS[next(iter(_PLANS))]
+            _PLANS[key] = plan
+        return plan
 
     # -- the model pose ----------------------------------------------------------------
     @property
@@ -161,13 +213,13 @@ class Walking(Generator):
     def timing(self):
         return model.timing(self.current["rv"], self.current["step_length"])
 
-    def _curves(self, phase):
+    def _curves(self, phase, current=None):
         """Personified trajectories at the reference leg's ``phase`` (degrees, fractions of Ht)."""
-        c = self.current
+        c = self.current if current is None else current
         raw = model.trajectories(c["rv"], phase, c["step_length"])
         if self.measured is not None:
             raw = self.measured.replace(raw, c["rv"], phase)
-        return {name: float(raw[name]) * c[f"{name}_gain"] + c.get(f"{name}_offset", 0.0) for name in raw}
+        return {name: np.asarray(raw[name]) * c[f"{name}_gain"] + c.get(f"{name}_offset", 0.0) for name in raw}
 
     def _lean(self, s):
         """How far the body leans into the turn at ``s``: atan(V^2 / (g R)), when ``lean`` is on."""
@@ -178,7 +230,8 @@ class Walking(Generator):
     def _model_values(self, phase, ground, heading, lean=0.0):
         """DOF values of the model pose (pelvis from the path, leaning ``lean`` rad into a left turn)
         at ``phase``; returns (values, right, left)."""
-        right, left = self._curves(phase), self._curves(phase + 0.5)
+        both = self._curves(np.array([phase, phase + 0.5]))
+        right, left = ({name: c[k] for name, c in both.items()} for k in (0, 1))
         values = np.zeros(len(self.dofs))
         col = self.columns
         yaw = np.array([np.sin(heading), np.cos(heading)])
@@ -191,7 +244,7 @@ class Walking(Generator):
         values[col["pelvis.tilt"]] = math.radians(right["tilt"])
         values[col["pelvis.list"]] = math.radians(right["list"]) - lean
         values[col["thorax.torsion"]] = -math.radians(right["thorax"])
-        for side, curves, other in (("r", right, left), ("l", left, right)):
+        for side, curves in (("r", right), ("l", left)):
             values[col[f"{side}_hip.flexion"]] = math.radians(curves["hip"])
             values[col[f"{side}_knee.flexion"]] = math.radians(curves["knee"])
             values[col[f"{side}_ankle.flexion"]] = math.radians(curves["ankle"])
@@ -199,315 +252,302 @@ class Walking(Generator):
             values[col[f"{side}_elbow.flexion"]] = math.radians(curves["elbow"])
         return values, right, left
 
-    def _pelvis_frame(self, values, height):
-        """World rotation and position of the pelvis frame the hips hang from."""
+    def _pelvis_rotation(self, values):
         col = self.columns
-        rotation = (leg.ry(values[col["pelvis.torsion"]]) @ leg.rx(values[col["pelvis.tilt"]])
-                    @ leg.rz(values[col["pelvis.list"]]))
-        position = self.pelvis_rest + [values[col["pelvis.tx"]], 0.0, values[col["pelvis.tz"]]]
-        position[1] = height
-        return rotation, position
+        return (leg.ry(values[col["pelvis.torsion"]]) @ leg.rx(values[col["pelvis.tilt"]])
+                @ leg.rz(values[col["pelvis.list"]]))
 
     def _leg_angles(self, values, side):
         return np.array([values[self.columns[f"{side}_{name}"]] for name in leg.LEG_DOFS])
-
-    # -- feet ----------------------------------------------------------------------------
-    def _stance_target(self, state, pitch):
-        """Ankle position and foot rotation of a planted foot rolling at ``pitch`` (toe-up > 0)."""
-        g = self.geom
-        if pitch >= 0:
-            foot = leg.foot_rotation(state.yaw, pitch)
-            return state.heel - foot @ g.heel, foot, 0.0
-        flat = leg.foot_rotation(state.yaw, 0.0)
-        ball = state.heel + flat @ (g.ball - g.heel)
-        foot = leg.foot_rotation(state.yaw, pitch)
-        return ball - foot @ g.ball, foot, pitch
-
-    def _plant_initial_feet(self):
-        """Footprints under the model's feet at phase 0, the lower foot on the floor."""
-        ground, heading = self.path.start()
-        values, _, _ = self._model_values(self.phase, ground, heading, self._lean(0.0))
-        pelvis_r, origin = self._pelvis_frame(values, 0.0)
-        feet = {side: leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
-                for side in SIDES}
-        lift = np.array([0.0, -min(min(f["heel"][1], f["tip"][1]) for f in feet.values()), 0.0])
-        legs = {}
-        for side, foot in feet.items():
-            foot = {k: (v + lift if k != "foot" else v) for k, v in foot.items()}
-            state = legs[side] = _Leg(self._leg_angles(values, side), foot)
-            if leg.yaw_pitch(foot["foot"])[1] < 0:
-                flat = leg.foot_rotation(state.yaw, 0.0)
-                ball = foot["ball"] * [1.0, 0.0, 1.0] + [0.0, (flat @ (self.geom.ball - self.geom.heel))[1], 0.0]
-                state.heel = (ball - flat @ (self.geom.ball - self.geom.heel)) * [1.0, 0.0, 1.0]
-        return legs
-
-    def _leg_length(self, curve):
-        """Hip-to-ankle distance of a leg bent at the model's knee flexion."""
-        g, knee = self.geom, math.radians(curve["knee"])
-        return math.sqrt(g.thigh ** 2 + g.shank ** 2 + 2 * g.thigh * g.shank * math.cos(knee))
-
-    def _hip(self, side, pelvis_r, origin):
-        """World position of a hip joint."""
-        return origin + pelvis_r @ ((leg.MIRROR if side == "r" else np.eye(3)) @ self.geom.hip)
-
-    def _reach(self, side, pelvis_r, origin, ankle, length):
-        """The pelvis height at which a leg of ``length`` just reaches ``ankle`` (``origin``: the pelvis at height 0)."""
-        hip = self._hip(side, pelvis_r, origin)
-        across = (hip[0] - ankle[0]) ** 2 + (hip[2] - ankle[2]) ** 2
-        return ankle[1] - hip[1] + math.sqrt(max(length ** 2 - across, 0.0))
-
-    def _height(self, pelvis_r, origin, curves, planted, leading, blend):
-        """The pelvis height: where the stance leg's knee is the model's, within the stance legs' reach.
-
-        In double support the preference passes from the trailing leg to the ``leading`` one
-        (``blend`` from 0 to 1). The leading leg caps the height at the reach of the leg as
-        straight as at heel strike; the trailing foot rolls further onto its toes when it must
-        (:meth:`_roll`), so it caps the height only at its furthest roll, MAX_ROLL, and less and
-        less over the last part of the double support, letting it go just before its toe-off.
-        """
-        preferred = {side: self._reach(side, pelvis_r, origin, target[0], self._leg_length(curves[side]))
-                     for side, target in planted.items()}
-        if len(preferred) == 2:
-            trailing = "l" if leading == "r" else "r"
-            height = (1 - blend) * preferred[trailing] + blend * preferred[leading]
-        else:
-            leading = next(iter(preferred))
-            height = preferred[leading]
-        straight = self._strike_length()
-        caps = [self._reach(leading, pelvis_r, origin, planted[leading][0], straight)]
-        if len(planted) == 2:
-            rolled = self._stance_target(self.legs[trailing], -MAX_ROLL)[0]
-            holding = 1.0 - _smoothstep((blend - 0.4) / 0.6)
-            slack = self.ht * (1.0 - holding) / max(holding, 1e-6)
-            caps.append(self._reach(trailing, pelvis_r, origin, rolled, straight) + slack)
-        return min([height] + caps)
-
-    def _remembered(self, key, compute):
-        """A value that depends only on the current parameters, computed once until they change."""
-        if key not in self._memo:
-            self._memo[key] = compute()
-        return self._memo[key]
-
-    def _strike_length(self):
-        """Hip-to-ankle distance of the leg at heel strike (the model's knee there)."""
-        return self._remembered("strike length", lambda: self._leg_length(self._curves(0.0)))
-
-    def _stance_shift(self):
-        """See :meth:`_compute_stance_shift` (remembered until the parameters change)."""
-        return self._remembered("stance shift", self._compute_stance_shift)
-
-    def _compute_stance_shift(self):
-        """How far back of the model's footprint a foot lands (m), centring its stance on the model's.
-
-        The model's legs sweep further in a stance than the pelvis travels at the timing
-        laws' speed; landing half the difference nearer makes the planted foot as far from
-        the model's at heel strike as at toe-off.
-        """
-        timing = self.timing()
-        strike_values, _, _ = self._model_values(0.0, np.zeros(2), 0.0)
-        lift_values, _, _ = self._model_values(timing.stance_fraction, np.zeros(2), 0.0)
-        feet = []
-        for values in (strike_values, lift_values):
-            pelvis_r, origin = self._pelvis_frame(values, 0.0)
-            foot = leg.forward(self.geom, "r", pelvis_r, origin, self._leg_angles(values, "r"))
-            feet.append(foot)
-        flat_ball = feet[0]["heel"][2] + (self.geom.ball - self.geom.heel)[2]
-        planted_at_lift = flat_ball - self.speed * timing.support
-        return max(0.0, 0.5 * (planted_at_lift - feet[1]["ball"][2]))
-
-    def _landing_height(self, side, leg_phase):
-        """The pelvis height at this leg's coming heel strike that lets the leg reach the model's footprint.
-
-        The pose at the strike is predicted from the path, the speed and the model's curves.
-        """
-        ahead = (1.0 - leg_phase) * self.timing().cycle
-        ground, heading = self.path.at(self.s + self.speed * ahead)
-        values, _, _ = self._model_values(self.phase + (1.0 - leg_phase), ground, heading,
-                                          self._lean(self.s + self.speed * ahead))
-        pelvis_r, origin = self._pelvis_frame(values, 0.0)
-        foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
-        ankle = foot["ankle"] - [0.0, foot["heel"][1], 0.0]
-        ankle = ankle - self._stance_shift() * np.array([np.sin(heading), 0.0, np.cos(heading)])
-        landing = self._reach(side, pelvis_r, origin, ankle, self._strike_length())
-        return landing
-
-    def _within_reach(self, side, pelvis_r, pelvis_p, ankle):
-        """A swinging foot the leg, as straight as at heel strike, cannot reach comes nearer, level."""
-        hip = self._hip(side, pelvis_r, pelvis_p)
-        length = self._strike_length()
-        reach = ankle - hip
-        if np.linalg.norm(reach) <= length:
-            return ankle
-        across = np.array([reach[0], 0.0, reach[2]])
-        room = math.sqrt(max(length ** 2 - reach[1] ** 2, 0.0))
-        return hip + [0.0, reach[1], 0.0] + across * (room / max(np.linalg.norm(across), 1e-9))
-
-    def _roll(self, state, side, pelvis_r, pelvis_p, target, pitch, knee, dt):
-        """Adjust how far a foot on its toes has rolled so its leg reaches it with the model's knee.
-
-        Too far for the leg even straight: the foot rolls further onto its toes (push-off).
-        Nearer than the model's knee allows: the heel comes down first (down to a flat
-        foot), before the knee bends more than the model's. The roll nearest the model's
-        that does it is taken, and the difference from the model's roll changes at ROLL_RATE
-        at most, except to reach (the reach hardly changes over a wide range of rolls, where
-        the nearest one may jump).
-        """
-        if target[2] == 0.0:
-            return target
-        hip = self._hip(side, pelvis_r, pelvis_p)
-        straight = self.geom.reach * math.cos(math.radians(1.0))
-        bent = self._leg_length({"knee": math.degrees(knee)})
-        distance = np.linalg.norm(target[0] - hip)
-        if distance > straight:
-            roll = self._nearest_roll(state, hip, pitch, min(-MAX_ROLL, pitch), straight)
-        elif distance < bent:
-            roll = self._nearest_roll(state, hip, pitch, 0.0, bent)
-        else:
-            roll = pitch
-        change = roll - pitch
-        if dt > 0:
-            limit = ROLL_RATE * dt
-            change = max(change, state.roll_change - limit) if distance > straight else \
-                float(np.clip(change, state.roll_change - limit, state.roll_change + limit))
-        state.roll_change = change
-        return self._stance_target(state, min(pitch + change, 0.0)) if change else target
-
-    def _nearest_roll(self, state, hip, start, end, goal):
-        """The roll from ``start`` toward ``end`` nearest ``start`` at which the ankle is ``goal`` from the hip."""
-        def miss(roll):
-            return np.linalg.norm(self._stance_target(state, roll)[0] - hip) - goal
-
-        rolls = np.linspace(start, end, ROLL_STEPS + 1)
-        before = miss(start)
-        for low, high in zip(rolls[:-1], rolls[1:]):
-            after = miss(high)
-            if (after > 0) != (before > 0):
-                for _ in range(20):
-                    middle = 0.5 * (low + high)
-                    if (miss(middle) > 0) == (before > 0):
-                        low = middle
-                    else:
-                        high = middle
-                return 0.5 * (low + high)
-            before = after
-        return end
-
-    def _events(self, state, side, stance):
-        """Heel strike: plant the footprint where the heel is; toe-off: remember how far off the model it was."""
-        if stance and not state.stance:
-            state.heel = state.heel_world * [1.0, 0.0, 1.0]
-            state.roll_change = 0.0
-            state.yaw = state.model_yaw
-        elif state.stance and not stance:
-            state.lift_offset = state.ankle_world - state.model_ankle
-            state.lift_point = state.ankle_world
-            state.yaw_offset = state.yaw - state.model_yaw
-            state.pitch_offset = state.pitch - state.model_pitch
-            state.toe_at_lift = state.last[-1]
-        state.stance = stance
-
-    def _swing_target(self, state, model_foot, progress):
-        """Ankle and foot of a swinging foot at pelvis height 0, and how much of the height it follows.
-
-        The model's foot, eased off where it left the floor and, from TOUCH_DOWN on, down
-        onto the floor (its heel height scaled to zero at heel strike).
-        """
-        leave = 1.0 - _smoothstep(progress / 0.5)
-        land = _smoothstep((progress - TOUCH_DOWN) / (1.0 - TOUCH_DOWN))
-        yaw, pitch = leg.yaw_pitch(model_foot["foot"])
-        foot = leg.foot_rotation(yaw + state.yaw_offset * leave, pitch + state.pitch_offset * leave)
-        yaw_now = self.path.at(self.s)[1]
-        back = self._stance_shift() * land * np.array([np.sin(yaw_now), 0.0, np.cos(yaw_now)])
-        ankle = model_foot["ankle"] + state.lift_offset * leave - back
-        heel = ankle + foot @ self.geom.heel
-        return ankle - [0.0, heel[1] * land, 0.0], foot, state.toe_at_lift * leave, 1.0 - land
-
-    def _above_floor(self, ankle, foot, toe, progress, lift_point):
-        """Raise a swinging foot to keep its heel and toe tip a little above the floor: from the
-        toe-off on it goes up at once, at least as far as it has moved along the floor from
-        ``lift_point`` until LIFT_OFF (so the toes neither scuff nor slide), and comes down smoothly."""
-        g = self.geom
-        heel_y = (ankle + foot @ g.heel)[1]
-        tip_y = (ankle + foot @ (g.ball + leg.rx(toe) @ g.tip))[1]
-        arch = math.sin(math.pi * min(max(progress, 0.0), 1.0))
-        clearance = CLEARANCE * self.ht * (math.sqrt(arch) if progress < 0.5 else arch)
-        if progress < 0.5:
-            clearance = max(clearance, min(float(np.linalg.norm((ankle - lift_point)[[0, 2]])), LIFT_OFF))
-        return ankle + [0.0, max(0.0, clearance - min(heel_y, tip_y)), 0.0]
-
-    # -- stepping ------------------------------------------------------------------------
-    def step(self, t, dt, inputs):
-        if dt > 0:
-            self._ease(dt)
-            self.phase += dt / self.timing().cycle
-            self.s += self.speed * dt
-        if self.values["feet"] == "model":
-            return self._model_pose()
-        stance_fraction = self.timing().stance_fraction
-        ground, heading = self.path.at(self.s)
-        values, right, left = self._model_values(self.phase, ground, heading, self._lean(self.s))
-        curves = {"r": right, "l": left}
-        pelvis_r, origin = self._pelvis_frame(values, 0.0)
-        planted, swinging, pitches = {}, {}, {}
-        for side, state in self.legs.items():
-            leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
-            model_foot = leg.forward(self.geom, side, pelvis_r, origin, self._leg_angles(values, side))
-            state.model_yaw, state.model_pitch = leg.yaw_pitch(model_foot["foot"])
-            pitch = state.model_pitch
-            self._events(state, side, leg_phase < stance_fraction)
-            pitches[side] = pitch
-            if state.stance:
-                planted[side] = self._stance_target(state, pitch)
-            else:
-                progress = (leg_phase - stance_fraction) / (1.0 - stance_fraction)
-                swinging[side] = (progress, model_foot["ankle"], self._swing_target(state, model_foot, progress))
-        phases = {side: (self.phase + _PHASE_OF[side]) % 1.0 for side in planted}
-        leading = min(phases, key=phases.get) if phases else None
-        overlap = max(stance_fraction - 0.5, 1e-6)
-        blend = _smoothstep(phases[leading] / overlap) if leading else 0.0
-        height = self._height(pelvis_r, origin, curves, planted, leading, blend)
-        for side, (progress, _, _) in swinging.items():
-            lower = _smoothstep((progress - LANDING) / (1.0 - LANDING))
-            leg_phase = (self.phase + _PHASE_OF[side]) % 1.0
-            height -= lower * min(MAX_DROP * self.ht, max(0.0, height - self._landing_height(side, leg_phase)))
-        pelvis_p = origin + [0.0, height, 0.0]
-        planted = {side: self._roll(self.legs[side], side, pelvis_r, pelvis_p, target, pitches[side],
-                                    math.radians(curves[side]["knee"]), dt)
-                   for side, target in planted.items()}
-        values[self.columns["pelvis.ty"]] = height - self.pelvis_rest[1]
-        for side, state in self.legs.items():
-            if state.stance:
-                ankle, foot, toe = planted[side]
-            else:
-                progress, model_ankle, (ankle, foot, toe, follows) = swinging[side]
-                ankle = self._above_floor(ankle + [0.0, height * follows, 0.0], foot, toe, progress, state.lift_point)
-                ankle = self._within_reach(side, pelvis_r, pelvis_p, ankle)
-                state.model_ankle = model_ankle + [0.0, height, 0.0]
-            angles, _ = leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, foot, toe)
-            for name, value in zip(leg.LEG_DOFS, angles):
-                values[self.columns[f"{side}_{name}"]] = value
-            reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
-            state.ankle_world, state.heel_world, state.last = reached["ankle"], reached["heel"], angles
-            state.pitch = leg.yaw_pitch(reached["foot"])[1]
-            if state.stance:
-                state.model_ankle = self._model_ankle(side, pelvis_r, pelvis_p, curves[side])
-        return values
 
     def _model_pose(self):
         """The model as it is: its curves, the pelvis at Tv above the height where the heel strikes the floor."""
         ground, heading = self.path.at(self.s)
         values, right, _ = self._model_values(self.phase, ground, heading, self._lean(self.s))
         strike, strike_curves, _ = self._model_values(0.0, np.zeros(2), 0.0)
-        pelvis_r, origin = self._pelvis_frame(strike, 0.0)
-        heel = leg.forward(self.geom, "r", pelvis_r, origin, self._leg_angles(strike, "r"))["heel"]
+        origin = self.pelvis_rest * [1.0, 0.0, 1.0] + [strike[self.columns["pelvis.tx"]], 0.0,
+                                                       strike[self.columns["pelvis.tz"]]]
+        heel = leg.forward(self.geom, "r", self._pelvis_rotation(strike), origin, self._leg_angles(strike, "r"))["heel"]
         base = -heel[1] - strike_curves["vertical"] * self.ht
         values[self.columns["pelvis.ty"]] = base + right["vertical"] * self.ht - self.pelvis_rest[1]
         return values
 
-    def _model_ankle(self, side, pelvis_r, pelvis_p, curve):
-        model_angles = np.zeros(len(leg.LEG_DOFS))
-        model_angles[[0, 3, 4]] = np.radians([curve["hip"], curve["knee"], curve["ankle"]])
-        return leg.forward(self.geom, side, pelvis_r, pelvis_p, model_angles)["ankle"]
+    # -- the coach: the model's curves with the plan's corrections ------------------------
+    def _coach(self, phase, s):
+        """The coach at ``phase`` after ``s`` metres: DOF values (the legs and the pelvis's place not set),
+        the pelvis rotation, each leg in plane coordinates (:data:`PLANE`), its plane the heading's,
+        leaning with the body into a turn, and where the pelvis is across the path (point, left, offset:
+        the model's sway)."""
+        ground, heading = self.path.at(s)
+        lean = self._lean(s)
+        values, right, _ = self._model_values(phase, ground, heading, lean)
+        right_leg, left_leg, (rho, lam) = self.plan.at(phase)
+        col = self.columns
+        values[col["pelvis.tilt"]] += rho
+        values[col["pelvis.list"]] += lam
+        values[col["lumbar.flexion"]] = -rho  # the trunk keeps the model's pitch and list
+        values[col["lumbar.lateral"]] = lam
+        tilt = values[col["pelvis.tilt"]]
+        legs = {}
+        for side, deviation in zip(SIDES, (right_leg, left_leg)):
+            hip, knee, ankle = (values[col[f"{side}_{name}.flexion"]] + d
+                                for name, d in zip(("hip", "knee", "ankle"), deviation))
+            thigh = hip - tilt
+            legs[side] = np.array([heading, -lean, thigh, thigh - knee, thigh - knee + ankle, 0.0])
+        point = np.array([ground[0], 0.0, ground[1]])
+        across = np.array([math.cos(heading), 0.0, -math.sin(heading)])
+        return values, self._pelvis_rotation(values), legs, (point, across, 0.0)
+
+    # -- the planted pose -------------------------------------------------------------
+    def _leg_phase(self, side, phase):
+        return (phase + _PHASE_OF[side]) % 1.0
+
+    def _contact(self):
+        """The part of the cycle a foot rests on the floor: the law's support less the two moments it
+        spends within a hair of the floor, arriving at rest and leaving from it (:data:`LINGER`)."""
+        return self.timing().stance_fraction - 2 * LINGER
+
+    def _root(self, phase):
+        """The foot the body moves over: of the feet in stance, the one that struck last."""
+        down = [side for side in SIDES if self.feet[side].stance]
+        return min(down, key=lambda side: self._leg_phase(side, phase))
+
+    def _width(self, timing=None):
+        """How near flat a stance foot comes to rest as it passes flat (:func:`walking_leg.flat_pass`)."""
+        return PASS * (model.timing(1.0).cycle / (timing or self.timing()).cycle) ** PASS_GROWTH
+
+    def _pose(self, phase, s, landing=None, place_trailing=False):
+        """The planted pose at ``phase``: (values, pelvis rotation, pelvis position, leg angles, root).
+
+        ``landing`` replaces the swinging foot's landing at its strike (values, rates) for a
+        prediction (:meth:`_predict_landing`); ``place_trailing`` first puts the trailing foot's
+        footprint where the coach's leg puts its toe tip.
+        """
+        values, pelvis_r, coach, across = self._coach(phase, s)
+        root = self._root(phase)
+        foot = self.feet[root]
+        root_phase = self._leg_phase(root, phase)
+        c = coach[root].copy()
+        if foot.ease is not None and foot.ease.covers(root_phase):
+            c += foot.ease(root_phase)
+        c[4] = float(leg.flat_pass(c[4], self.plan.width))
+        c[5] = float(leg.toe_roll(c[4], _TOE_LIMIT))
+        legs = {}
+        legs[root], pelvis_p = self._rooted(root, pelvis_r, c, across)
+        other = "l" if root == "r" else "r"
+        other_phase = self._leg_phase(other, phase)
+        if self.feet[other].stance:
+            if place_trailing:
+                self._place(other, pelvis_r, pelvis_p, coach[other])
+            legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other])
+        else:
+            legs[other] = self._swinging(other, other_phase, pelvis_r, coach[other], landing)
+        col = self.columns
+        for side, a in legs.items():
+            for name, value in zip(leg.LEG_DOFS, a):
+                values[col[f"{side}_{name}"]] = value
+        values[col["pelvis.tx"]], values[col["pelvis.ty"]], values[col["pelvis.tz"]] = pelvis_p - self.pelvis_rest
+        return values, pelvis_r, pelvis_p, legs, root
+
+    def _rooted(self, side, pelvis_r, c, across):
+        """The root leg, its plane rolled so the pelvis is where the path has it across (``across``), and
+        the pelvis: the body over its foot (:func:`walking_leg.rooted`)."""
+        foot = self.feet[side]
+        point, unit, offset = across
+
+        def miss(roll):
+            angles, pelvis_p, _ = leg.rooted(self.geom, side, pelvis_r, foot.heel, foot.yaw, roll, *c[2:])
+            return unit @ (pelvis_p - point) - offset, angles, pelvis_p
+
+        roll = foot.lean
+        for _ in range(6):
+            gap, angles, pelvis_p = miss(roll)
+            if abs(gap) < 1e-12:
+                break
+            roll = float(np.clip(roll - gap / ((miss(roll + 1e-7)[0] - gap) / 1e-7), -MAX_ROLL, MAX_ROLL))
+        foot.lean = roll
+        return angles, pelvis_p
+
+    def _place(self, side, pelvis_r, pelvis_p, coach):
+        """Put a footprint where the coach's leg, hung from the pelvis and rolled as a stance foot rolls,
+        puts its foot."""
+        foot = self.feet[side]
+        foot.yaw = float(coach[0])
+        pitch = float(leg.flat_pass(coach[4], self.plan.width))
+        c = np.r_[coach[:4], pitch, leg.toe_roll(pitch, _TOE_LIMIT)]
+        reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, leg.planar(side, pelvis_r, *c))
+        heel = reached["heel"] if pitch >= 0 else reached["tip"] - leg.sole(self.geom, foot.yaw)
+        foot.heel = heel * [1.0, 0.0, 1.0]
+
+    def _held(self, side, pelvis_r, pelvis_p, coach):
+        """The trailing leg, its foot held on its footprint and rolled as the root's is (see :meth:`_pose`)."""
+        foot = self.feet[side]
+        pitch = float(leg.flat_pass(coach[4], self.plan.width))
+        toe = float(leg.toe_roll(pitch, _TOE_LIMIT))
+        rotation = leg.foot_rotation(foot.yaw, pitch)
+        if pitch >= 0:
+            ankle = foot.heel - rotation @ self.geom.heel
+        else:
+            ankle = foot.heel + leg.sole(self.geom, foot.yaw) - rotation @ (self.geom.ball + leg.rx(toe) @ self.geom.tip)
+        return leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, rotation, toe)[0]
+
+    def _free(self, side, leg_phase, pelvis_r, coach):
+        """A swinging leg as the coach has it, in its plane, its toes kept up while the foot points down
+        (they clear the floor) and eased level before it lands; in a turn the inner leg, its hip lower
+        as the body leans, bends more at mid-swing by as much."""
+        contact = self._contact()
+        begin = 1.0 - LANDING * (1.0 - contact)
+        landed = Ease(begin, 1.0, 0.0, 0.0, 1.0, 0.0)(leg_phase) if leg_phase >= begin else 0.0
+        c = np.r_[coach[:5], float(leg.toe_swing(coach[4], _TOE_LIMIT)) * (1.0 - landed)]
+        inner = -coach[1] * (1.0 if side == "l" else -1.0)  # the lean toward this leg's side
+        if inner > 0:
+            u = min(max((leg_phase - contact) / (1.0 - contact), 0.0), 1.0)
+            lift = 2 * abs(self.geom.hip[0]) * math.sin(inner) / LIFT * math.sin(math.pi * u) ** 2
+            c[2:4] += [lift, -lift]  # the knee bends by twice as much as the thigh rises
+        return leg.planar(side, pelvis_r, *c)
+
+    def _swinging(self, side, leg_phase, pelvis_r, coach, landing=None):
+        """A swinging leg: :meth:`_free`, eased from how the trailing foot left the floor, and toward its
+        landing (the landing's values and rates at the strike, as predicted)."""
+        foot = self.feet[side]
+        angles = self._free(side, leg_phase, pelvis_r, coach)
+        if foot.ease is not None and foot.ease.covers(leg_phase):
+            angles = angles + foot.ease(leg_phase)
+        begin = 1.0 - LANDING * (1.0 - self._contact())
+        if leg_phase >= begin:
+            values, rates = foot.landing if landing is None else landing
+            zero = np.zeros(len(leg.LEG_DOFS))
+            angles = angles + Ease(begin, 1.0, zero, zero, values, rates)(leg_phase)
+        return angles
+
+    # -- events -------------------------------------------------------------------------
+    def _plant_initial_feet(self):
+        """Footprints at phase 0: the right heel on the floor under the coach's right foot, the body
+        over it, and the left toe tip where the coach's left leg, hung from there, puts it."""
+        self.feet = {side: _Foot(side) for side in SIDES}
+        _, pelvis_r, coach, _ = self._coach(0.0, 0.0)
+        right = leg.forward(self.geom, "r", pelvis_r, np.zeros(3), leg.planar("r", pelvis_r, *coach["r"]))
+        self.feet["r"].heel, self.feet["r"].yaw = right["heel"] * [1.0, 0.0, 1.0], float(coach["r"][0])
+        _, _, pelvis_p, _, _ = self._pose(0.0, 0.0, place_trailing=True)
+        self._reach = float(self.feet["r"].heel[2] - pelvis_p[2])  # how far ahead of the pelvis a heel strikes
+
+    def _events(self, before, after, s_before, s_after):
+        """Toe-offs and heel strikes between phases ``before`` and ``after``, in the order they happen."""
+        stance_fraction = self._contact()
+        found = []
+        for side in SIDES:
+            start = self._leg_phase(side, before)
+            if self.feet[side].stance and start + after - before >= stance_fraction:
+                # as the walk quickens the support shrinks: a boundary that passed the foot is now
+                found.append((max(stance_fraction - start, 0.0), side, "toe-off"))
+            if 0.0 < 1.0 - start <= after - before:
+                found.append((1.0 - start, side, "strike"))
+        for ahead, side, kind in sorted(found):
+            s = s_before + (s_after - s_before) * ahead / (after - before)
+            (self._toe_off if kind == "toe-off" else self._strike)(side, before + ahead, s)
+
+    def _back(self, phase, s, step):
+        """Phase and path position ``step`` of a cycle earlier."""
+        return phase - step, s - self.speed * step * self.timing().cycle
+
+    def _toe_off(self, side, phase, s):
+        """The trailing foot leaves: from here its leg eases from where the IK held it back onto the coach."""
+        differences = []
+        for step in (_STEP, 1e-9):
+            p, at = self._back(phase, s, step)
+            _, pelvis_r, _, legs, _ = self._pose(p, at)
+            free = self._free(side, self._leg_phase(side, phase), pelvis_r, self._coach(p, at)[2][side])
+            differences.append(legs[side] - free)
+        foot = self.feet[side]
+        begin = self._leg_phase(side, phase - 1e-9)
+        zero = np.zeros(len(leg.LEG_DOFS))
+        foot.ease = Ease(begin, begin + RELEASE * (1.0 - self._contact()), differences[1],
+                         (differences[1] - differences[0]) / _STEP, zero, zero)
+        foot.stance = False
+
+    def _strike(self, side, phase, s):
+        """The heel lands: it becomes the footprint and the root, and the landing's easing fades out of the leg."""
+        landed = []
+        for step in (_STEP, 1e-9):
+            p, at = self._back(phase, s, step)
+            _, pelvis_r, pelvis_p, legs, _ = self._pose(p, at)
+            landed.append(leg.plane_coordinates(side, pelvis_r, legs[side]) - self._coach(p, at)[2][side])
+        foot = self.feet[side]
+        foot.lean = float(leg.plane_coordinates(side, pelvis_r, legs[side])[1])
+        heel_x, _, heel_z, _, foot.yaw = self._foot_state(side, pelvis_r, pelvis_p, legs[side])
+        foot.heel = np.array([heel_x, 0.0, heel_z])
+        for d, step in zip(landed, (_STEP, 1e-9)):  # the root's pitch passes through flat_pass: ease its leg's pitch
+            coach_pitch = self._coach(*self._back(phase, s, step))[2][side][4]
+            d[4] = leg.flat_pass_inverse(coach_pitch + d[4], self.plan.width) - coach_pitch
+        landed = [d * [0.0, 1.0, 1.0, 1.0, 1.0, 0.0] for d in landed]  # the yaw is the footprint's, the toe the roll's
+        zero = np.zeros(len(PLANE))
+        foot.ease = Ease(0.0, SETTLE, landed[1], (landed[1] - landed[0]) / _STEP, zero, zero)
+        foot.stance = True
+
+    def _predict_landing(self, side, phase, s):
+        """Improve the landing of a swinging foot (one Newton step a frame, from the last): at its strike
+        its heel is on the floor, CATCH_UP of the way (at most MOST) from where it would land to as far
+        along the path as in a straight walk (so the walk keeps its speed on curves); at rest; the foot
+        level across and no longer turning."""
+        foot = self.feet[side]
+        ahead = 1.0 - self._leg_phase(side, phase)
+        strike, at = phase + ahead - 1e-9, s + self.speed * ahead * self.timing().cycle
+        values, rates = foot.landing
+
+        def state(p, at, landing=(values, rates)):
+            _, pelvis_r, pelvis_p, legs, _ = self._pose(p, at, landing=landing)
+            return pelvis_r, pelvis_p, legs[side]
+
+        pelvis_r, pelvis_p, angles = state(strike, at)
+        now = self._foot_state(side, pelvis_r, pelvis_p, angles)
+        jac = np.zeros((5, len(leg.LEG_DOFS)))
+        for k in LANDED:
+            moved = angles.copy()
+            moved[k] += 1e-6
+            jac[:, k] = _turned(self._foot_state(side, pelvis_r, pelvis_p, moved) - now) / 1e-6
+        velocity = _turned(now - self._foot_state(side, *state(*self._back(strike, at, _STEP)))) / _STEP
+        ground, heading = self.path.at(at + self._reach)  # the footprint, as far along as in a straight walk
+        floor = np.array([[math.sin(heading), 0.0, math.cos(heading)], [math.cos(heading), 0.0, -math.sin(heading)]])
+        natural = floor @ self._foot_state(side, *state(strike, at, np.zeros_like(foot.landing)))[:3]
+        lead = floor[0] @ [ground[0], 0.0, ground[1]] - natural[0]
+        goal = natural + [float(np.clip(CATCH_UP * lead, -MOST, MOST)), 0.0]  # along, not across
+        place = np.vstack([jac[[1, 3]], floor @ jac[:3]])
+        values = values - _limited(np.linalg.lstsq(place, np.r_[now[[1, 3]], floor @ now[:3] - goal], rcond=1e-9)[0])
+        rates = rates - _limited(np.linalg.lstsq(jac, velocity, rcond=None)[0], 10 * MAX_STEP)
+        foot.landing = np.array([np.clip(v, -most, most) for v, most in zip((values, rates), MAX_LANDING)])
+
+    def _foot_state(self, side, pelvis_r, pelvis_p, angles):
+        """The heel's place, the foot's roll across (its x axis's height) and its yaw."""
+        reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
+        return np.r_[reached["heel"], reached["foot"][1, 0], leg.yaw_pitch(reached["foot"])[0]]
+
+    # -- stepping ------------------------------------------------------------------------
+    def step(self, t, dt, inputs):
+        before, s_before = self.phase, self.s
+        if dt > 0:
+            self._ease(dt)
+            self.phase += dt / self.timing().cycle
+            self.s += self.speed * dt
+        if self.values["feet"] == "model":
+            return self._model_pose()
+        self._events(before, self.phase, s_before, self.s)
+        begin = 1.0 - LANDING * (1.0 - self._contact())
+        for side in SIDES:
+            if not self.feet[side].stance and self._leg_phase(side, self.phase) >= begin:
+                self._predict_landing(side, self.phase, self.s)
+        return self._pose(self.phase, self.s)[0]
+
+
+def _limited(step, most=None):
+    """A Newton step no longer than ``most`` (MAX_STEP), so a landing out of reach settles, never runs away."""
+    most = MAX_STEP if most is None else most
+    return step * min(1.0, most / max(float(np.linalg.norm(step)), 1e-12))
+
+
+def _turned(change):
+    """A change of the foot's state (:meth:`Walking._foot_state`), its yaw's taken the short way round."""
+    change[4] = (change[4] + math.pi) % (2 * math.pi) - math.pi
+    return change
 
 
 @hookimpl

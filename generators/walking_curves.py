@@ -87,5 +87,5 @@ class CurveSet:
     def replace(self, curves, rv, phase):
         """``curves`` (name -> degrees at ``phase``) with this set's curves put in."""
         for name in self.curves:
-            curves[name] = float(model.periodic_curve(self.points(name, rv), phase))
+            curves[name] = model.periodic_curve(self.points(name, rv), phase)
         return curves

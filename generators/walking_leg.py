@@ -1,23 +1,27 @@
-"""Forward and inverse kinematics of one leg of the built-in humanoid, in closed form.
+"""Kinematics of one leg of the built-in humanoid, in closed form, and of a foot rolling on the floor.
 
-The leg is hip (flexion about -x, abduction about z, rotation about -y), knee (flexion
-about x), ankle (flexion about -x, inversion about -z) and toe (flexion about x), with a
-straight thigh and shank along -y: the humanoid's left leg. The right leg is its mirror
-image through the pelvis's x = 0 plane, so it is solved as a left leg in mirrored
-coordinates. The inverse puts the ankle exactly on a target and turns the foot to a target
-orientation (hip rotation absorbs its yaw), which is how the walking generator plants feet.
+The leg is hip (flexion about -x, abduction about z, rotation about -y), knee (flexion about
+x), ankle (flexion about -x, inversion about -z) and toe (flexion about x), with a straight
+thigh and shank along -y: the humanoid's left leg. The right leg is its mirror image through
+the pelvis's x = 0 plane, so it is solved as a left leg in mirrored coordinates.
+
+The walking generator moves its legs in vertical planes (:func:`planar`, :func:`rooted`), as
+its plan does (:mod:`generators.walking_plan`), and holds a trailing foot by :func:`inverse`.
+A segment's angle in such a plane is counted from straight down, forward positive; a foot's
+pitch is its toe-up turn (the ankle's dorsiflexion adds to it).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from trackcore.errors import HierarchyError
 
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 LEG_DOFS = ("hip.flexion", "hip.abduction", "hip.rotation", "knee.flexion", "ankle.flexion",
             "ankle.inversion", "toe.flexion")
+DOWN = np.array([0.0, -1.0, 0.0])
 
 
 def rx(angle):
@@ -48,7 +52,7 @@ class LegGeometry:
 
     @classmethod
     def of(cls, hierarchy):
-        """Read the left leg of a humanoid-like hierarchy (names as in configs/figures/humanoid.toml)."""
+        """Read the left leg of a humanoid-like hierarchy (names as in the humanoid's figure file)."""
         def offset(name):
             return np.array(hierarchy.node(name).offset, dtype=float)
         for name in ("l_hip", "l_knee", "l_ankle", "l_toe", "l_heel", "l_toe_tip"):
@@ -62,6 +66,9 @@ class LegGeometry:
     def reach(self):
         return self.thigh + self.shank
 
+    def hip_of(self, side):
+        return MIRROR @ self.hip if side == "r" else self.hip
+
 
 def foot_rotation(yaw, pitch):
     """A level foot turned by ``yaw`` about +Y and pitched toe-up by ``pitch``."""
@@ -74,19 +81,10 @@ def yaw_pitch(rotation):
     return np.arctan2(forward[0], forward[2]), np.arctan2(forward[1], np.hypot(forward[0], forward[2]))
 
 
-def _to_leg(side, pelvis_r, pelvis_p, point=None, rotation=None):
-    """World point/rotation into the leg's (left-handed-mirrored for the right) pelvis frame."""
+def _local(side, pelvis_r, rotation):
+    """A world rotation of a leg segment as the leg's own (left-handed-mirrored for the right) frame."""
     m = MIRROR if side == "r" else np.eye(3)
-    out_p = None if point is None else m @ (pelvis_r.T @ (point - pelvis_p))
-    out_r = None if rotation is None else m @ pelvis_r.T @ rotation @ m
-    return out_p, out_r
-
-
-def _to_world(side, pelvis_r, pelvis_p, point=None, rotation=None):
-    m = MIRROR if side == "r" else np.eye(3)
-    out_p = None if point is None else pelvis_p + pelvis_r @ (m @ point)
-    out_r = None if rotation is None else pelvis_r @ m @ rotation @ m
-    return out_p, out_r
+    return m @ pelvis_r.T @ rotation @ m
 
 
 def forward(geom, side, pelvis_r, pelvis_p, angles):
@@ -100,52 +98,165 @@ def forward(geom, side, pelvis_r, pelvis_p, angles):
     ball_p = ankle_p + foot_r @ geom.ball
     local = {"ankle": ankle_p, "heel": ankle_p + foot_r @ geom.heel, "ball": ball_p,
              "tip": ball_p + foot_r @ rx(toe) @ geom.tip}
-    world = {name: _to_world(side, pelvis_r, pelvis_p, point=p)[0] for name, p in local.items()}
-    world["foot"] = _to_world(side, pelvis_r, pelvis_p, rotation=foot_r)[1]
+    m = MIRROR if side == "r" else np.eye(3)
+    world = {name: pelvis_p + pelvis_r @ (m @ p) for name, p in local.items()}
+    world["foot"] = pelvis_r @ m @ foot_r @ m
     return world
 
 
-def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0, iterations=6):
+def _hip_angles(side, pelvis_r, thigh):
+    """Hip flexion, abduction and rotation turning the thigh to the world rotation ``thigh``."""
+    r = _local(side, pelvis_r, thigh)  # = rx(-flexion) rz(abduction) ry(-rotation)
+    return -math.atan2(r[2, 1], r[1, 1]), math.asin(max(-1.0, min(1.0, -r[0, 1]))), -math.atan2(r[0, 2], r[0, 0])
+
+
+def _ankle_angles(side, shank, foot):
+    """Ankle flexion and inversion turning the foot to ``foot`` from the shank ``shank`` (world rotations)."""
+    m = MIRROR if side == "r" else np.eye(3)
+    r = m @ shank.T @ foot @ m  # = rx(-flexion) rz(-inversion)
+    return -math.atan2(-r[1, 2], r[2, 2]), -math.atan2(-r[0, 1], r[0, 0])
+
+
+def _frame(lateral, along):
+    """The rotation of a segment whose x axis is ``lateral`` and which hangs along ``along``."""
+    y = -along
+    return np.column_stack([lateral, y, np.cross(lateral, y)])
+
+
+def _plane(yaw, roll):
+    """The rotation of a leg's plane: turned by ``yaw`` about +Y, then rolled by ``roll`` about its length."""
+    return ry(yaw) @ rz(roll)
+
+
+def twist(roll, pitch):
+    """How far a level foot at ``pitch`` turns from its leg's plane rolled by ``roll``: the knee's axis,
+    the plane's normal, must be square to the foot's length (the ankle turns the foot about it)."""
+    return math.asin(max(-1.0, min(1.0, -math.tan(roll) * math.tan(pitch))))
+
+
+def planar(side, pelvis_r, yaw, roll, thigh, shank, pitch, toe):
+    """Leg angles (LEG_DOFS order) of a leg in plane coordinates: its thigh and shank at in-plane
+    angles ``thigh`` and ``shank`` in the plane turned by ``yaw`` and rolled by ``roll`` (0: a
+    vertical plane), its foot level across and pitched by ``pitch``."""
+    plane = _plane(yaw, roll)
+    thigh_r, shank_r = plane @ rx(-thigh), plane @ rx(-shank)
+    flexion, abduction, rotation = _hip_angles(side, pelvis_r, thigh_r)
+    ankle, inversion = _ankle_angles(side, shank_r, foot_rotation(yaw + twist(roll, pitch), pitch))
+    return np.array([flexion, abduction, rotation, thigh - shank, ankle, inversion, toe])
+
+
+def plane_coordinates(side, pelvis_r, angles):
+    """The plane coordinates (see :func:`planar`) of a leg at ``angles`` whose foot is level across."""
+    m = MIRROR if side == "r" else np.eye(3)
+    flexion, abduction, rotation, knee, ankle, inversion, toe = angles
+    thigh_r = pelvis_r @ m @ rx(-flexion) @ rz(abduction) @ ry(-rotation) @ m
+    shank_r = thigh_r @ rx(knee)
+    foot_r = shank_r @ m @ rx(-ankle) @ rz(-inversion) @ m
+    lateral = thigh_r[:, 0]
+    yaw, roll = math.atan2(-lateral[2], lateral[0]), math.asin(max(-1.0, min(1.0, lateral[1])))
+    plane = _plane(yaw, roll)
+
+    def in_plane(rotation):
+        along = plane.T @ (rotation @ DOWN)
+        return math.atan2(along[2], -along[1])
+
+    return np.array([yaw, roll, in_plane(thigh_r), in_plane(shank_r), float(yaw_pitch(foot_r)[1]), toe])
+
+
+def rooted(geom, side, pelvis_r, footprint, foot_yaw, roll, thigh, shank, pitch, toe):
+    """A leg in plane coordinates (see :func:`planar`) whose foot, turned by ``foot_yaw``, rolls on
+    ``footprint`` (its heel's place on the floor): about the heel while ``pitch`` > 0, else about
+    the toe tip. Returns the leg angles, the pelvis position that puts the leg there (the body over
+    its foot), and the plane's yaw."""
+    yaw = foot_yaw - twist(roll, pitch)
+    plane = _plane(yaw, roll)
+    foot_r = foot_rotation(foot_yaw, pitch)
+    m = MIRROR if side == "r" else np.eye(3)
+    if pitch >= 0:
+        ankle = footprint - foot_r @ (m @ geom.heel)
+    else:
+        ankle = footprint + sole(geom, foot_yaw) - foot_r @ (m @ (geom.ball + rx(toe) @ geom.tip))
+    hip = ankle - plane @ rx(-shank) @ DOWN * geom.shank - plane @ rx(-thigh) @ DOWN * geom.thigh
+    pelvis = hip - pelvis_r @ geom.hip_of(side)
+    return planar(side, pelvis_r, yaw, roll, thigh, shank, pitch, toe), pelvis, yaw
+
+
+def inverse(geom, side, pelvis_r, pelvis_p, ankle_world, foot_world, toe=0.0):
     """Leg angles (LEG_DOFS order) putting the ankle on ``ankle_world`` and the foot at ``foot_world``.
 
-    Returns (angles, reached): ``reached`` is False when the target was beyond the leg's
-    reach and the ankle was put as close as the straight leg allows.
+    The knee axis is the one square to both the leg's line and the foot's length (the ankle turns
+    the foot about it, then about the foot's length), the one of its two senses nearer the
+    pelvis's left, so the solution is direct. Returns (angles,
+    reached): ``reached`` is False when the target was beyond reach and the leg was put straight
+    toward it.
     """
-    target, foot_r = _to_leg(side, pelvis_r, pelvis_p, ankle_world, foot_world)
-    p = target - geom.hip
-    distance = np.linalg.norm(p)
+    hip = pelvis_p + pelvis_r @ geom.hip_of(side)
+    line = ankle_world - hip
+    distance = float(np.linalg.norm(line))
     low, high = abs(geom.thigh - geom.shank) + 1e-9, geom.reach - 1e-9
     reached = distance <= high
-    distance = float(np.clip(distance, low, high))
-    cos_knee = (distance ** 2 - geom.thigh ** 2 - geom.shank ** 2) / (2 * geom.thigh * geom.shank)
-    knee = float(np.arccos(np.clip(cos_knee, -1.0, 1.0)))
-    p = p / np.linalg.norm(p) * distance
-    def solve(rotation):
-        flexion, abduction = _aim(geom, p, knee, rotation)
-        shank_r = rx(-flexion) @ rz(abduction) @ ry(-rotation) @ rx(knee)
-        x_angle, z_angle, residual = Rotation.from_matrix(shank_r.T @ foot_r).as_euler("XZY")
-        return np.array([flexion, abduction, rotation, knee, -x_angle, -z_angle, toe]), residual
+    down = line / distance
+    distance = min(max(distance, low), high)
+    lateral = np.cross(foot_world[:, 2], down)
+    lateral *= math.copysign(1.0 / np.linalg.norm(lateral), np.dot(lateral, pelvis_r[:, 0]))
+    ahead = np.cross(down, lateral)
+    cos_thigh = (geom.thigh ** 2 + distance ** 2 - geom.shank ** 2) / (2 * geom.thigh * distance)
+    angle = math.acos(max(-1.0, min(1.0, cos_thigh)))
+    thigh_dir = math.cos(angle) * down + math.sin(angle) * ahead
+    shank_dir = hip + down * distance - (hip + thigh_dir * geom.thigh)
+    shank_dir /= np.linalg.norm(shank_dir)
+    thigh_r, shank_r = _frame(lateral, thigh_dir), _frame(lateral, shank_dir)
+    flexion, abduction, rotation = _hip_angles(side, pelvis_r, thigh_r)
+    knee = math.atan2(np.dot(np.cross(thigh_dir, shank_dir), lateral), np.dot(thigh_dir, shank_dir))
+    ankle, inversion = _ankle_angles(side, shank_r, foot_world)
+    return np.array([flexion, abduction, rotation, knee, ankle, inversion, toe]), bool(reached)
 
-    # hip rotation turns the foot about the leg: find the one leaving no yaw between foot and target
-    before, before_residual = 0.0, solve(0.0)[1]
-    rotation = -before_residual
-    for _ in range(iterations):
-        angles, residual = solve(rotation)
-        if abs(residual) < 1e-12 or residual == before_residual:
+
+TOE_SHARE = 0.8  # how much of a foot's roll onto its toes the toe takes (the rest tips the toe down)
+
+
+def toe_roll(pitch, limit):
+    """Toe flexion of a foot on its toes at ``pitch`` (< 0, scalar or array): the toe takes most of the
+    roll, ever less as it nears ``limit``, so the foot rests on its toe tip; 0 on the heel."""
+    return np.where(pitch < 0, TOE_SHARE * limit * np.tanh(np.minimum(pitch, 0.0) / limit), 0.0)
+
+
+def softplus(x, width):
+    """A smooth max(x, 0): width log(1 + exp(x / width))."""
+    return width * np.logaddexp(0.0, np.asarray(x) / width)
+
+
+def softplus_inverse(y, width):
+    """The x whose :func:`softplus` is ``y`` (> 0)."""
+    return width * math.log(math.expm1(y / width)) if y < 30 * width else y
+
+
+def toe_swing(pitch, limit, width=math.radians(3)):
+    """Toe flexion of a swinging foot at ``pitch``: as :func:`toe_roll`, the toes kept up as the foot
+    points down (they clear the floor), but smooth through flat (a softplus of ``width``)."""
+    return -TOE_SHARE * limit * np.tanh(softplus(-pitch, width) / limit)
+
+
+def flat_pass(pitch, width):
+    """The pitch of a stance foot whose leg would roll it to ``pitch``: the same, except that it
+    comes to rest as it passes flat, p (1 - exp(-(p / width)^2)), so the pivot passes from heel
+    to toe tip at rest (the ankle takes the difference, at most 0.43 ``width``)."""
+    return pitch * (1.0 - np.exp(-(pitch / width) ** 2))
+
+
+def flat_pass_inverse(pitch, width):
+    """The leg's pitch that :func:`flat_pass` turns into ``pitch``."""
+    leg_pitch = float(pitch)
+    for _ in range(60):
+        gap = float(flat_pass(leg_pitch, width)) - pitch
+        if abs(gap) < 1e-13:
             break
-        rotation, before, before_residual = (
-            rotation - residual * (rotation - before) / (residual - before_residual), rotation, residual)
-    angles, _ = solve((rotation + np.pi) % (2 * np.pi) - np.pi)
-    return angles, bool(reached)
+        x = leg_pitch / width
+        slope = 1.0 - math.exp(-x * x) * (1.0 - 2.0 * x * x)
+        leg_pitch -= gap / max(slope, 1e-3)
+    return leg_pitch
 
 
-def _aim(geom, p, knee, rotation):
-    """Hip flexion and abduction pointing the (rotated, bent) leg at ``p``."""
-    q0 = np.array([0.0, -geom.thigh - geom.shank * np.cos(knee), -geom.shank * np.sin(knee)])
-    q = ry(-rotation) @ q0
-    radius, delta = np.hypot(q[0], q[1]), np.arctan2(q[1], q[0])
-    abduction = -delta - np.arccos(np.clip(p[0] / radius, -1.0, 1.0))
-    abduction = (abduction + np.pi) % (2 * np.pi) - np.pi
-    y = q[0] * np.sin(abduction) + q[1] * np.cos(abduction)
-    flexion = np.arctan2(q[2], y) - np.arctan2(p[2], p[1])
-    return float((flexion + np.pi) % (2 * np.pi) - np.pi), float(abduction)
+def sole(geom, yaw):
+    """Heel-to-toe-tip vector of a flat foot turned by ``yaw``: where its tip rests from its heel."""
+    return foot_rotation(yaw, 0.0) @ (geom.ball + geom.tip - geom.heel)
