@@ -51,7 +51,8 @@ LIFT = 0.15  # m a radian: how much a swinging foot rises as its knee bends and 
 CATCH_UP = 0.3  # how much of its lead on (or lag behind) its footprint on the path a landing takes back
 MOST = 0.03  # m: at most
 MAX_ROLL = math.radians(20)  # how far a stance leg's plane may roll to keep the pelvis over the path
-MAX_STEP = 0.05  # rad: the largest change of a landing in one frame
+MAX_STEP = 0.05  # rad: the largest change of a landing in one Newton step
+NEWTON_STEPS = 4  # Newton steps a frame at most
 MAX_LANDING = (1.0, 4.0)  # rad, rad a cycle: and the largest landing, its values and its rates
 _STEP = 1e-4  # of the cycle: the phase step velocities are predicted with
 _TOE_LIMIT = math.radians(60)
@@ -514,7 +515,10 @@ class Walking(Generator):
         place = np.vstack([jac[[1, 3]], floor @ jac[:3]])
         values = values - _limited(np.linalg.lstsq(place, np.r_[now[[1, 3]], floor @ now[:3] - goal], rcond=1e-9)[0])
         rates = rates - _limited(np.linalg.lstsq(jac, velocity, rcond=None)[0], 10 * MAX_STEP)
-        foot.landing = np.array([np.clip(v, -most, most) for v, most in zip((values, rates), MAX_LANDING)])
+        landing = np.array([np.clip(v, -most, most) for v, most in zip((values, rates), MAX_LANDING)])
+        change = float(np.abs(landing - foot.landing).max())
+        foot.landing = landing
+        return change
 
     def _foot_state(self, side, pelvis_r, pelvis_p, angles):
         """The heel's place, the foot's roll across (its x axis's height) and its yaw."""
@@ -534,7 +538,9 @@ class Walking(Generator):
         begin = 1.0 - LANDING * (1.0 - self._contact())
         for side in SIDES:
             if not self.feet[side].stance and self._leg_phase(side, self.phase) >= begin:
-                self._predict_landing(side, self.phase, self.s)
+                for _ in range(NEWTON_STEPS):
+                    if self._predict_landing(side, self.phase, self.s) < 1e-6:
+                        break
         return self._pose(self.phase, self.s)[0]
 
 

@@ -244,7 +244,7 @@ class _Problem:
                                          self.clearance)
         above = np.minimum(np.stack([heel_gap, tip_gap], -1), 0.0)
         trailing = at["trailing"]
-        held = np.where(trailing[:, None], (tip - self.flat_tip - [-half, 0.0]) * w, above) * _CONTACT
+        held = np.where(trailing[:, None], tip - self.flat_tip - [-half, 0.0], above) * _CONTACT * w
         deviations = v[:, :6] + np.stack([0 * dwell, 0 * dwell, dwell] + [0 * dwell] * 3, -1)
         capped = CAP_WEIGHT * (np.degrees(deviations) / CAP) ** 2 / math.sqrt(2 * SAMPLES)
         ankle = np.degrees(deviations[:, 2:3]) / WEIGHTS[2] / math.sqrt(2 * SAMPLES)  # as the root has it
