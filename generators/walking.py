@@ -60,6 +60,8 @@ PASS = math.radians(6)  # a stance foot passes flat at rest within about this mu
 PASS_GROWTH = 1.7  # and as (Dc at RV 1 / Dc) to this power at other speeds, as its roll quickens (ours)
 LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving from it, stays within 1 mm of
 # the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
+FLOOR_BAND = 2e-4  # m: how far from the floor a swinging foot's lowest points are eased onto it,
+FLOOR_EASE = 0.02  # of the cycle: away from its toe-off and its strike (narrower nearer them; ours)
 PLANS_KEPT = 64  # plans kept for walks started again with the same parameters and figure
 _PLANS = {}
 
@@ -343,6 +345,8 @@ class Walking(Generator):
             legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other])
         else:
             legs[other] = self._swinging(other, other_phase, pelvis_r, coach[other], landing)
+            if landing is None:  # a prediction of the landing sees the leg as it would go
+                legs[other] = self._above_floor(other, other_phase, pelvis_r, pelvis_p, legs[other])
         col = self.columns
         for side, a in legs.items():
             for name, value in zip(leg.LEG_DOFS, a):
@@ -420,6 +424,32 @@ class Walking(Generator):
             zero = np.zeros(len(leg.LEG_DOFS))
             angles = angles + Ease(begin, 1.0, zero, zero, values, rates)(leg_phase)
         return angles
+
+    def _above_floor(self, side, leg_phase, pelvis_r, pelvis_p, angles):
+        """A swinging leg whose heel or toe tip would dip below the floor (by a fraction of a millimetre:
+        what the plane's plan and the landing leave), lifted by its hip and knee flexion onto a smooth
+        floor: a point at height y is raised to y where y >= e, to (y + e)^2 / 4e where |y| < e, to 0
+        below, ``e`` shrinking to 0 at the toe-off and at the strike (where the foot is on the floor)."""
+        contact = self._contact()
+        near = min(leg_phase - contact, 1.0 - leg_phase) / FLOOR_EASE
+        band = FLOOR_BAND * math.tanh(max(near, 0.0))
+        if band <= 0:
+            return angles
+        reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
+        lifts = [(point, _smooth_floor(reached[point][1], band) - reached[point][1]) for point in ("heel", "tip")]
+        if max(lift for _, lift in lifts) <= 0:
+            return angles
+        out = angles.copy()
+        for point, lift in lifts:
+            if lift <= 0:
+                continue
+            jac = np.zeros((3, 3))
+            for j, k in enumerate((0, 3, 4)):  # hip, knee and ankle flexion: up, not along the floor
+                moved = angles.copy()
+                moved[k] += 1e-6
+                jac[:, j] = (leg.forward(self.geom, side, pelvis_r, pelvis_p, moved)[point] - reached[point]) / 1e-6
+            out[[0, 3, 4]] += np.linalg.pinv(jac) @ [0.0, lift, 0.0]
+        return out
 
     # -- events -------------------------------------------------------------------------
     def _plant_initial_feet(self):
@@ -542,6 +572,13 @@ class Walking(Generator):
                     if self._predict_landing(side, self.phase, self.s) < 1e-6:
                         break
         return self._pose(self.phase, self.s)[0]
+
+
+def _smooth_floor(y, band):
+    """``y`` where y >= band, (y + band)^2 / (4 band) within band of 0, 0 below: a floor with a C1 edge."""
+    if y >= band:
+        return y
+    return (y + band) ** 2 / (4 * band) if y > -band else 0.0
 
 
 def _limited(step, most=None):
