@@ -22,13 +22,15 @@ the stance foot, and the body moves over it.
 docs/generators.md has the measured slip, penetration, smoothness and deviations.
 """
 
+import functools
 import math
 
 import numpy as np
 
 from . import walking_leg as leg
 from . import walking_model as model
-from . import walking_plan
+from . import walking_plan, walking_plan_grid
+from .walking_planner import Planner
 from .walking_curves import CurveSet
 from .walking_path import Path
 from trackcore.errors import ParameterError
@@ -62,8 +64,6 @@ LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving fro
 # the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
 FLOOR_BAND = 2e-4  # m: how far from the floor a swinging foot's lowest points are eased onto it,
 FLOOR_EASE = 0.02  # of the cycle: away from its toe-off and its strike (narrower nearer them; ours)
-PLANS_KEPT = 64  # plans kept for walks started again with the same parameters and figure
-_PLANS = {}
 
 
 def _schema():
@@ -86,6 +86,15 @@ def _schema():
         Param("smoothing", float, 0.3, low=0, high=5, unit="s",
               help="time constant with which speed and personification changes take effect"),
         *gains, *offsets)
+
+
+@functools.cache
+def _grid():
+    """The shipped plans (:mod:`generators.walking_plan_grid`), or None where the file is missing."""
+    try:
+        return walking_plan_grid.PlanGrid.load()
+    except FileNotFoundError:
+        return None
 
 
 class Ease:
@@ -143,8 +152,8 @@ class Walking(Generator):
         self.current = self._targets(self.values)
         self.phase, self.s = 0.0, 0.0
         if self.values["feet"] == "planted":
-            self.plan = self._solve_plan(self.current)
-            self._planning = None
+            self.planner = Planner(self.solve_plan, _grid(), self._on_grid, self._plan_key)
+            self.plan = self.planner.start(self.current)
             self._plant_initial_feet()
 
     def set(self, **params):
@@ -157,7 +166,11 @@ class Walking(Generator):
         targets = self._targets({**self.values, **changes})
         self.values.update(changes)
         if self.values["feet"] == "planted":
-            self._planning = (self.plan, self._solve_plan(targets), 0.0)
+            self.planner.change(targets)
+
+    def targets_of(self, **params):
+        """The numeric parameters of this walk with ``params`` changed (see :meth:`_targets`)."""
+        return self._targets({**self.values, **self.params.changes(params)})
 
     def _targets(self, values):
         """The numeric parameters the walk eases toward; checks the speed against the model's domain."""
@@ -177,32 +190,30 @@ class Walking(Generator):
         tau = self.values["smoothing"]
         weight = 1.0 if tau == 0 else 1.0 - math.exp(-dt / tau)
         self.current = {k: self.current[k] + (v - self.current[k]) * weight for k, v in targets.items()}
-        if self.values["feet"] == "planted" and self._planning is not None:
-            start, goal, progress = self._planning
-            progress += (1.0 - progress) * weight
-            self.plan = start.blend(goal, progress)
-            self._planning = None if progress > 1 - 1e-9 else (start, goal, progress)
+        if self.values["feet"] == "planted":
+            self.plan = self.planner.step(self.current, weight)
 
-    def _solve_plan(self, current):
-        """The plan for the parameters ``current`` (see :mod:`generators.walking_plan`), solved once
-        per parameters and figure while the model's own curves are walked."""
-        key = None
-        if self.measured is None:
-            key = (tuple(sorted(current.items())), self.ht,
-                   tuple(np.concatenate([np.ravel(v) for v in vars(self.geom).values()])))
-            if key in _PLANS:
-                return _PLANS[key]
+    def _on_grid(self, targets):
+        """Whether the shipped grid holds the plan for ``targets``: the model's own curves, unpersonified,
+        on a figure of the humanoid's proportions."""
+        grid = _grid()
+        return (grid is not None and self.measured is None
+                and grid.fits(walking_plan_grid.proportions(self.geom, self.ht))
+                and all(v == (1.0 if k.endswith("_gain") else 0.0) for k, v in targets.items()
+                        if k.endswith(("_gain", "_offset"))))
 
+    def _plan_key(self, targets):
+        if self.measured is not None:
+            return None
+        return tuple(sorted(targets.items())) + tuple(walking_plan_grid.proportions(self.geom, self.ht))
+
+    def solve_plan(self, targets, start=None):
+        """The plan for the parameters ``targets`` (see :mod:`generators.walking_plan`), from the plan ``start``."""
         def curves(phases):
-            return self._curves(phases, current)
-        timing = model.timing(current["rv"], current["step_length"])
-        plan = walking_plan.solve(curves, self.geom, timing, timing.stance_fraction - 2 * LINGER, self.ht,
-                                  _TOE_LIMIT, self._width(timing))
-        if key is not None:
-            if len(_PLANS) >= PLANS_KEPT:
-                del _PLANS[next(iter(_PLANS))]
-            _PLANS[key] = plan
-        return plan
+            return self._curves(phases, targets)
+        timing = model.timing(targets["rv"], targets["step_length"])
+        return walking_plan.solve(curves, self.geom, timing, timing.stance_fraction - 2 * LINGER, self.ht,
+                                  _TOE_LIMIT, self._width(timing), start=start)
 
     # -- the model pose ----------------------------------------------------------------
     @property
