@@ -62,6 +62,8 @@ PASS = math.radians(6)  # a stance foot passes flat at rest within about this mu
 PASS_GROWTH = 1.7  # and as (Dc at RV 1 / Dc) to this power at other speeds, as its roll quickens (ours)
 LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving from it, stays within 1 mm of
 # the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
+REACH_EASE = 0.995  # of the leg's reach: a held trailing ankle nearer its hip than this is where the roll puts it;
+REACH_MOST = 0.9995  # farther, its foot rises onto its toes so that it is never farther than this (knee 3.6 deg)
 FLOOR_BAND = 2e-4  # m: how far from the floor a swinging foot's lowest points are eased onto it,
 FLOOR_EASE = 0.02  # of the cycle: away from its toe-off and its strike (narrower nearer them; ours)
 
@@ -396,15 +398,37 @@ class Walking(Generator):
         foot.heel = heel * [1.0, 0.0, 1.0]
 
     def _held(self, side, pelvis_r, pelvis_p, coach):
-        """The trailing leg, its foot held on its footprint and rolled as the root's is (see :meth:`_pose`)."""
+        """The trailing leg, its foot held on its footprint and rolled as the root's is (see :meth:`_pose`).
+        Where the coach's roll would put its ankle nearly out of the leg's reach, the foot rises further
+        onto its toes instead, so the ankle's distance from the hip eases onto a bound just short of the
+        reach (:func:`_within_reach`) and the knee never snaps straight."""
         foot = self.feet[side]
+        hip = pelvis_p + pelvis_r @ self.geom.hip_of(side)
+
+        def target(pitch):
+            toe = float(leg.toe_roll(pitch, _TOE_LIMIT))
+            rotation = leg.foot_rotation(foot.yaw, pitch)
+            if pitch >= 0:
+                ankle = foot.heel - rotation @ self.geom.heel
+            else:
+                ankle = (foot.heel + leg.sole(self.geom, foot.yaw)
+                         - rotation @ (self.geom.ball + leg.rx(toe) @ self.geom.tip))
+            return ankle, rotation, toe
+
         pitch = float(leg.flat_pass(coach[4], self.plan.width))
-        toe = float(leg.toe_roll(pitch, _TOE_LIMIT))
-        rotation = leg.foot_rotation(foot.yaw, pitch)
-        if pitch >= 0:
-            ankle = foot.heel - rotation @ self.geom.heel
-        else:
-            ankle = foot.heel + leg.sole(self.geom, foot.yaw) - rotation @ (self.geom.ball + leg.rx(toe) @ self.geom.tip)
+        ankle, rotation, toe = target(pitch)
+        reach = self.geom.reach
+        distance = float(np.linalg.norm(ankle - hip)) / reach
+        wanted = _within_reach(distance)
+        if pitch < 0 and wanted < distance:
+            for _ in range(8):  # Newton on the pitch, the distance falling as the foot rises onto its toes
+                moved = float(np.linalg.norm(target(pitch - 1e-6)[0] - hip)) / reach
+                slope = (distance - moved) / 1e-6
+                if slope <= 1e-9 or abs(distance - wanted) < 1e-12:
+                    break
+                pitch -= (distance - wanted) / slope
+                ankle, rotation, toe = target(pitch)
+                distance = float(np.linalg.norm(ankle - hip)) / reach
         return leg.inverse(self.geom, side, pelvis_r, pelvis_p, ankle, rotation, toe)[0]
 
     def _free(self, side, leg_phase, pelvis_r, coach):
@@ -583,6 +607,15 @@ class Walking(Generator):
                     if self._predict_landing(side, self.phase, self.s) < 1e-6:
                         break
         return self._pose(self.phase, self.s)[0]
+
+
+def _within_reach(distance):
+    """A hip-to-ankle ``distance`` (of the leg's reach) eased onto a bound short of the reach: the same up
+    to REACH_EASE, then a tanh that meets REACH_MOST smoothly and never passes it."""
+    if distance <= REACH_EASE:
+        return distance
+    span = REACH_MOST - REACH_EASE
+    return REACH_EASE + span * math.tanh((distance - REACH_EASE) / span)
 
 
 def _smooth_floor(y, band):
