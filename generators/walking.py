@@ -62,10 +62,12 @@ PASS = math.radians(6)  # a stance foot passes flat at rest within about this mu
 PASS_GROWTH = 1.7  # and as (Dc at RV 1 / Dc) to this power at other speeds, as its roll quickens (ours)
 LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving from it, stays within 1 mm of
 # the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
-REACH_EASE = 0.995  # of the leg's reach: a held trailing ankle nearer its hip than this is where the roll puts it;
-REACH_MOST = 0.9995  # farther, its foot rises onto its toes so that it is never farther than this (knee 3.6 deg)
-FLOOR_BAND = 2e-4  # m: how far from the floor a swinging foot's lowest points are eased onto it,
-FLOOR_EASE = 0.02  # of the cycle: away from its toe-off and its strike (narrower nearer them; ours)
+REACH_EASE = 0.99  # of the leg's reach: a held trailing ankle nearer its hip than this is where the roll puts it;
+REACH_MOST = 0.999  # farther, its foot rises onto its toes so that it is never farther than this (knee 5 deg),
+REACH_BLEND = 0.04  # this bound coming in over this much of the cycle after the other foot's strike (ours)
+FLOOR_MARGIN = 1e-4  # m: a swinging foot's heel and toe tip keep at least this above the floor,
+FLOOR_SOFTNESS = 1e-3  # m: eased in over about this much (see _floor_lift),
+FLOOR_EASE = 0.02  # of the cycle: both growing from 0 at toe-off and strike over about this (ours)
 
 
 def _schema():
@@ -355,7 +357,7 @@ class Walking(Generator):
         if self.feet[other].stance:
             if place_trailing:
                 self._place(other, pelvis_r, pelvis_p, coach[other])
-            legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other])
+            legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other], root_phase)
         else:
             legs[other] = self._swinging(other, other_phase, pelvis_r, coach[other], landing)
             if landing is None:  # a prediction of the landing sees the leg as it would go
@@ -397,11 +399,13 @@ class Walking(Generator):
         heel = reached["heel"] if pitch >= 0 else reached["tip"] - leg.sole(self.geom, foot.yaw)
         foot.heel = heel * [1.0, 0.0, 1.0]
 
-    def _held(self, side, pelvis_r, pelvis_p, coach):
+    def _held(self, side, pelvis_r, pelvis_p, coach, root_phase):
         """The trailing leg, its foot held on its footprint and rolled as the root's is (see :meth:`_pose`).
         Where the coach's roll would put its ankle nearly out of the leg's reach, the foot rises further
         onto its toes instead, so the ankle's distance from the hip eases onto a bound just short of the
-        reach (:func:`_within_reach`) and the knee never snaps straight."""
+        reach (:func:`_within_reach`) and the knee never snaps straight; the bound comes in over
+        REACH_BLEND of the cycle from the other foot's strike (at ``root_phase`` 0), when this foot
+        stops being the root, so the leg leaves the root's pose smoothly."""
         foot = self.feet[side]
         hip = pelvis_p + pelvis_r @ self.geom.hip_of(side)
 
@@ -419,7 +423,8 @@ class Walking(Generator):
         ankle, rotation, toe = target(pitch)
         reach = self.geom.reach
         distance = float(np.linalg.norm(ankle - hip)) / reach
-        wanted = _within_reach(distance)
+        blend = Ease(0.0, REACH_BLEND, 0.0, 0.0, 1.0, 0.0)(root_phase)
+        wanted = distance + blend * (_within_reach(distance) - distance)
         if pitch < 0 and wanted < distance:
             for _ in range(8):  # Newton on the pitch, the distance falling as the foot rises onto its toes
                 moved = float(np.linalg.norm(target(pitch - 1e-6)[0] - hip)) / reach
@@ -462,28 +467,22 @@ class Walking(Generator):
 
     def _above_floor(self, side, leg_phase, pelvis_r, pelvis_p, angles):
         """A swinging leg whose heel or toe tip would dip below the floor (by a fraction of a millimetre:
-        what the plane's plan and the landing leave), lifted by its hip and knee flexion onto a smooth
-        floor: a point at height y is raised to y where y >= e, to (y + e)^2 / 4e where |y| < e, to 0
-        below, ``e`` shrinking to 0 at the toe-off and at the strike (where the foot is on the floor)."""
-        contact = self._contact()
-        near = min(leg_phase - contact, 1.0 - leg_phase) / FLOOR_EASE
-        band = FLOOR_BAND * math.tanh(max(near, 0.0))
-        if band <= 0:
-            return angles
+        what the plane's plan and the landing leave), lifted by its hip, knee and ankle flexion, up and
+        not along the floor, by :func:`_floor_lift`: 0 where the point is well above the floor, never
+        letting it below, and at rest at the toe-off and at the strike."""
+        near = min(leg_phase - self._contact(), 1.0 - leg_phase)
         reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
-        lifts = [(point, _smooth_floor(reached[point][1], band) - reached[point][1]) for point in ("heel", "tip")]
-        if max(lift for _, lift in lifts) <= 0:
-            return angles
         out = angles.copy()
-        for point, lift in lifts:
-            if lift <= 0:
+        for point in ("heel", "tip"):
+            lift = _floor_lift(reached[point][1], near)
+            if lift < 1e-9:
                 continue
             jac = np.zeros((3, 3))
-            for j, k in enumerate((0, 3, 4)):  # hip, knee and ankle flexion: up, not along the floor
+            for j, k in enumerate((0, 3, 4)):
                 moved = angles.copy()
                 moved[k] += 1e-6
                 jac[:, j] = (leg.forward(self.geom, side, pelvis_r, pelvis_p, moved)[point] - reached[point]) / 1e-6
-            out[[0, 3, 4]] += np.linalg.pinv(jac) @ [0.0, lift, 0.0]
+            out[[0, 3, 4]] += np.linalg.lstsq(jac, [0.0, lift, 0.0], rcond=1e-6)[0]
         return out
 
     # -- events -------------------------------------------------------------------------
@@ -618,11 +617,17 @@ def _within_reach(distance):
     return REACH_EASE + span * math.tanh((distance - REACH_EASE) / span)
 
 
-def _smooth_floor(y, band):
-    """``y`` where y >= band, (y + band)^2 / (4 band) within band of 0, 0 below: a floor with a C1 edge."""
-    if y >= band:
-        return y
-    return (y + band) ** 2 / (4 * band) if y > -band else 0.0
+def _floor_lift(y, near):
+    """How far to raise a swinging foot's point at height ``y``, ``near`` (of the cycle) from its toe-off
+    or its strike: a softplus of the margin it lacks, w log(1 + exp((m - y) / w)), which is at least
+    that margin (so the point stays at least m above the floor) and vanishes well above it; the
+    margin m and the softness w grow from 0 at the events as tanh(near / FLOOR_EASE)^2, so the lift
+    is 0 there with a rate of 0."""
+    scale = math.tanh(max(near, 0.0) / FLOOR_EASE) ** 2
+    if scale <= 0:
+        return 0.0
+    softness = FLOOR_SOFTNESS * scale
+    return float(softness * np.logaddexp(0.0, (FLOOR_MARGIN * scale - y) / softness))
 
 
 def _limited(step, most=None):

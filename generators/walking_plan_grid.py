@@ -5,22 +5,25 @@ speed changes continuously. For the model's own curves (no gains, offsets or mea
 on a figure with the built-in humanoid's proportions the plan depends only on RV and the step
 length, so it is solved here once per point of a grid (each from its neighbour's plan, so the
 grid follows one family of solutions) and read back by a cubic interpolation of the plans'
-coefficients, C2 in RV and step length: the walk takes its plan from it at every step.
+coefficients along RV (C2) and a linear one between step lengths: the walk takes its plan from it
+at every step.
 
 Rebuild after changing the plan's problem: ``python -m trackcore_generators.walking_plan_grid``.
 """
 
+import functools
 import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from importlib import resources
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
+from scipy.interpolate import make_interp_spline
 
 from . import walking_model as model
 from .walking_plan import KNOTS, Plan
 
-RVS = np.round(np.r_[0.1:3.0001:0.1], 6)
-STEPS = np.array([0.8, 0.9, 1.0, 1.1, 1.2])
+RVS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.15, 1.3, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0])
+STEPS = np.array([0.8, 1.0, 1.2])  # step-length factors (lambda)
 FILE = "walking_plans.npz"
 PROPORTION_TOLERANCE = 1e-6  # how near a figure's leg proportions must be the grid's
 
@@ -41,7 +44,7 @@ class PlanGrid:
 
     def __init__(self, rvs, steps, plans, proportions):
         self.rvs, self.steps, self.proportions = rvs, steps, proportions
-        self._values = RegularGridInterpolator((rvs, steps), plans, method="cubic")
+        self._columns = [make_interp_spline(rvs, plans[:, j], k=3) for j in range(len(steps))]
 
     @classmethod
     def load(cls):
@@ -54,9 +57,14 @@ class PlanGrid:
             np.abs(proportions - self.proportions).max() <= PROPORTION_TOLERANCE)
 
     def at(self, rv, step_length):
-        """The plan at ``rv`` and ``step_length`` (clamped to the grid: below its lowest RV, the lowest's)."""
-        point = [min(max(rv, self.rvs[0]), self.rvs[-1]), min(max(step_length, self.steps[0]), self.steps[-1])]
-        return _plan(self._values([point])[0], {"grid": True})
+        """The plan at ``rv`` and ``step_length``: a cubic spline along RV (C2: a speed that changes
+        smoothly changes the plan smoothly), linear between step lengths; clamped to the grid."""
+        rv = min(max(rv, self.rvs[0]), self.rvs[-1])
+        step = min(max(step_length, self.steps[0]), self.steps[-1])
+        j = min(int(np.searchsorted(self.steps, step, side="right")) - 1, len(self.steps) - 2)
+        u = (step - self.steps[j]) / (self.steps[j + 1] - self.steps[j])
+        flat = self._columns[j](rv) * (1.0 - u) + self._columns[j + 1](rv) * u
+        return _plan(flat, {"grid": True})
 
 
 def proportions(geometry, ht):
@@ -64,37 +72,47 @@ def proportions(geometry, ht):
     return np.concatenate([np.ravel(v) for v in vars(geometry).values()]) / ht
 
 
-def build(solve):
+def build(solve, workers=2):
     """Solve the grid: ``solve(rv, step_length, start)`` gives the plan solved from the plan ``start``
-    (or None). Each RV's plan starts from the next higher's, at step length 1 first, then outward
-    from each RV's plan at the step length next nearer 1."""
+    (or None; it must be picklable). At step length 1 each RV's plan starts from the next higher RV's
+    (so the column follows one family of solutions); the other step lengths' start from it, in
+    ``workers`` processes."""
     plans = np.zeros((len(RVS), len(STEPS), 3 * KNOTS + KNOTS + 1))
-    done = {}
-    for j, step in sorted(enumerate(STEPS), key=lambda item: abs(item[1] - 1.0)):
-        nearer = min((k for k in done if abs(STEPS[k] - 1.0) < abs(step - 1.0)),
-                     key=lambda k: abs(STEPS[k] - step), default=None)
-        previous = None
-        for i in reversed(range(len(RVS))):
-            start = previous if nearer is None else done[nearer][i]
-            plan = solve(float(RVS[i]), float(step), start)
-            plans[i, j] = _flat(plan)
-            previous = plan
-            print(f"rv {RVS[i]:g} step {step:g}: {plan.report}", file=sys.stderr, flush=True)
-        done[j] = [_plan(p, {}) for p in plans[:, j]]
+    middle = int(np.flatnonzero(STEPS == 1.0)[0])
+    previous = None
+    for i in reversed(range(len(RVS))):
+        previous = solve(float(RVS[i]), 1.0, previous)
+        plans[i, middle] = _flat(previous)
+        print(f"rv {RVS[i]:g} step 1: {previous.report}", file=sys.stderr, flush=True)
+    jobs = {}
+    with ProcessPoolExecutor(workers) as pool:
+        for j, step in enumerate(STEPS):
+            if j != middle:
+                for i, rv in enumerate(RVS):
+                    jobs[pool.submit(solve, float(rv), float(step), _plan(plans[i, middle], {}))] = (i, j)
+        for done in as_completed(jobs):
+            i, j = jobs[done]
+            plans[i, j] = _flat(done.result())
+            print(f"rv {RVS[i]:g} step {STEPS[j]:g}: {done.result().report}", file=sys.stderr, flush=True)
     return plans
 
 
-def main():
+@functools.cache
+def _walker():
     from trackcore.figure import humanoid
 
     from .walking import Walking
+    return Walking(humanoid(), feet="model")
 
-    walker = Walking(humanoid(), feet="model")
 
-    def solve(rv, step, start):
-        return walker.solve_plan(walker.targets_of(rv=rv, step_length=step), start)
+def _solve(rv, step, start):
+    walker = _walker()
+    return walker.solve_plan(walker.targets_of(rv=rv, step_length=step), start)
 
-    plans = build(solve)
+
+def main():
+    plans = build(_solve)
+    walker = _walker()
     target = resources.files(__package__).joinpath(FILE)
     np.savez_compressed(str(target), rvs=RVS, steps=STEPS, plans=plans,
                         proportions=proportions(walker.geom, walker.ht))

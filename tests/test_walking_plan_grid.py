@@ -1,0 +1,85 @@
+"""The planted walk's plans: the grid shipped with the package, and a live walk that never waits for a solve."""
+
+import threading
+
+import numpy as np
+import pytest
+
+from trackcore_generators import walking_plan_grid, walking_planner
+from trackcore_generators.walking import Walking
+from trackcore.sequence import record
+
+RATE = 100.0
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return walking_plan_grid.PlanGrid.load()
+
+
+def _coefficients(plan):
+    return np.degrees(np.r_[plan.legs.ravel(), plan.rho, plan.lam])
+
+
+def test_the_shipped_grid_is_what_the_solve_returns_from_it(humanoid, grid):
+    """Solving again from the grid's plan at RV 1 (what the build did from its neighbour) lands where it
+    started: the shipped file is the current problem's solution, not a stale one."""
+    walker = Walking(humanoid, feet="model")
+    node = grid.at(1.0, 1.0)
+    again = walker.solve_plan(walker.targets_of(rv=1.0), start=node)
+    assert np.abs(_coefficients(again) - _coefficients(node)).max() < 0.5
+
+
+def test_the_grid_follows_one_family_of_solutions(grid):
+    """Neighbouring RVs' plans differ by a few degrees at most (a solve that jumped to another local
+    minimum would show as tens), and the interpolation passes through every node."""
+    for step in grid.steps:
+        plans = [_coefficients(grid.at(rv, step)) for rv in grid.rvs]
+        assert max(np.abs(b - a).max() for a, b in zip(plans, plans[1:])) < 6.0
+    assert grid.fits(walking_plan_grid.proportions(*_geometry_and_ht()))
+
+
+def _geometry_and_ht():
+    from trackcore.figure import humanoid
+    walker = Walking(humanoid(1.9), feet="model")
+    return walker.geom, walker.ht
+
+
+def test_a_speed_change_on_the_grid_never_solves(humanoid, grid, monkeypatch):
+    def no_solve(*args, **kwargs):
+        raise AssertionError("the walk solved a plan")
+    monkeypatch.setattr(Walking, "solve_plan", no_solve)
+    walker = Walking(humanoid, rv=1.0)
+    record(walker, 0.5, RATE)
+    walker.set(rv=2.2, step_length=1.1)
+    record(walker, 1.5, RATE)
+    expected = grid.at(walker.current["rv"], walker.current["step_length"])
+    assert walker.current["rv"] == pytest.approx(2.2, abs=0.05)
+    assert np.allclose(_coefficients(walker.plan), _coefficients(expected))
+
+
+def test_a_personified_change_is_solved_in_the_background_and_eased_in(humanoid, monkeypatch):
+    """The walk goes on with the plan it has while the solve runs, and eases onto the solved plan."""
+    release, started = threading.Event(), threading.Event()
+    solve = Walking.solve_plan
+    monkeypatch.setattr(walking_planner, "_SOLVED", {})  # nothing solved before by another test
+
+    def held_solve(self, targets, start=None):
+        started.set()
+        assert release.wait(30)
+        return solve(self, targets, start)
+    monkeypatch.setattr(Walking, "solve_plan", held_solve)
+    walker = Walking(humanoid, rv=1.0)
+    record(walker, 0.3, RATE)
+    walker.set(knee_gain=1.15)
+    assert started.wait(30)
+    before = _coefficients(walker.plan)
+    record(walker, 0.5, RATE)  # the solve is still held: the walk goes on, on the grid's plan
+    assert np.allclose(_coefficients(walker.plan), before)
+    release.set()
+    walker.planner.wait()
+    record(walker, 0.05, RATE)
+    eased = _coefficients(walker.plan)
+    record(walker, 3.0, RATE)
+    solved = _coefficients(walker.plan)
+    assert 0 < np.abs(eased - before).max() < np.abs(solved - before).max()
