@@ -64,10 +64,12 @@ LINGER = 0.012  # of the cycle: how long a foot arriving at rest, or leaving fro
 # the floor; the toe-off comes earlier by twice as much, so the support seen keeps the law's (ours)
 REACH_EASE = 0.99  # of the leg's reach: a held trailing ankle nearer its hip than this is where the roll puts it;
 REACH_MOST = 0.999  # farther, its foot rises onto its toes so that it is never farther than this (knee 5 deg),
-REACH_BLEND = 0.04  # this bound coming in over this much of the cycle after the other foot's strike (ours)
+REACH_BLEND = 0.04  # this bound coming in over this much of the cycle after the other foot's strike, and going
+                    # out over as much before its own toe-off (ours)
 FLOOR_MARGIN = 1e-4  # m: a swinging foot's heel and toe tip keep at least this above the floor,
 FLOOR_SOFTNESS = 1e-3  # m: eased in over about this much (see _floor_lift),
 FLOOR_EASE = 0.02  # of the cycle: both growing from 0 at toe-off and strike over about this (ours)
+RISE, RISE_MOST = 2.0, 3e-3  # a toe tip leaving the floor rises at least twice as far as it moves along, up to 3 mm
 
 
 def _schema():
@@ -133,6 +135,7 @@ class _Foot:
         self.ease = None  # an Ease over the leg's own phase: of its DOFs in swing, of its plane coordinates in stance
         self.landing = np.zeros((2, len(leg.LEG_DOFS)))  # the landing's values and rates (DOFs) at the strike
         self.lean = 0.0  # how its leg's plane was rolled, as the root, at the last step
+        self.left_from = np.zeros(3)  # where its toe tip left the floor at its last toe-off
 
 
 class Walking(Generator):
@@ -357,7 +360,7 @@ class Walking(Generator):
         if self.feet[other].stance:
             if place_trailing:
                 self._place(other, pelvis_r, pelvis_p, coach[other])
-            legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other], root_phase)
+            legs[other] = self._held(other, pelvis_r, pelvis_p, coach[other], root_phase, other_phase)
         else:
             legs[other] = self._swinging(other, other_phase, pelvis_r, coach[other], landing)
             if landing is None:  # a prediction of the landing sees the leg as it would go
@@ -399,13 +402,14 @@ class Walking(Generator):
         heel = reached["heel"] if pitch >= 0 else reached["tip"] - leg.sole(self.geom, foot.yaw)
         foot.heel = heel * [1.0, 0.0, 1.0]
 
-    def _held(self, side, pelvis_r, pelvis_p, coach, root_phase):
+    def _held(self, side, pelvis_r, pelvis_p, coach, root_phase, leg_phase):
         """The trailing leg, its foot held on its footprint and rolled as the root's is (see :meth:`_pose`).
         Where the coach's roll would put its ankle nearly out of the leg's reach, the foot rises further
         onto its toes instead, so the ankle's distance from the hip eases onto a bound just short of the
         reach (:func:`_within_reach`) and the knee never snaps straight; the bound comes in over
         REACH_BLEND of the cycle from the other foot's strike (at ``root_phase`` 0), when this foot
-        stops being the root, so the leg leaves the root's pose smoothly."""
+        stops being the root, so the leg leaves the root's pose smoothly, and goes out over as much
+        before its toe-off (at ``leg_phase`` = the contact), so the foot leaves the floor as the plan lifts it."""
         foot = self.feet[side]
         hip = pelvis_p + pelvis_r @ self.geom.hip_of(side)
 
@@ -423,7 +427,9 @@ class Walking(Generator):
         ankle, rotation, toe = target(pitch)
         reach = self.geom.reach
         distance = float(np.linalg.norm(ankle - hip)) / reach
-        blend = Ease(0.0, REACH_BLEND, 0.0, 0.0, 1.0, 0.0)(root_phase)
+        contact = self._contact()
+        blend = (Ease(0.0, REACH_BLEND, 0.0, 0.0, 1.0, 0.0)(root_phase)
+                 * Ease(contact - REACH_BLEND, contact, 1.0, 0.0, 0.0, 0.0)(leg_phase))
         wanted = distance + blend * (_within_reach(distance) - distance)
         if pitch < 0 and wanted < distance:
             for _ in range(8):  # Newton on the pitch, the distance falling as the foot rises onto its toes
@@ -469,12 +475,16 @@ class Walking(Generator):
         """A swinging leg whose heel or toe tip would dip below the floor (by a fraction of a millimetre:
         what the plane's plan and the landing leave), lifted by its hip, knee and ankle flexion, up and
         not along the floor, by :func:`_floor_lift`: 0 where the point is well above the floor, never
-        letting it below, and at rest at the toe-off and at the strike."""
+        letting it below, and at rest at the toe-off and at the strike. The toe tip, which left the floor
+        at toe-off, also keeps RISE times as high as it has moved along it since (up to RISE_MOST), so
+        it never slides along the floor as it leaves."""
         near = min(leg_phase - self._contact(), 1.0 - leg_phase)
         reached = leg.forward(self.geom, side, pelvis_r, pelvis_p, angles)
+        moved_off = float(np.linalg.norm((reached["tip"] - self.feet[side].left_from)[[0, 2]]))
+        rise = {"heel": 0.0, "tip": RISE_MOST * math.tanh(RISE * moved_off / RISE_MOST)}
         out = angles.copy()
         for point in ("heel", "tip"):
-            lift = _floor_lift(reached[point][1], near)
+            lift = _floor_lift(reached[point][1] - rise[point], near)
             if lift < 1e-9:
                 continue
             jac = np.zeros((3, 3))
@@ -528,6 +538,7 @@ class Walking(Generator):
         zero = np.zeros(len(leg.LEG_DOFS))
         foot.ease = Ease(begin, begin + RELEASE * (1.0 - self._contact()), differences[1],
                          (differences[1] - differences[0]) / _STEP, zero, zero)
+        foot.left_from = foot.heel + leg.sole(self.geom, foot.yaw)  # where its toe tip left the floor
         foot.stance = False
 
     def _strike(self, side, phase, s):
