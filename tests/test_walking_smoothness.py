@@ -17,8 +17,7 @@ from trackcore.sequence import record
 RATES = (100.0, 200.0, 400.0)
 SPEEDS = (0.5, 1.0, 2.0, 3.0)
 HALVING = 0.65  # how much of the jump may remain when the rate doubles (0.5 for a smooth curve)
-PLANTED_KINKS = pytest.mark.xfail(
-    strict=True, reason="planted feet: velocity discontinuities at the phase events (docs/generators.md)")
+PLANTED_NOT_YET = {"halving": (1.0, 3.0), "frame": (0.5, 2.0, 3.0)}  # the RVs where the planted walk misses a bar (docs/generators.md)
 
 
 def _walk(figure, rv, feet, rate):
@@ -32,20 +31,22 @@ def largest_frame_change(values):
     return float(np.abs(np.diff(values, axis=0)).max())
 
 
-def _modes():
-    return [pytest.param("model", id="model"), pytest.param("planted", id="planted", marks=PLANTED_KINKS)]
+def _cases(bar):
+    """(rv, feet) for every speed and both modes; the planted walk's misses are strict expected failures."""
+    missed = pytest.mark.xfail(strict=True, reason="the planted walk misses this bar here (docs/generators.md)")
+    return [pytest.param(rv, feet, id=f"{rv:g}-{feet}",
+                         marks=missed if feet == "planted" and rv in PLANTED_NOT_YET[bar] else ())
+            for rv in SPEEDS for feet in ("model", "planted")]
 
 
-@pytest.mark.parametrize("feet", _modes())
-@pytest.mark.parametrize("rv", SPEEDS)
+@pytest.mark.parametrize("rv, feet", _cases("halving"))
 def test_velocity_jumps_shrink_with_finer_sampling(humanoid, rv, feet):
     jumps = [largest_velocity_jump(*_walk(humanoid, rv, feet, rate)) for rate in RATES]
     for coarse, fine in zip(jumps, jumps[1:]):
         assert fine <= HALVING * coarse, jumps
 
 
-@pytest.mark.parametrize("feet", _modes())
-@pytest.mark.parametrize("rv", SPEEDS)
+@pytest.mark.parametrize("rv, feet", _cases("frame"))
 def test_no_joint_moves_much_faster_than_the_models_own_curves(humanoid, rv, feet):
     """Planting may bend the legs off the model, not make them snap: per frame at 100 Hz no joint
     changes by more than 1.5 times the largest change of the model's own curves."""
