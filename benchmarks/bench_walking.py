@@ -6,8 +6,9 @@ of any DOF at 100 / 200 / 400 Hz (bar: each doubling leaves at most 0.65 of it, 
 tests/test_walking_smoothness.py), and the RMS and largest difference of the sagittal hip, knee and
 ankle angles from the ``feet = "model"`` walk's (bars 1 / 2 / 3 degrees RMS, 6 at every frame,
 at RV 0.5 to 2). A step must also take well under a frame at 100 Hz (10 ms), and so must the
-slowest step of a live walk whose speed changes at every step (the plan then comes from the
-shipped grid, never from a solve).
+slowest step of a live walk whose speed changes at every step, in CPU time (what the step costs;
+on a shared machine the wall clock adds other processes' turns): the plan then comes from the
+shipped grid, never from a solve.
 """
 
 import sys
@@ -78,22 +79,22 @@ def main():
         per_step = seconds / frames
         print(f"walking, feet = {feet}: {per_step * 1e3:.2f} ms a step ({frames} steps at {RATE:g} Hz)")
         results.append(report(f"walking ({feet}) headroom at {RATE:g} Hz", (1.0 / RATE) / per_step, 2.0))
-    results.append(report(f"walking (planted) slowest step at {RATE:g} Hz with the speed changing every step",
+    results.append(report(f"walking (planted) slowest step (CPU) at {RATE:g} Hz with the speed changing every step",
                           (1.0 / RATE) / slowest_live_step(figure), 1.0))
     return all(results)
 
 
 def slowest_live_step(figure, seconds=SECONDS):
-    """The longest single step (s) of a planted walk whose RV ramps from 0.6 to 2.4 and back, set each step."""
+    """The longest single step (CPU s) of a planted walk whose RV ramps from 0.6 to 2.4 and back, set each step."""
     generator = Walking(figure, rv=0.6)
     frames = int(RATE * seconds)
     slowest = 0.0
     for i in range(frames):
         rv = 0.6 + 1.8 * (1 - abs(2 * i / frames - 1))
-        start = time.perf_counter()
+        start = time.process_time()
         generator.set(rv=rv)
         generator.step(i / RATE, 0.0 if i == 0 else 1.0 / RATE, {})
-        slowest = max(slowest, time.perf_counter() - start)
+        slowest = max(slowest, time.process_time() - start)
     return slowest
 
 
