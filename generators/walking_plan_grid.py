@@ -19,7 +19,6 @@ from importlib import resources
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from . import walking_model as model
 from .walking_plan import KNOTS, Plan
 
 RVS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.15, 1.3, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0])
