@@ -8,16 +8,20 @@ the stance foot, and the body moves over it.
 
 - The coach is the model's curves corrected by the plan (:mod:`generators.walking_plan`):
   the least change of the leg curves and of the pelvis's pitch and list that lets a straight
-  walk put its feet down at the timing laws' stride and keep them there.
+  walk put its feet down at the timing laws' stride and keep them there. Plans for the model's
+  own curves come from a grid shipped with the package (:mod:`generators.walking_plan_grid`),
+  others are solved at start and in the background (:mod:`generators.walking_planner`).
 - The stance foot that struck last is the root: it rolls on its footprint (about the heel,
   then about the toe tip) as the coach's leg angles roll it, and the pelvis is placed where
-  that leg, at the coach's hip, knee and ankle, puts it (:func:`walking_leg.stance`). The
+  that leg, at the coach's hip, knee and ankle, puts it (:func:`walking_leg.rooted`). The
   knee is never solved from a distance, so a straight knee cannot snap.
-- The trailing foot, in double support, is held on its footprint by the closed-form leg IK.
-- What the plan's plane leaves (3D, turns, changes of speed) is taken up in time, by cubic
+- The trailing foot, in double support, is held on its footprint by the closed-form leg IK,
+  rising further onto its toes where its ankle would come nearly out of reach.
+- What the plan's plane leaves (3D, turns, changes of speed) is taken up in time, by quintic
   easings of the swinging leg: from its toe-off it eases from where the IK left it back to
   the coach, and before its heel strike it eases to where its heel meets the floor at rest
-  (predicted at the strike); after the strike that easing fades out of the stance leg.
+  (predicted at the strike); after the strike that easing fades out of the stance leg. A
+  swinging heel or toe tip that would still dip below the floor is lifted smoothly.
 
 docs/generators.md has the measured slip, penetration, smoothness and deviations.
 """
