@@ -391,7 +391,10 @@ class Walking(Generator):
             gap, angles, pelvis_p = miss(roll)
             if abs(gap) < 1e-12:
                 break
-            roll = float(np.clip(roll - gap / ((miss(roll + 1e-7)[0] - gap) / 1e-7), -MAX_ROLL, MAX_ROLL))
+            slope = (miss(roll + 1e-7)[0] - gap) / 1e-7
+            if abs(slope) < 1e-12:  # on the roll's bound, where rolling further moves nothing
+                break
+            roll = float(np.clip(roll - gap / slope, -MAX_ROLL, MAX_ROLL))
         foot.lean = roll
         return angles, pelvis_p
 
