@@ -268,8 +268,14 @@ def test_read_then_write_gives_back_the_files_own_numbers(bvh_dir, tmp_path, nam
     assert offsets(tmp_path / name) == offsets(bvh_dir / name)
 
 
+# angles whose radians are subnormal (below about 1.3e-306 degrees) lose bits in the conversion itself: many
+# texts then read back as the same radians and the writer, which has only the radians, cannot know which one
+# the file held; the shortest-text property is asked of normal radians only
+ANGLES = st.floats(-720, 720, allow_nan=False).filter(lambda d: d == 0 or abs(np.radians(d)) >= np.finfo(float).tiny)
+
+
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(-720, 720, allow_nan=False), min_size=9, max_size=9), st.integers(1, 7),
+@given(st.lists(ANGLES, min_size=9, max_size=9), st.integers(1, 7),
        st.sampled_from([0.0417083750417, 0.033333333, 1 / 120, 0.0083333, 1 / 23.976]))
 def test_degrees_and_frame_time_come_back_as_the_same_doubles(tmp_path_factory, row, digits, frame_time):
     short = [round(x, digits) for x in row]  # as files hold them: a few decimals
