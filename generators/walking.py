@@ -170,8 +170,9 @@ class Walking(Generator):
     def set(self, **params):
         """Change parameters while walking; a new ``rv`` replaces a ``speed`` given before."""
         changes = self.params.changes(params)
-        if "path" in changes or "curves" in changes:
-            raise ParameterError("walking: the path and the curves cannot change while walking; reset instead")
+        fixed = [name for name in ("path", "curves", "feet") if name in changes]
+        if fixed:
+            raise ParameterError(f"walking: {', '.join(fixed)} cannot change while walking; reset instead")
         if "rv" in changes and "speed" not in changes:
             changes["speed"] = None
         targets = self._targets({**self.values, **changes})

@@ -236,6 +236,11 @@ def test_running_changes_are_validated_before_anything_changes(humanoid):
     with pytest.raises(ParameterError, match="path"):
         generator.set(path="circle:3")
     assert generator.values["speed"] == 1.0
+    for feet in ("model", "planted"):
+        switching = Walking(humanoid, feet="planted" if feet == "model" else "model")
+        with pytest.raises(ParameterError, match="feet cannot change while walking"):
+            switching.set(feet=feet)
+        assert switching.values["feet"] != feet
     generator.set(rv=2.0)
     assert generator.values["speed"] is None
     for i in range(300):
