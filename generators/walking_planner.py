@@ -48,7 +48,10 @@ class Planner:
         generation, start = self._generation, self.plan
 
         def work():
-            plan = self._solved(targets, start)
+            try:
+                plan = self._solved(targets, start)
+            except Exception as error:  # carried to the walk's thread: step() raises it
+                plan = error
             with _LOCK:
                 if generation == self._generation:
                     self._arrived = plan
@@ -61,9 +64,12 @@ class Planner:
             self._pending.join()
 
     def step(self, current, weight):
-        """The plan at the walk's ``current`` parameters, the source's easing advanced by ``weight``."""
+        """The plan at the walk's ``current`` parameters, the source's easing advanced by ``weight``; a
+        background solve that failed raises its error here (once: the walk then goes on with its plan)."""
         with _LOCK:
             arrived, self._arrived = self._arrived, None
+        if isinstance(arrived, Exception):
+            raise arrived
         if arrived is not None:
             self._ease_to(arrived)
         goal = self._goal_at(current)
@@ -87,8 +93,9 @@ class Planner:
 
     def _solved(self, targets, start):
         key = self._key(targets)
-        if key is not None and key in _SOLVED:
-            return _SOLVED[key]
+        known = _SOLVED.get(key) if key is not None else None  # one look-up: another walk's solve may evict it
+        if known is not None:
+            return known
         plan = self._solve(targets, start)
         if key is not None:
             with _LOCK:

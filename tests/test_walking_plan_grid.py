@@ -93,3 +93,21 @@ def test_a_personified_change_is_solved_in_the_background_and_eased_in(humanoid,
     record(walker, 3.0, RATE)
     solved = _coefficients(walker.plan)
     assert 0 < np.abs(eased - before).max() < np.abs(solved - before).max()
+
+
+def test_a_background_solve_that_fails_raises_its_error_in_the_walk(humanoid, monkeypatch):
+    """A failed solve is not lost in its thread: the walk's next step raises it, then walks on with its plan."""
+    monkeypatch.setattr(walking_planner, "_SOLVED", {})
+
+    def failing_solve(self, targets, start=None):
+        raise np.linalg.LinAlgError("no plan for these gains")
+    monkeypatch.setattr(Walking, "solve_plan", failing_solve)
+    walker = Walking(humanoid, rv=1.0)
+    record(walker, 0.1, RATE)
+    before = _coefficients(walker.plan)
+    walker.set(knee_gain=1.15)
+    walker.planner.wait()
+    with pytest.raises(np.linalg.LinAlgError, match="no plan for these gains"):
+        walker.step(0.11, 1 / RATE, {})
+    walker.step(0.12, 1 / RATE, {})
+    assert np.allclose(_coefficients(walker.plan), before)
