@@ -13,11 +13,14 @@ Rebuild after changing the plan's problem: ``python -m trackcore_generators.walk
 
 import functools
 import sys
+import zipfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from importlib import resources
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
+
+from trackcore.errors import FormatError
 
 from .walking_plan import KNOTS, Plan
 
@@ -47,9 +50,15 @@ class PlanGrid:
 
     @classmethod
     def load(cls):
-        with resources.files(__package__).joinpath(FILE).open("rb") as handle:
-            data = np.load(handle)
-            return cls(data["rvs"], data["steps"], data["plans"], data["proportions"])
+        """The shipped grid: FileNotFoundError where the file is missing, a FormatError where it cannot be read."""
+        source = resources.files(__package__).joinpath(FILE)
+        with source.open("rb") as handle:
+            try:
+                data = np.load(handle)
+                return cls(data["rvs"], data["steps"], data["plans"], data["proportions"])
+            except (ValueError, KeyError, IndexError, EOFError, OSError, zipfile.BadZipFile) as error:
+                raise FormatError(f"not a plan grid ({error}); reinstall trackcore, or rebuild it: "
+                                  f"python -m {__name__}", source) from error
 
     def fits(self, proportions):
         return proportions.shape == self.proportions.shape and bool(

@@ -1,12 +1,14 @@
 """The planted walk's plans: the grid shipped with the package, and a live walk that never waits for a solve."""
 
 import threading
+from importlib import resources
 
 import numpy as np
 import pytest
 
-from trackcore_generators import walking_plan_grid, walking_planner
+from trackcore_generators import walking, walking_plan_grid, walking_planner
 from trackcore_generators.walking import Walking
+from trackcore.errors import FormatError
 from trackcore.sequence import record
 
 RATE = 100.0
@@ -111,3 +113,21 @@ def test_a_background_solve_that_fails_raises_its_error_in_the_walk(humanoid, mo
         walker.step(0.11, 1 / RATE, {})
     walker.step(0.12, 1 / RATE, {})
     assert np.allclose(_coefficients(walker.plan), before)
+
+
+@pytest.mark.parametrize("damage", ["garbage", "truncated", "keys"])
+def test_a_damaged_plan_grid_is_a_clear_error_naming_it(humanoid, tmp_path, monkeypatch, damage):
+    shipped = (resources.files("trackcore_generators") / walking_plan_grid.FILE).read_bytes()
+    damaged = tmp_path / "walking_plans.npz"
+    if damage == "keys":
+        np.savez(damaged, rvs=walking_plan_grid.RVS)
+    else:
+        damaged.write_bytes(b"not a plan grid" if damage == "garbage" else shipped[:2000])
+    monkeypatch.setattr(walking_plan_grid, "FILE", str(damaged))
+    walking._grid.cache_clear()
+    try:
+        with pytest.raises(FormatError, match="not a plan grid") as caught:
+            Walking(humanoid)
+    finally:
+        walking._grid.cache_clear()
+    assert str(damaged) in str(caught.value)
