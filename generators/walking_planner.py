@@ -26,6 +26,7 @@ class Planner:
         self._goal = None  # a solved plan, or None: the grid's at the current parameters
         self._from, self._progress = None, 1.0
         self._pending, self._arrived, self._generation = None, None, 0
+        self._wanted, self._solving = None, False  # the newest (generation, targets, start) to solve; a worker on it
         self.plan = None
 
     def start(self, targets):
@@ -35,8 +36,11 @@ class Planner:
         return self.plan
 
     def change(self, targets):
-        """The parameters the walk now eases toward are ``targets``."""
-        self._generation += 1
+        """The parameters the walk now eases toward are ``targets``. One background solve runs at a
+        time: changes made while it runs are solved after it, only the newest of them."""
+        with _LOCK:
+            self._generation += 1
+            self._wanted = None
         if self._on_grid(targets):
             if self._goal is not None:
                 self._ease_to(None)
@@ -45,9 +49,22 @@ class Planner:
         if known is not None:
             self._ease_to(known)
             return
-        generation, start = self._generation, self.plan
+        with _LOCK:
+            self._wanted = (self._generation, targets, self.plan)
+            if self._solving:
+                return
+            self._solving = True
+        self._pending = threading.Thread(target=self._work, name="walking-plan", daemon=True)
+        self._pending.start()
 
-        def work():
+    def _work(self):
+        """Solve the newest wanted parameters until none are left (in the background thread)."""
+        while True:
+            with _LOCK:
+                if self._wanted is None:
+                    self._solving = False
+                    return
+                (generation, targets, start), self._wanted = self._wanted, None
             try:
                 plan = self._solved(targets, start)
             except Exception as error:  # carried to the walk's thread: step() raises it
@@ -55,8 +72,6 @@ class Planner:
             with _LOCK:
                 if generation == self._generation:
                     self._arrived = plan
-        self._pending = threading.Thread(target=work, name="walking-plan", daemon=True)
-        self._pending.start()
 
     def wait(self):
         """Block until a background solve is in (for batch use and tests that need its result)."""

@@ -131,3 +131,26 @@ def test_a_damaged_plan_grid_is_a_clear_error_naming_it(humanoid, tmp_path, monk
     finally:
         walking._grid.cache_clear()
     assert str(damaged) in str(caught.value)
+
+
+def test_changes_made_during_a_solve_wait_for_it_and_only_the_newest_is_solved(humanoid, grid, monkeypatch):
+    """A slider dragged through personifications does not start a solve per change (each takes seconds:
+    together they would stall the walk): one runs at a time, then the newest change's."""
+    monkeypatch.setattr(walking_planner, "_SOLVED", {})
+    release, started, solved = threading.Event(), threading.Event(), []
+
+    def held_solve(self, targets, start=None):
+        solved.append(targets["knee_gain"])
+        started.set()
+        assert release.wait(30)
+        return grid.at(targets["rv"], targets["step_length"])
+    monkeypatch.setattr(Walking, "solve_plan", held_solve)
+    walker = Walking(humanoid, rv=1.0)
+    for gain in (1.05, 1.1, 1.15, 1.2):
+        walker.set(knee_gain=gain)
+        walker.step(0.0, 1 / RATE, {})
+    assert started.wait(30)
+    assert solved == [1.05]  # the first change's solve is held: the later ones wait for it
+    release.set()
+    walker.planner.wait()
+    assert solved == [1.05, 1.2]
