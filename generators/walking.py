@@ -646,7 +646,7 @@ def _floor_lift(y, near):
     if scale <= 0:
         return 0.0
     softness = FLOOR_SOFTNESS * scale
-    return float(softness * np.logaddexp(0.0, (FLOOR_MARGIN * scale - y) / softness))
+    return float(leg.softplus(FLOOR_MARGIN * scale - y, softness))
 
 
 def _limited(step, most=None):

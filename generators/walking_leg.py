@@ -226,11 +226,6 @@ def softplus(x, width):
     return width * np.logaddexp(0.0, np.asarray(x) / width)
 
 
-def softplus_inverse(y, width):
-    """The x whose :func:`softplus` is ``y`` (> 0)."""
-    return width * math.log(math.expm1(y / width)) if y < 30 * width else y
-
-
 def toe_swing(pitch, limit, width=math.radians(3)):
     """Toe flexion of a swinging foot at ``pitch``: as :func:`toe_roll`, the toes kept up as the foot
     points down (they clear the floor), but smooth through flat (a softplus of ``width``)."""
