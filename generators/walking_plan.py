@@ -15,7 +15,7 @@ passing flat at rest, the toes flexing as it rolls: :mod:`generators.walking_leg
 other heel down at rest, heel first, on the floor at the law's stride; the trailing toe tip
 stays on its footprint until its toe-off, the heel off the floor; a swinging foot leaves and
 meets the floor curving up, never sliding along it, and keeps above it; and the deviations,
-weighted by how far the measure lets each go (hip 1, knee 2, ankle 3 degrees) and capped
+weighted a little tighter than the measure's bars (hip 0.5, knee 1.8, ankle 3 degrees) and capped
 softly at a few degrees, the pelvis's corrections and its acceleration, are least. The
 corrections are periodic cubic B-splines (:func:`basis`), found by Levenberg-Marquardt in the
 sagittal plane (each leg in its own plane, its hip placed by the pelvis's torsion, tilt and
@@ -35,7 +35,7 @@ from .walking_leg import flat_pass, toe_roll, toe_swing
 
 KNOTS = 32  # spline coefficients of each leg correction over a cycle (the pelvis's: half as many)
 SAMPLES = 64  # samples of the half cycle the residuals are taken at
-WEIGHTS = (0.5, 1.8, 3.0)  # degrees of hip, knee and ankle deviation that cost as much (the measure's bars)
+WEIGHTS = (0.5, 1.8, 3.0)  # degrees of hip, knee and ankle deviation that cost as much (the bars: 1 / 2 / 3 RMS)
 CAP = 4.0  # degrees: beyond this a deviation costs as its fourth power
 CAP_WEIGHT = 5.0  # and this much
 APPROACH = 8.0  # Ht per cycle^2: a swinging heel before its strike, a toe tip after its toe-off, keep
