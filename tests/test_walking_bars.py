@@ -22,8 +22,8 @@ RATE, CYCLES = 100.0, 5
 SLIP, FLOOR = 1e-3, -1e-5
 RMS, LARGEST = {"hip": 1.0, "knee": 2.0, "ankle": 3.0}, 6.0
 NOT_YET = "issue 15: the planted walk misses this bar (docs/generators.md, the table per RV)"
-PLANTED_MISSED = ()  # the RVs where a bar is missed
-MODEL_MISSED = (0.5, 1.0, 2.0)
+HOLD_MISSED = ()  # the RVs where the planted walk misses the stance and floor bar,
+ANGLES_MISSED = (0.5, 1.0, 2.0)  # and where it misses the bar of the model's angles
 
 
 @functools.lru_cache(maxsize=None)
@@ -38,7 +38,7 @@ def _speeds(speeds, failing):
 
 
 @pytest.mark.parametrize("path", ["straight", "circle:2"])
-@pytest.mark.parametrize("rv", _speeds((0.3, 0.5, 1.0, 1.5, 2.0, 3.0), failing=PLANTED_MISSED))
+@pytest.mark.parametrize("rv", _speeds((0.3, 0.5, 1.0, 1.5, 2.0, 3.0), failing=HOLD_MISSED))
 def test_stance_feet_hold_within_a_millimetre_and_stay_above_the_floor(rv, path):
     figure, values = humanoid(), _walk(rv, path)
     for side in ("r", "l"):
@@ -47,7 +47,7 @@ def test_stance_feet_hold_within_a_millimetre_and_stay_above_the_floor(rv, path)
     assert measure.lowest_foot(figure, values) >= FLOOR
 
 
-@pytest.mark.parametrize("rv", _speeds((0.5, 1.0, 1.5, 2.0), failing=MODEL_MISSED))
+@pytest.mark.parametrize("rv", _speeds((0.5, 1.0, 1.5, 2.0), failing=ANGLES_MISSED))
 def test_leg_angles_stay_near_the_models(rv):
     differences = measure.difference_from_model(humanoid(), _walk(rv), _walk(rv, feet="model"))
     for joint, (rms, largest) in differences.items():
