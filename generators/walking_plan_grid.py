@@ -21,6 +21,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from trackcore.errors import FormatError
+from trackcore.formats.atomic import atomic_writer
 
 from .walking_plan import KNOTS, Plan
 
@@ -122,8 +123,8 @@ def main():
     plans = build(_solve)
     walker = _walker()
     target = resources.files(__package__).joinpath(FILE)
-    np.savez_compressed(str(target), rvs=RVS, steps=STEPS, plans=plans,
-                        proportions=proportions(walker.geom, walker.ht))
+    with atomic_writer(str(target)) as handle:  # an interrupted rebuild leaves the old grid
+        np.savez_compressed(handle, rvs=RVS, steps=STEPS, plans=plans, proportions=proportions(walker.geom, walker.ht))
     print(f"wrote {target}", file=sys.stderr)
 
 

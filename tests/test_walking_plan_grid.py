@@ -154,3 +154,25 @@ def test_changes_made_during_a_solve_wait_for_it_and_only_the_newest_is_solved(h
     release.set()
     walker.planner.wait()
     assert solved == [1.05, 1.2]
+
+
+def test_a_rebuild_writes_a_grid_that_loads_and_an_interrupted_one_leaves_the_old(tmp_path, monkeypatch):
+    shipped = walking_plan_grid.PlanGrid.load()
+    target = tmp_path / "walking_plans.npz"
+    monkeypatch.setattr(walking_plan_grid, "FILE", str(target))
+    plans = np.stack([np.stack([walking_plan_grid._flat(shipped.at(rv, step)) for step in walking_plan_grid.STEPS])
+                      for rv in walking_plan_grid.RVS])
+    monkeypatch.setattr(walking_plan_grid, "build", lambda solve: plans)
+    walking_plan_grid.main()
+    rebuilt = walking_plan_grid.PlanGrid.load()
+    assert np.allclose(_coefficients(rebuilt.at(1.3, 0.9)), _coefficients(shipped.at(1.3, 0.9)))
+    before = target.read_bytes()
+
+    def interrupted(handle, **arrays):
+        handle.write(b"half a grid")
+        raise KeyboardInterrupt
+    monkeypatch.setattr(np, "savez_compressed", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        walking_plan_grid.main()
+    assert target.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["walking_plans.npz"]
