@@ -108,7 +108,7 @@ class Planner:
 
     def _solved(self, targets, start):
         key = self._key(targets)
-        known = _SOLVED.get(key) if key is not None else None  # one look-up: another walk's solve may evict it
+        known = _SOLVED.get(key)  # one look-up: another walk's solve may evict it between two
         if known is not None:
             return known
         plan = self._solve(targets, start)
