@@ -76,8 +76,11 @@ def test_entries_expire_with_their_publisher_silent_or_gone(tmp_path, processes,
                              "--name", "player", "--json")
     json_line(player)
     with Publisher("polite", bus_config) as polite:
-        polite.send("skeleton/polite", synthetic_skeleton("polite", 2), retain=True)
-        assert wait_until(lambda: (polite.beat(), replayed_skeletons(bus_config, 0.5) == ["polite", "sine"])[1], 20)
+        def heard():  # sent again each try: a first message can go before the connection is made
+            polite.send("skeleton/polite", synthetic_skeleton("polite", 2), retain=True)
+            polite.beat()
+            return replayed_skeletons(bus_config, 0.5) == ["polite", "sine"]
+        assert wait_until(heard, 20)
     assert wait_until(lambda: broker_stats(bus_config)["expired"] == 1, 5)
     assert replayed_skeletons(bus_config) == ["sine"]
     player.send_signal(signal.SIGKILL)
